@@ -1,0 +1,41 @@
+"""sensorframes: orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.
+
+The specification is the Freescale technical note "Aerospace, Android and Windows 8 Coordinate
+Systems (orientation.c)"; equation numbers in the docstrings are the note's. Orientation matrices
+are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first with q0 >= 0 and
+every angle is in degrees.
+"""
+
+from .euler import Angles
+from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
+from .quaternion import (
+    matrix_from_quaternion,
+    quat_conj_multiply,
+    quat_multiply,
+    quat_normalize,
+    quaternion_from_matrix,
+    quaternion_from_rotvec,
+    rotvec_from_matrix,
+    rotvec_from_quaternion,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ANDROID",
+    "FRAMES",
+    "NED",
+    "WIN8",
+    "Angles",
+    "Frame",
+    "earth_axes",
+    "frame",
+    "matrix_from_quaternion",
+    "quat_conj_multiply",
+    "quat_multiply",
+    "quat_normalize",
+    "quaternion_from_matrix",
+    "quaternion_from_rotvec",
+    "rotvec_from_matrix",
+    "rotvec_from_quaternion",
+]

@@ -1,0 +1,149 @@
+"""The coordinate systems as data: one table row per system, one implementation for all.
+
+A :class:`Frame` row holds every convention that distinguishes the note's three systems (the
+NOTES table, sections 1.2-1.5): the earth directions of the sensor axes when the device lies flat
+pointing north, the accelerometer sign, the sign of a positive rotation, the Euler sequence,
+which angle is the outer rotation, which angle is range-restricted and the compass rule. The
+functions in ``euler``, ``sensors`` and ``conversion`` read these fields; adding a fourth system
+is one more row in :data:`FRAMES`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+import numpy as np
+
+from . import euler
+
+AccelerometerSign = Literal["gravity", "acceleration"]
+_DIRECTIONS = {"N": (0, 1), "S": (0, -1), "E": (1, 1), "W": (1, -1), "D": (2, 1), "U": (2, -1)}
+
+
+def earth_axes(axes: str) -> np.ndarray:
+    """3x3 matrix whose row n is the earth direction of axis n in (North, East, Down) terms.
+
+    ``axes`` is three letters from N, S, E, W, U, D naming one horizontal pair each and one
+    vertical, e.g. ``"NED"``, ``"ENU"``, ``"NWU"`` (case-insensitive).
+    """
+    if not isinstance(axes, str) or len(axes) != 3 or any(c not in _DIRECTIONS for c in axes.upper()):
+        raise ValueError(f"axes must be three letters from N, S, E, W, U, D, got {axes!r}")
+    rows = np.zeros((3, 3))
+    for n, letter in enumerate(axes.upper()):
+        col, sign = _DIRECTIONS[letter]
+        rows[n, col] = sign
+    if sorted(np.flatnonzero(rows.any(axis=0))) != [0, 1, 2] or np.count_nonzero(rows) != 3:
+        raise ValueError(f"axes {axes!r} must name each of north/south, east/west and up/down once")
+    return rows
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """One coordinate system: its conventions as data, and the operations that read them.
+
+    Attributes (the NOTES table):
+        name: ``"ned"``, ``"android"``, ``"win8"``.
+        axes: earth directions of the sensor x, y, z axes when flat pointing north (``"NED"``, ``"ENU"``).
+        accelerometer: ``"gravity"`` (a still axis pointing down reads +1 g) or ``"acceleration"``
+            (pointing up reads +1 g).
+        rotation: +1 where a positive rotation is clockwise looking along +axis, -1 where it is
+            anticlockwise (Android).
+        sequence: axes of the outer and middle Euler rotations; yaw about z is always the last,
+            ``R = R_outer R_middle R_z`` (global->sensor).
+        outer: which angle, ``"roll"`` or ``"pitch"``, is the outer rotation; the other is the middle.
+        restricted: the angle kept within ±90 degrees to pick one of the two Euler solutions.
+        compass: +1 where compass heading ρ = ψ, -1 where ρ = 360 - ψ.
+    """
+
+    name: str
+    axes: str
+    accelerometer: AccelerometerSign
+    rotation: int
+    sequence: str
+    outer: Literal["roll", "pitch"]
+    restricted: Literal["roll", "pitch"]
+    compass: int
+
+    def __post_init__(self) -> None:
+        earth_axes(self.axes)
+        if self.accelerometer not in ("gravity", "acceleration"):
+            raise ValueError(f"accelerometer must be 'gravity' or 'acceleration', got {self.accelerometer!r}")
+        if len(self.sequence) != 2 or set(self.sequence) != {"x", "y"}:
+            raise ValueError(f"sequence must be 'xy' or 'yx' (yaw about z last), got {self.sequence!r}")
+
+    # -- derived constants the implementation reads ------------------------------------------
+    @property
+    def _i(self) -> int:
+        return "xyz".index(self.sequence[0])
+
+    @property
+    def _j(self) -> int:
+        return "xyz".index(self.sequence[1])
+
+    @property
+    def _parity(self) -> int:
+        return 1 if self.sequence == "xy" else -1
+
+    @property
+    def _restrict_outer(self) -> bool:
+        return self.restricted == self.outer
+
+    @property
+    def earth(self) -> np.ndarray:
+        """Row n: the (North, East, Down) direction of sensor axis n at the identity orientation."""
+        return earth_axes(self.axes)
+
+    @property
+    def accelerometer_flat(self) -> np.ndarray:
+        """What a still accelerometer reads at the identity orientation, in g (section 1.2 table)."""
+        down = self.earth[:, 2]
+        return down if self.accelerometer == "gravity" else -down
+
+    def with_accelerometer(self, sign: AccelerometerSign) -> Frame:
+        """The same frame with accelerometer readings ``"gravity"``- or ``"acceleration"``-positive."""
+        return dataclasses.replace(self, accelerometer=sign)
+
+    def __repr__(self) -> str:
+        return f"Frame({self.name!r}, axes={self.axes!r}, accelerometer={self.accelerometer!r})"
+
+    # -- Euler angles (euler.py) ---------------------------------------------------------------
+    def matrix(self, roll, pitch, yaw) -> np.ndarray:
+        """Global->sensor matrix ``(..., 3, 3)`` from Euler angles in degrees (Eq 2.2.5, 3.2.5, 4.2.5)."""
+        return euler.matrix_from_angles(self, roll, pitch, yaw)
+
+    def quaternion(self, roll, pitch, yaw) -> np.ndarray:
+        """Scalar-first quaternion ``(..., 4)``, q0 >= 0, from Euler angles in degrees (Eq 2.3.6-9 ...)."""
+        return euler.quaternion_from_angles(self, roll, pitch, yaw)
+
+    def angles(self, R, continuous: bool = False, previous=None) -> euler.Angles:
+        """:class:`Angles` (degrees) of global->sensor matrices; see :func:`euler.angles_from_matrix`."""
+        return euler.angles_from_matrix(self, R, continuous=continuous, previous=previous)
+
+    def angles_from_quaternion(self, q, continuous: bool = False, previous=None) -> euler.Angles:
+        """:class:`Angles` (degrees) of scalar-first quaternions ``(..., 4)``."""
+        return euler.angles_from_quaternion(self, q, continuous=continuous, previous=previous)
+
+    def alternate(self, angles) -> euler.Angles:
+        """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1)."""
+        return euler.alternate(self, angles)
+
+
+NED = Frame("ned", axes="NED", accelerometer="gravity", rotation=+1, sequence="xy",
+            outer="roll", restricted="pitch", compass=+1)
+ANDROID = Frame("android", axes="ENU", accelerometer="acceleration", rotation=-1, sequence="xy",
+                outer="pitch", restricted="roll", compass=+1)
+WIN8 = Frame("win8", axes="ENU", accelerometer="gravity", rotation=+1, sequence="yx",
+             outer="roll", restricted="roll", compass=-1)
+
+FRAMES: dict[str, Frame] = {f.name: f for f in (NED, ANDROID, WIN8)}
+
+
+def frame(name: str | Frame) -> Frame:
+    """The frame called ``name`` (``"ned"``, ``"android"``, ``"win8"``; case-insensitive)."""
+    if isinstance(name, Frame):
+        return name
+    try:
+        return FRAMES[str(name).lower()]
+    except KeyError:
+        raise ValueError(f"unknown frame {name!r}; expected one of {', '.join(FRAMES)}") from None
