@@ -16,6 +16,7 @@ def result_dtype(*values) -> np.dtype:
     Python scalars are "weak" under NumPy's promotion rules, so ``frame.matrix(roll32, 0.0, 0.0)``
     stays float32.
     """
+    values = [v if isinstance(v, (int, float, np.generic, np.ndarray)) else np.asarray(v) for v in values]
     try:
         common = np.result_type(*values)
     except TypeError as exc:  # e.g. str mixed with numbers

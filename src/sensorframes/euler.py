@@ -137,8 +137,8 @@ def _natural_angles(frame: Frame, R: np.ndarray):
     if frame._restrict_outer:
         # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
         flip = (x < 0) | ((x == 0) & (y > 0))
-        np.negative(x, out=x, where=flip)
-        np.negative(y, out=y, where=flip)
+        x = np.where(flip, -x, x)
+        y = np.where(flip, -y, y)
     a = np.arctan2(y, x)
     h = np.hypot(x, y)
     # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
@@ -206,9 +206,11 @@ def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None)
     dtype = R.dtype
     bad = ~_arrays.finite_rows(R, 2)
     bad = bad if bad.any() else None
-    outer, middle, yaw, tilt = _natural_angles(frame, R.astype(np.float64, copy=False))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        outer, middle, yaw, tilt = _natural_angles(frame, R.astype(np.float64, copy=False))
+        if continuous:
+            outer, middle, yaw = _continuous(frame, outer, middle, yaw, previous, bad)
     if continuous:
-        outer, middle, yaw = _continuous(frame, outer, middle, yaw, previous, bad)
         compass = yaw if frame.compass > 0 else -yaw
         roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
         out = [np.asarray(v, dtype=dtype) for v in (roll, pitch, yaw, compass, tilt)]
@@ -275,7 +277,10 @@ def _continuous(frame: Frame, outer, middle, yaw, previous, bad):
     flips = other < same
     branch = np.concatenate([np.zeros_like(flips[:1]), np.cumsum(flips, axis=0) % 2 == 1])
     chosen = np.where(branch, alt, nat)
-    traces = np.unwrap(chosen, period=360.0, axis=1)[:, start:]
+    # unwrap by whole turns counted in integers, so that chunked and whole series agree bit for bit
+    turns = np.rint((chosen[:, :-1] - chosen[:, 1:]) / 360.0)
+    turns = np.concatenate([np.zeros_like(turns[:, :1]), np.cumsum(turns, axis=1)], axis=1)
+    traces = (chosen + 360.0 * turns)[:, start:]
     if outer.ndim == 0:
         traces = traces[:, 0]
     return traces[0], traces[1], traces[2]

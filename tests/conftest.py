@@ -1,0 +1,44 @@
+"""Shared strategies and helpers for the test suite."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from hypothesis import settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+# A short profile for CI and a long one for fuzzing sessions: HYPOTHESIS_PROFILE=long pytest
+settings.register_profile("ci", max_examples=60, deadline=None)
+settings.register_profile("long", max_examples=5000, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+
+
+def random_rotations(n: int, seed: int = 0) -> np.ndarray:
+    """Uniformly random global->sensor matrices (n, 3, 3), built from normalised Gaussian quaternions."""
+    rng = np.random.default_rng(seed)
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    # the usual active matrix of q, transposed (NOTES convention), written out independently here
+    active = np.stack(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    ).transpose(2, 0, 1)
+    return active.transpose(0, 2, 1)
+
+
+unit_quaternions = (
+    hnp.arrays(np.float64, 4, elements=st.floats(-1, 1, allow_nan=False, allow_infinity=False))
+    .filter(lambda q: np.linalg.norm(q) > 1e-3)
+    .map(lambda q: q / np.linalg.norm(q))
+)
+
+angles_deg = st.floats(-720, 720, allow_nan=False, allow_infinity=False)
