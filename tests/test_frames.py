@@ -1,0 +1,53 @@
+"""The frames table: names, axes and accelerometer conventions of sections 1.2 and 2.1, 3.1, 4.1."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import sensorframes as sf
+
+
+def test_lookup_by_name():
+    assert sf.frame("NED") is sf.NED and sf.frame("Android") is sf.ANDROID and sf.frame("win8") is sf.WIN8
+    assert sf.frame(sf.WIN8) is sf.WIN8
+    with pytest.raises(ValueError, match="unknown frame 'enu'"):
+        sf.frame("enu")
+
+
+def test_axes_when_flat_pointing_north():
+    """NED: x=N, y=E, z=Down; Android and Windows 8: x=E, y=N, z=Up."""
+    np.testing.assert_array_equal(sf.NED.earth, np.eye(3))
+    np.testing.assert_array_equal(sf.ANDROID.earth, [[0, 1, 0], [1, 0, 0], [0, 0, -1]])
+    np.testing.assert_array_equal(sf.WIN8.earth, sf.ANDROID.earth)
+
+
+def test_accelerometer_reading_when_flat():
+    """Section 1.2 table: G[Z] = +1 g (NED), +1 g (Android), -1 g (Windows 8)."""
+    np.testing.assert_array_equal(sf.NED.accelerometer_flat, [0, 0, 1])
+    np.testing.assert_array_equal(sf.ANDROID.accelerometer_flat, [0, 0, 1])
+    np.testing.assert_array_equal(sf.WIN8.accelerometer_flat, [0, 0, -1])
+    # PX4/ROS-style NED is acceleration-positive: flat reads z = -1 g
+    np.testing.assert_array_equal(sf.NED.with_accelerometer("acceleration").accelerometer_flat, [0, 0, -1])
+    assert sf.NED.with_accelerometer("acceleration").angles is not None
+    with pytest.raises(ValueError):
+        sf.NED.with_accelerometer("up")
+
+
+def test_earth_axes_validation():
+    np.testing.assert_array_equal(sf.earth_axes("nwu"), [[1, 0, 0], [0, -1, 0], [0, 0, -1]])
+    for bad in ("NNU", "NE", "NEX", "UDE"):
+        with pytest.raises(ValueError):
+            sf.earth_axes(bad)
+
+
+def test_a_fourth_system_is_one_row():
+    """A NED variant that restricts roll instead of pitch works through the same code."""
+    ned_roll_restricted = dataclasses.replace(sf.NED, name="ned-r", restricted="roll")
+    rng = np.random.default_rng(0)
+    R = sf.matrix_from_quaternion(rng.normal(size=(1000, 4)))
+    a = ned_roll_restricted.angles(R)
+    assert (np.abs(a.roll) <= 90).all()
+    assert np.abs(ned_roll_restricted.matrix(*a[:3]) - R).max() < 1e-12
