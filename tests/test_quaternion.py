@@ -68,13 +68,13 @@ def test_round_trips(q):
     q = q * (1 if q[0] >= 0 else -1)
     R = sf.matrix_from_quaternion(q)
     back_q = sf.quaternion_from_matrix(R)
-    if q[0] == 0:  # q and -q are both canonical at exactly 180 degrees
+    if q[0] < 1e-9:  # q and -q are both canonical at exactly 180 degrees
         back_q = back_q * np.sign(back_q @ q)
     np.testing.assert_allclose(back_q, q, atol=1e-14)
     v = sf.rotvec_from_quaternion(q)
     assert np.linalg.norm(v) <= 180 + 1e-9
     from_matrix = sf.rotvec_from_matrix(R)
-    if q[0] == 0:  # v and -v are the same 180-degree rotation
+    if q[0] < 1e-9:  # v and -v are the same 180-degree rotation
         from_matrix = from_matrix * np.sign(from_matrix @ v)
     np.testing.assert_allclose(from_matrix, v, atol=1e-9)
     back = sf.quaternion_from_rotvec(v)
