@@ -73,7 +73,8 @@ def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     dtype = _arrays.result_dtype(roll, pitch, yaw)
     a, b, c = _internal_angles(frame, roll, pitch, yaw, dtype)
     a, b, c = np.broadcast_arrays(a, b, c)
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    with np.errstate(invalid="ignore"):
+        ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
     i, j, k, e = frame._i, frame._j, 2, frame._parity
     R = np.empty(a.shape + (3, 3), dtype=dtype)
     R[..., i, i] = cb * cc
@@ -87,7 +88,15 @@ def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     R[..., k, i] = e * ca_sb * cc + sa * sc
     R[..., k, j] = ca_sb * sc - e * sa * cc
     R[..., k, k] = ca * cb
-    return R
+    return _nan_where_not_finite(R, a, b, c)
+
+
+def _nan_where_not_finite(out: np.ndarray, a, b, c) -> np.ndarray:
+    """NaN in every element of a sample whose angles are not all finite."""
+    bad = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))
+    if bad.any():
+        out[bad] = np.nan
+    return out
 
 
 def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
@@ -100,7 +109,8 @@ def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     dtype = _arrays.result_dtype(roll, pitch, yaw)
     a, b, c = _internal_angles(frame, roll, pitch, yaw, dtype)
     a, b, c = np.broadcast_arrays(a * 0.5, b * 0.5, c * 0.5)
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    with np.errstate(invalid="ignore"):
+        ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
     i, j, k, e = frame._i, frame._j, 2, frame._parity
     q = np.empty(a.shape + (4,), dtype=dtype)
     cc_cb, sc_sb, cc_sb, sc_cb = cc * cb, sc * sb, cc * sb, sc * cb
@@ -109,7 +119,7 @@ def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     q[..., 1 + j] = cc_sb * ca + e * sc_cb * sa
     q[..., 1 + k] = sc_cb * ca - e * cc_sb * sa
     np.negative(q, out=q, where=q[..., :1] < 0)
-    return q
+    return _nan_where_not_finite(q, a, b, c)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -118,14 +128,14 @@ def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
 
 def _wrap180(x: np.ndarray) -> np.ndarray:
     """Angles in degrees into [-180, 180)."""
-    x = x - 360.0 * np.floor((x + 180.0) / 360.0)
+    x = np.mod(x + 180.0, 360.0) - 180.0
     return np.where(x >= 180.0, x - 360.0, x)  # rounding can land exactly on +180
 
 
 def _wrap360(x: np.ndarray) -> np.ndarray:
     """Angles in degrees into [0, 360)."""
-    x = x - 360.0 * np.floor(x / 360.0)
-    return np.where(x >= 360.0, x - 360.0, x) + 0.0  # +0.0 turns -0.0 into 0.0
+    x = np.mod(x, 360.0)
+    return np.where(x >= 360.0, x - 360.0, x) + 0.0  # tiny negatives round up to 360; -0.0 becomes 0.0
 
 
 def _natural_angles(frame: Frame, R: np.ndarray):

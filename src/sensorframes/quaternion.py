@@ -35,13 +35,20 @@ def _nan_where(out: np.ndarray, bad: np.ndarray, trailing: int) -> np.ndarray:
 
 
 def quat_normalize(q) -> np.ndarray:
-    """Unit quaternions ``(..., 4)`` with q0 >= 0 (the same rotations). Zero or non-finite -> NaN."""
+    """Unit quaternions ``(..., 4)`` with q0 >= 0 (the same rotations). Zero or non-finite -> NaN.
+
+    Works for any finite non-zero magnitude, from subnormal to near the float maximum.
+    """
     q = _arrays.as_vectors(q, "q", 4)
-    norm = np.sqrt(np.einsum("...i,...i->...", q, q))
-    sign = np.where(q[..., 0] < 0, -1.0, 1.0).astype(q.dtype)
-    bad = ~(np.isfinite(norm) & (norm > 0))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        norm = np.sqrt(np.einsum("...i,...i->...", q, q))
+        odd = ~(np.isfinite(norm) & (norm > 1e-150) & (norm < 1e150))
+        if odd.any():  # rescale first where the squares over- or underflow
+            big = np.max(np.abs(q[odd]), axis=-1)
+            norm[odd] = big * np.sqrt(np.einsum("...i,...i->...", q[odd] / big[..., None], q[odd] / big[..., None]))
+        sign = np.where(q[..., 0] < 0, -1.0, 1.0).astype(q.dtype)
         out = q * (sign / norm)[..., None]
+    bad = ~(np.isfinite(norm) & (norm > 0))
     return _nan_where(out, bad, 1)
 
 
@@ -52,11 +59,13 @@ def _multiply(a: np.ndarray, b: np.ndarray, conj_a: bool) -> np.ndarray:
     b0, b1, b2, b3 = (b[..., n] for n in range(4))
     shape = _arrays.broadcast_shape(a=a.shape[:-1], b=b.shape[:-1])
     out = np.empty(shape + (4,), dtype=np.result_type(a, b))
-    out[..., 0] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
-    out[..., 1] = a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2
-    out[..., 2] = a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1
-    out[..., 3] = a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0
-    return out
+    with np.errstate(invalid="ignore", over="ignore"):
+        out[..., 0] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+        out[..., 1] = a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2
+        out[..., 2] = a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1
+        out[..., 3] = a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0
+    bad = ~(_arrays.finite_rows(a, 1) & _arrays.finite_rows(b, 1))
+    return _nan_where(out, bad, 1)
 
 
 def quat_multiply(a, b) -> np.ndarray:
