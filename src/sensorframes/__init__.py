@@ -6,6 +6,7 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
+from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
 from .quaternion import (
@@ -28,6 +29,9 @@ __all__ = [
     "WIN8",
     "Angles",
     "Frame",
+    "convert_matrix",
+    "convert_quaternion",
+    "convert_vector",
     "earth_axes",
     "frame",
     "matrix_from_quaternion",

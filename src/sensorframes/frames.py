@@ -128,6 +128,31 @@ class Frame:
         """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1)."""
         return euler.alternate(self, angles)
 
+    # -- orientation from sensors (sensors.py) --------------------------------------------------
+    def ecompass(self, accel, mag, **options) -> tuple[np.ndarray, np.ndarray]:
+        """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`sensors.ecompass`."""
+        from . import sensors
+
+        return sensors.ecompass(self, accel, mag, **options)
+
+    def tilt(self, accel, **options) -> np.ndarray:
+        """Accelerometer-only orientation, yaw 0 in this frame; see :func:`sensors.tilt`."""
+        from . import sensors
+
+        return sensors.tilt(self, accel, **options)
+
+    def mag_compass(self, mag, **options) -> np.ndarray:
+        """Level magnetometer compass (device flat); see :func:`sensors.mag_compass`."""
+        from . import sensors
+
+        return sensors.mag_compass(self, mag, **options)
+
+    def gravity_reading(self, R, g: float = 1.0) -> np.ndarray:
+        """What a still accelerometer reads at orientation R; see :func:`sensors.gravity_reading`."""
+        from . import sensors
+
+        return sensors.gravity_reading(self, R, g)
+
 
 NED = Frame("ned", axes="NED", accelerometer="gravity", rotation=+1, sequence="xy",
             outer="roll", restricted="pitch", compass=+1)

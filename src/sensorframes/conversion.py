@@ -1,0 +1,115 @@
+"""The same physical orientation and the same readings, written in another coordinate system.
+
+A system is a :class:`~sensorframes.Frame` or an earth-aligned axis name of three letters from
+N, S, E, W, U, D (``"NED"``, ``"ENU"``, ``"NWU"``, ...; see :func:`sensorframes.earth_axes`): the
+earth directions of the sensor x, y, z axes when the device is at the identity orientation, which
+are also the directions of that system's global axes. Going from ``src`` to ``dst`` relabels both
+the sensor axes and the global axes with the fixed matrix::
+
+    C[r, c] = (earth direction of dst axis r) . (earth direction of src axis c)
+
+so that a vector becomes ``v_dst = C @ v_src`` and a global->sensor matrix becomes
+``R_dst = C @ R_src @ C.T`` (NOTES: ``R_enu = P @ R_ned @ P.T``). Euler angles are then read in
+the destination frame's own convention (``frame.angles``), e.g. NED (roll 0, pitch 10, yaw 30) is
+Android (roll 0, pitch -10, yaw 30) and Windows 8 (roll 0, pitch 10, yaw 330, compass 30).
+
+A string is always an axis name here (so ``"NED"`` names axes, without an accelerometer sign);
+pass the frame object (``sensorframes.NED``) for a frame. A longer string such as ``"android"``
+is looked up with :func:`sensorframes.frame`.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from . import _arrays
+from .frames import AccelerometerSign, Frame, earth_axes, frame
+from .quaternion import matrix_from_quaternion, quaternion_from_matrix
+
+System = Frame | str
+Kind = Literal["accelerometer", "magnetometer", "gyroscope"]
+_KINDS = ("accelerometer", "magnetometer", "gyroscope")
+
+
+def _resolve(system: System, name: str) -> tuple[np.ndarray, AccelerometerSign | None]:
+    """(earth rows, accelerometer sign or None) of a frame or an axis name."""
+    if isinstance(system, Frame):
+        return system.earth, system.accelerometer
+    if isinstance(system, str) and len(system) == 3:
+        try:
+            return earth_axes(system), None
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+    if isinstance(system, str):
+        f = frame(system)
+        return f.earth, f.accelerometer
+    raise TypeError(f"{name} must be a Frame or an axis name such as 'NED', got {type(system).__name__}")
+
+
+def conversion_matrix(src: System, dst: System) -> np.ndarray:
+    """The 3x3 matrix C with ``v_dst = C @ v_src`` (``C[r, c]`` = dst axis r . src axis c)."""
+    e_src, _ = _resolve(src, "src")
+    e_dst, _ = _resolve(dst, "dst")
+    return e_dst @ e_src.T
+
+
+def convert_vector(
+    v,
+    src: System,
+    dst: System,
+    kind: Kind,
+    src_sign: AccelerometerSign | None = None,
+    dst_sign: AccelerometerSign | None = None,
+) -> np.ndarray:
+    """Readings ``(..., 3)`` of one sensor in ``src`` axes, re-expressed in ``dst`` axes.
+
+    ``kind="magnetometer"`` and ``kind="gyroscope"`` transform as ``C @ v``. A gyroscope reads
+    the angular velocity by the right-hand rule about each of its axes in every one of these
+    systems (Android's real gyroscope does too): the note's "anticlockwise" Android convention is
+    about the sign of its Euler angles only, not about gyroscope readings.
+
+    ``kind="accelerometer"`` also multiplies by the ratio of the accelerometer signs
+    (``"gravity"`` or ``"acceleration"``, section 1.2): a Frame brings its own sign, which
+    ``src_sign``/``dst_sign`` override; an axis name has none, so the sign must be given —
+    there is no guess, a missing one raises ``ValueError``. For example x-io (NWU,
+    acceleration-positive) ``(ax, ay, az)`` is ``(-ax, ay, az)`` in the note's NED.
+    """
+    if kind not in _KINDS:
+        raise ValueError(f"kind must be one of {', '.join(_KINDS)}, got {kind!r}")
+    e_src, s_src = _resolve(src, "src")
+    e_dst, s_dst = _resolve(dst, "dst")
+    v = _arrays.as_vectors(v, "v", 3)
+    C = e_dst @ e_src.T
+    if kind == "accelerometer":
+        s_src = src_sign or s_src
+        s_dst = dst_sign or s_dst
+        for label, sign in (("src_sign", s_src), ("dst_sign", s_dst)):
+            if sign is None:
+                raise ValueError(
+                    f"{label} is required for accelerometer readings in axes given by name "
+                    "('gravity' or 'acceleration'); there is no default"
+                )
+            if sign not in ("gravity", "acceleration"):
+                raise ValueError(f"{label} must be 'gravity' or 'acceleration', got {sign!r}")
+        if s_src != s_dst:
+            C = -C
+    elif src_sign is not None or dst_sign is not None:
+        raise ValueError(f"src_sign/dst_sign apply to accelerometer readings only, not {kind}")
+    return np.einsum("rc,...c->...r", C.astype(v.dtype), v)
+
+
+def convert_matrix(R, src: System, dst: System) -> np.ndarray:
+    """Global->sensor matrices ``(..., 3, 3)`` of ``src`` as matrices of ``dst``: ``C @ R @ C.T``."""
+    R = _arrays.as_matrices(R, "R")
+    C = conversion_matrix(src, dst).astype(R.dtype)
+    return np.einsum("ab,...bc,dc->...ad", C, R, C)
+
+
+def convert_quaternion(q, src: System, dst: System) -> np.ndarray:
+    """Scalar-first quaternions ``(..., 4)`` of ``src`` as quaternions of ``dst`` (q0 >= 0).
+
+    The quaternion of :func:`convert_matrix` of the quaternion's matrix; input is normalised.
+    """
+    return quaternion_from_matrix(convert_matrix(matrix_from_quaternion(q), src, dst))

@@ -1,0 +1,217 @@
+"""Orientation from accelerometer and magnetometer: ecompass, tilt, mag_compass, gravity_reading.
+
+Expected values come from the note's tables and the Microsoft examples it quotes, from synthetic
+orientations built with ``frame.matrix`` (tested against the note's equations elsewhere) and from
+hand-built matrices whose rows are the sensor axes written in global coordinates.
+"""
+
+import numpy as np
+import pytest
+
+import sensorframes as sf
+
+FRAMES = [sf.NED, sf.ANDROID, sf.WIN8]
+IDS = [f.name for f in FRAMES]
+
+
+def _field(frame, inclination_deg, strength=48.0):
+    """The earth field in the frame's global axes: north and down at ``inclination_deg``."""
+    inc = np.radians(inclination_deg)
+    ned = strength * np.array([np.cos(inc), 0.0, np.sin(inc)])
+    return frame.earth @ ned  # component along global axis n = (NED direction of axis n) . B
+
+
+def _random_angles(rng, n):
+    return rng.uniform([-180, -90, 0], [180, 90, 360], (n, 3)).T
+
+
+# -- gravity_reading ------------------------------------------------------------------------------
+@pytest.mark.parametrize(("frame", "z"), [(sf.NED, 1.0), (sf.ANDROID, 1.0), (sf.WIN8, -1.0)], ids=IDS)
+def test_gravity_reading_flat_matches_section_1_2_table(frame, z):
+    np.testing.assert_allclose(frame.gravity_reading(np.eye(3)), [0, 0, z], atol=0)
+    np.testing.assert_allclose(frame.gravity_reading(np.eye(3), g=9.81), [0, 0, 9.81 * z], atol=0)
+
+
+def test_gravity_reading_microsoft_examples_section_4_1():
+    # rows of R are the sensor axes in global (East, North, Up) coordinates
+    right_side_up = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float)  # x = Up, y = North, z = -East
+    top_up = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float)  # x = East, y = Up, z = -North
+    np.testing.assert_allclose(sf.WIN8.gravity_reading(right_side_up), [-1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(sf.WIN8.gravity_reading(top_up), [0, -1, 0], atol=1e-15)
+    # Android is acceleration-positive: the same poses read +1 g on the upward axis
+    np.testing.assert_allclose(sf.ANDROID.gravity_reading(right_side_up), [1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(sf.ANDROID.gravity_reading(top_up), [0, 1, 0], atol=1e-15)
+
+
+def test_gravity_reading_acceleration_positive_ned_px4_style():
+    px4 = sf.NED.with_accelerometer("acceleration")
+    np.testing.assert_allclose(px4.gravity_reading(np.eye(3)), [0, 0, -1])
+    # nose up 90 degrees: x points up, so a gravity-positive x axis reads -1 g, an acceleration-positive +1 g
+    R = sf.NED.matrix(0, 90, 0)
+    np.testing.assert_allclose(sf.NED.gravity_reading(R), [-1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(px4.gravity_reading(R), [1, 0, 0], atol=1e-15)
+
+
+def test_gravity_reading_shapes_and_float32():
+    R = np.broadcast_to(np.eye(3, dtype=np.float32), (4, 2, 3, 3))
+    out = sf.WIN8.gravity_reading(R)
+    assert out.shape == (4, 2, 3) and out.dtype == np.float32
+    with pytest.raises(ValueError, match="R"):
+        sf.NED.gravity_reading(np.eye(2))
+
+
+# -- ecompass -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+@pytest.mark.parametrize("inclination", [69.0, -30.0, 0.0, 89.0])
+def test_ecompass_recovers_synthetic_orientation(frame, inclination):
+    rng = np.random.default_rng(3)
+    R0 = frame.matrix(*_random_angles(rng, 200))
+    accel = frame.gravity_reading(R0)
+    mag = np.einsum("...ij,j->...i", R0, _field(frame, inclination))
+    R, inc = frame.ecompass(accel, mag)
+    assert R.shape == (200, 3, 3) and inc.shape == (200,)
+    np.testing.assert_allclose(R, R0, atol=1e-12)
+    np.testing.assert_allclose(inc, inclination, atol=1e-10)
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_ecompass_scale_free_and_acceleration_sign(frame):
+    rng = np.random.default_rng(4)
+    R0 = frame.matrix(*_random_angles(rng, 50))
+    other = frame.with_accelerometer("acceleration" if frame.accelerometer == "gravity" else "gravity")
+    accel = 9.80665 * frame.gravity_reading(R0)
+    mag = np.einsum("...ij,j->...i", R0, _field(frame, 60.0, 0.5))  # gauss
+    R, _ = frame.ecompass(accel, mag, g=9.80665)
+    np.testing.assert_allclose(R, R0, atol=1e-12)
+    # the same pose read by the other accelerometer sign, declared as such
+    R2, _ = other.ecompass(-accel, mag, g=9.80665)
+    np.testing.assert_allclose(R2, R0, atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_ecompass_heading_of_known_poses(frame):
+    """Flat, pointing east: compass 90 in every frame (rows of R = sensor axes in global coordinates)."""
+    if frame is sf.NED:  # x = East, y = South, z = Down
+        R = np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1]], float)
+    else:  # ENU frames, top (y) pointing east: x = South, y = East, z = Up
+        R = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]], float)
+    accel = frame.gravity_reading(R)
+    mag = R @ _field(frame, 50.0)
+    Rc, inc = frame.ecompass(accel, mag)
+    np.testing.assert_allclose(Rc, R, atol=1e-15)
+    assert frame.angles(Rc).compass == pytest.approx(90.0)
+    assert inc == pytest.approx(50.0)
+
+
+def test_ecompass_degenerate_samples_are_nan_and_others_are_not():
+    f = sf.NED
+    accel = np.array(
+        [
+            [0, 0, 1.0],  # good
+            [0, 0, 0.0],  # zero acceleration
+            [0, 0, 0.05],  # free fall (below 0.1 g)
+            [0, 0, 1.0],  # zero field
+            [0, 0, 1.0],  # field parallel to gravity
+            [0, 0, 1.0],  # field antiparallel to gravity
+            [np.nan, 0, 1.0],  # NaN accel
+            [0, 0, 1.0],  # infinite field
+            [0, 0, 0.2],  # low but not free fall
+        ]
+    )
+    mag = np.array(
+        [
+            [20, 0, 40.0],
+            [20, 0, 40.0],
+            [20, 0, 40.0],
+            [0, 0, 0.0],
+            [0, 0, 40.0],
+            [1e-6, 0, -40.0],
+            [20, 0, 40.0],
+            [np.inf, 0, 40.0],
+            [20, 0, 40.0],
+        ]
+    )
+    R, inc = f.ecompass(accel, mag)
+    bad = np.array([False, True, True, True, True, True, True, True, False])
+    assert np.isnan(R[bad]).all() and np.isnan(inc[bad]).all()
+    assert np.isfinite(R[~bad]).all() and np.isfinite(inc[~bad]).all()
+    np.testing.assert_allclose(R[0], np.eye(3), atol=1e-15)
+    # the thresholds are keywords
+    R, _ = f.ecompass(accel[2], mag[2], free_fall=0.01)
+    assert np.isfinite(R).all()
+    R, _ = f.ecompass(accel[8], mag[8], free_fall=0.3)
+    assert np.isnan(R).all()
+    R, _ = f.ecompass([0, 0, 1.0], [0.01, 0, 40.0])  # 0.014 degrees from vertical
+    assert np.isnan(R).all()
+    R, _ = f.ecompass([0, 0, 1.0], [0.01, 0, 40.0], min_horizontal=1e-4)
+    assert np.isfinite(R).all()
+
+
+def test_ecompass_broadcasts_and_keeps_float32():
+    accel = np.array([0, 0, 1], dtype=np.float32)
+    mag = np.tile(np.array([20, 5, 40], dtype=np.float32), (3, 2, 1))
+    R, inc = sf.NED.ecompass(accel, mag)
+    assert R.shape == (3, 2, 3, 3) and inc.shape == (3, 2)
+    assert R.dtype == np.float32 and inc.dtype == np.float32
+    R, inc = sf.NED.ecompass([0, 0, 1], [20, 5, 40])
+    assert R.dtype == np.float64
+    with pytest.raises(ValueError, match="mag"):
+        sf.NED.ecompass([0, 0, 1.0], [1.0, 2.0])
+    with pytest.raises(ValueError, match="broadcast"):
+        sf.NED.ecompass(np.ones((2, 3)), np.ones((3, 3)))
+    with pytest.raises(TypeError):
+        sf.NED.ecompass(["a", "b", "c"], [1.0, 2.0, 3.0])
+
+
+# -- tilt -----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_tilt_yaw_zero_in_own_convention_and_vertical_right(frame):
+    rng = np.random.default_rng(5)
+    R0 = frame.matrix(*_random_angles(rng, 300))
+    accel = frame.gravity_reading(R0) * 3.0
+    T = frame.tilt(accel, g=3.0)
+    np.testing.assert_allclose(np.einsum("...ji,...jk->...ik", T, T), np.broadcast_to(np.eye(3), T.shape), atol=1e-12)
+    # the vertical is right: the accelerometer reading of T is the input's direction
+    np.testing.assert_allclose(frame.gravity_reading(T), accel / 3.0, atol=1e-12)
+    a = frame.angles(T)
+    yaw = (a.yaw + 180.0) % 360.0 - 180.0
+    np.testing.assert_allclose(yaw, 0.0, atol=1e-9)
+    # roll and pitch are those of the original orientation's solution in the frame's ranges
+    a0 = frame.angles(R0)
+    np.testing.assert_allclose(frame.matrix(a.roll, a.pitch, 0.0), T, atol=1e-12)
+    if frame is sf.WIN8:
+        assert ((a.roll >= -90) & (a.roll < 90)).all()
+    if frame is sf.ANDROID:
+        assert ((a.roll >= -90) & (a.roll <= 90)).all()
+    if frame is sf.NED:
+        assert ((a.pitch >= -90) & (a.pitch <= 90)).all()
+    # away from gimbal lock the tilt angles are the original roll and pitch
+    far = np.abs(np.cos(np.radians(a0.pitch if frame is not sf.ANDROID else a0.roll))) > 0.1
+    np.testing.assert_allclose(a.roll[far], a0.roll[far], atol=1e-8)
+    np.testing.assert_allclose(a.pitch[far], a0.pitch[far], atol=1e-8)
+
+
+def test_tilt_known_poses_and_degenerate():
+    # NED nose up 30 degrees (pitch 30): gravity-positive x reads -sin 30
+    T = sf.NED.tilt([-0.5, 0, np.sqrt(3) / 2])
+    np.testing.assert_allclose(T, sf.NED.matrix(0, 30, 0), atol=1e-15)
+    # Windows 8 roll beyond 90 (upside down and rolled) is written with restricted roll and pitch 180
+    a = sf.WIN8.angles(sf.WIN8.tilt(sf.WIN8.gravity_reading(sf.WIN8.matrix(120, 0, 0))))
+    assert a.roll == pytest.approx(-60.0) and abs(a.pitch) == pytest.approx(180.0)
+    out = sf.ANDROID.tilt([[0, 0, 0], [0, 0, 0.01], [np.nan, 0, 1], [0, 0, 1]])
+    assert np.isnan(out[:3]).all() and np.isfinite(out[3]).all()
+
+
+# -- mag_compass ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_mag_compass_flat_device(frame):
+    yaw = np.linspace(0.0, 359.0, 37)
+    R0 = frame.matrix(0.0, 0.0, yaw)
+    mag = np.einsum("...ij,j->...i", R0, _field(frame, 65.0))
+    R = frame.mag_compass(mag)
+    np.testing.assert_allclose(R, R0, atol=1e-12)
+    # a flat device's heading does not depend on the vertical component
+    mag2 = mag.copy()
+    mag2[..., 2] *= -0.3
+    np.testing.assert_allclose(frame.mag_compass(mag2), R0, atol=1e-12)
+    assert np.isnan(frame.mag_compass([0.0, 0.0, 40.0])).all()
