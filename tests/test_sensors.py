@@ -5,6 +5,8 @@ orientations built with ``frame.matrix`` (tested against the note's equations el
 hand-built matrices whose rows are the sensor axes written in global coordinates.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -215,3 +217,73 @@ def test_mag_compass_flat_device(frame):
     mag2[..., 2] *= -0.3
     np.testing.assert_allclose(frame.mag_compass(mag2), R0, atol=1e-12)
     assert np.isnan(frame.mag_compass([0.0, 0.0, 40.0])).all()
+
+
+# -- real data: tilt-compensated heading against an independent implementation -------------------
+DATA = Path(__file__).resolve().parent / "data" / "xio_sensor_data_excerpt.csv"
+FULL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xio_sensor_data.csv"
+
+
+def _circular(x, y):
+    return np.abs((x - y + 180.0) % 360.0 - 180.0)
+
+
+def _imufusion_headings(path):
+    """Per frame, the compass heading of each row computed by x-io's ``imufusion.compass``.
+
+    imufusion (checked on hand-made readings) takes acceleration-positive accelerometer readings
+    in every convention (NED flat reads z = -1 g) and returns the heading of the horizontal
+    projection of the sensor x axis: clockwise from north for NED, anticlockwise from north (NWU)
+    or from east (ENU). Each frame's compass ρ is its Euler yaw, the heading of the horizontal
+    projection of the axis of its outer rotation (R = R_outer R_middle R_z):
+
+    * NED: x (the nose)           -> imufusion NED on NED readings;
+    * Android (outer pitch, x):    ρ = heading of x - 90 -> minus imufusion ENU on ENU readings;
+    * Windows 8 (outer roll, y):   ρ = heading of y -> imufusion NWU on readings relabelled by hand
+      so that its x is the Windows y (x_nwu = y, y_nwu = -x, z_nwu = z).
+
+    The recording's NWU axes are relabelled here by hand, independently of ``convert_vector``.
+    """
+    imufusion = pytest.importorskip("imufusion")
+    d = np.loadtxt(path, delimiter=",", skiprows=1)
+    (ax, ay, az), (mx, my, mz) = d[:, 4:7].T, d[:, 7:10].T
+
+    def run(a, m, convention):
+        return np.array([imufusion.compass(ai, mi, convention) for ai, mi in zip(a, m)])
+
+    ned = run(np.stack([ax, -ay, -az], -1), np.stack([mx, -my, -mz], -1), imufusion.CONVENTION_NED) % 360
+    enu_a, enu_m = np.stack([-ay, ax, az], -1), np.stack([-my, mx, mz], -1)
+    android = -run(enu_a, enu_m, imufusion.CONVENTION_ENU) % 360
+    # Windows y -> NWU x, Windows -x -> NWU y: back to the recording's own axes
+    win8 = -run(np.stack([enu_a[:, 1], -enu_a[:, 0], enu_a[:, 2]], -1),
+                np.stack([enu_m[:, 1], -enu_m[:, 0], enu_m[:, 2]], -1), imufusion.CONVENTION_NWU) % 360
+    return d, {"ned": ned, "android": android, "win8": win8}
+
+
+def _check_recording(path):
+    d, reference = _imufusion_headings(path)
+    accel, mag = d[:, 4:7], d[:, 7:10]
+    worst = {}
+    for frame in FRAMES:
+        a = sf.convert_vector(accel, "NWU", frame, "accelerometer", src_sign="acceleration")
+        m = sf.convert_vector(mag, "NWU", frame, "magnetometer")
+        R, inclination = frame.ecompass(a, m)
+        compass = frame.angles(R).compass
+        assert np.isfinite(compass).all()
+        worst[frame.name] = _circular(compass, reference[frame.name]).max()
+        # the README's inclination of about 69 degrees is in the range seen while moving
+        assert 20 < np.median(inclination) < 89
+    assert max(worst.values()) < 0.01, worst
+    # the frames' compasses are different quantities when tilted (different Euler sequences)
+    assert _circular(reference["android"], reference["win8"]).max() > 1.0
+    return worst
+
+
+def test_real_data_heading_matches_imufusion_excerpt():
+    worst = _check_recording(DATA)
+    assert set(worst) == {"ned", "android", "win8"}
+
+
+@pytest.mark.skipif(not FULL.exists(), reason="needs ../shared/data/xio_sensor_data.csv")
+def test_real_data_heading_matches_imufusion_full_recording():
+    _check_recording(FULL)
