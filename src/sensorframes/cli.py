@@ -1,0 +1,340 @@
+"""The ``sensorframes`` command: sensor logs in, orientation out.
+
+Subcommands: ``orient`` (6-DOF eCompass orientation of accelerometer + magnetometer logs),
+``convert`` (re-express orientation columns in another frame, convention or representation),
+``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
+
+Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file), 2 bad usage (unknown
+option or layout, missing input, refused output), 130 interrupted (SIGINT), 143 terminated
+(SIGTERM). Errors go to stderr and name the file, line and column. Outputs are written to a
+temporary file beside the destination and renamed only when complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import io as sfio
+
+PROG = "sensorframes"
+SAMPLE = "xio_sample.csv"
+DEMO_ROWS = 5
+
+
+class Terminated(BaseException):
+    """Raised in the main thread by SIGTERM, so that cleanup runs and the exit code is 143."""
+
+
+def sample_path() -> Path:
+    """The bundled sample: the first 3000 rows of the x-io recording (licence notice beside it)."""
+    return Path(__file__).resolve().parent / "data" / SAMPLE
+
+
+# ---------------------------------------------------------------------------------------------
+# argument parsing
+
+_ORIENT_EPILOG = """\
+examples:
+  sensorframes orient                                   # the bundled x-io sample: summary + first rows
+  sensorframes orient log.csv -o orientation.parquet    # x-io layout recognised from the header
+  sensorframes orient phone.csv.gz --axes ENU --accel-sign acceleration --accel-units m/s^2 \\
+      --frame android -o out.csv
+  sensorframes orient log.csv --accel AX,AY,AZ --mag MX,MY,MZ --axes NWU --accel-sign gravity
+  sensorframes orient logs/ --engine dask -o oriented/  # a Parquet dataset on a Dask cluster
+
+Recognised layouts: x-io ("Time (s)", "Gyroscope X (deg/s)", ..., "Accelerometer X (g)", ...,
+"Magnetometer X (uT)", ...: NWU axes, acceleration-positive, g, uT) and plain (ax,ay,az,mx,my,mz,
+optional gx,gy,gz and time/t; readings taken to be in the output frame's own axes and accelerometer
+sign unless --axes/--accel-sign say otherwise). Flags override what the header implies.
+Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
+q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
+Without INPUT and without -o only the first 5 rows are printed, with the summary.
+Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
+"""
+
+_CONVERT_EPILOG = """\
+examples:
+  sensorframes convert orientation.csv --to-frame android -o android.csv          # Euler angles
+  sensorframes convert quats.parquet --from-frame android-sm --to-repr quaternion --to-frame ned -o q.parquet
+  sensorframes convert m.csv --columns a,b,c,d,e,f,g,h,i --from-repr matrix --to-repr euler
+  sensorframes convert in_dir/ --engine dask --to-frame win8 -o out_dir/
+
+Conventions: ned, android, win8 (the note's global->sensor R, q0>=0 quaternion, Euler angles);
+android-sm (SensorManager device->world matrix = R.T of android, rotation-vector quaternion);
+windows (OrientationSensor sensor->world = R.T of win8); scipy (Rotation of the NED orientation:
+active matrix R.T, quaternion scalar last). Input columns found by name: q0..q3 or qw,qx,qy,qz,
+r11..r33 (row-major), roll,pitch,yaw (deg); the time column passes through.
+Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
+"""
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet); CSV on stdout if absent; "
+                   "an output folder with --engine dask")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    p.add_argument("--continuous", action="store_true",
+                   help="continuous angle traces (no wrap-around jumps), carried across chunks")
+    p.add_argument("--on-error", choices=("fail", "skip"), default="fail",
+                   help="malformed rows: fail (exit 1, default) or skip them and list them in the error report")
+    p.add_argument("--error-report", metavar="PATH",
+                   help="where skipped rows are listed (default OUTPUT.errors.csv)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
+    p.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="local (default) or dask: a Parquet dataset (folder or glob) -> a Parquet folder")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: an existing Dask scheduler")
+    p.add_argument("--workers", type=int, default=2, help="with --engine dask: local worker processes (default 2)")
+    p.add_argument("--block-size", type=int, default=sfio.BLOCK_BYTES, help=argparse.SUPPRESS)
+    p.add_argument("--batch-rows", type=int, default=sfio.BATCH_ROWS, help=argparse.SUPPRESS)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
+        epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
+               "  sensorframes figures -o figures/\n  sensorframes <command> --help")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    o = sub.add_parser("orient", help="eCompass orientation of accelerometer + magnetometer logs",
+                       description="Orientation (roll, pitch, yaw, compass, tilt, inclination, quaternion) "
+                       "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    o.add_argument("input", nargs="?", metavar="INPUT",
+                   help="sensor log (.csv, .csv.gz, .parquet); the bundled x-io sample if absent")
+    o.add_argument("--frame", default="ned", choices=("ned", "android", "win8"), help="output frame (default ned)")
+    o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
+    o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
+                   help="input accelerometer sign: gravity-positive or acceleration-positive (specific force)")
+    o.add_argument("--accel-units", choices=tuple(sfio.ACCEL_UNITS), help="accelerometer units")
+    o.add_argument("--mag-units", choices=tuple(sfio.MAG_UNITS), help="magnetometer units")
+    o.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
+    o.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
+    o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
+    o.add_argument("--time", metavar="NAME", help="time column name (passed through)")
+    _common(o)
+
+    c = sub.add_parser("convert", help="re-express orientation columns in another frame or representation",
+                       description="Re-express orientation columns (quaternion, matrix or Euler angles) in "
+                       "another frame, convention or representation, row by row.", epilog=_CONVERT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet)")
+    c.add_argument("--from-frame", default="ned", choices=sfio.CONVENTIONS, help="input convention (default ned)")
+    c.add_argument("--from-repr", choices=sfio.REPRESENTATIONS,
+                   help="input representation (default: quaternion, else matrix, else euler, as found)")
+    c.add_argument("--columns", metavar="A,B,...", help="input orientation column names (4, 9 or 3)")
+    c.add_argument("--order", choices=("wxyz", "xyzw"), help="input quaternion component order")
+    c.add_argument("--to-frame", choices=sfio.CONVENTIONS, help="output convention (default: the input's)")
+    c.add_argument("--to-repr", default="euler", choices=sfio.REPRESENTATIONS,
+                   help="output representation (default euler)")
+    c.add_argument("--to-order", default="wxyz", choices=("wxyz", "xyzw"), help="output quaternion order")
+    c.add_argument("--keep", metavar="COLS", help="more columns to pass through (comma-separated)")
+    _common(c)
+
+    f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
+                       description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "
+                       "plain and continuous, and print the behaviour table they show.",
+                       epilog="example:\n  sensorframes figures -o figures/",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    f.add_argument("-o", "--output", default="figures", metavar="DIR", help="output folder (default ./figures)")
+
+    p = sub.add_parser("plot", help="time series of an orient output",
+                       description="Plot roll, pitch, yaw/compass and inclination of an orient output.",
+                       epilog="example:\n  sensorframes orient log.csv -o o.csv && sensorframes plot o.csv -o o.png",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("file", metavar="ORIENTATION_FILE", help="an orient output (.csv, .csv.gz, .parquet)")
+    p.add_argument("-o", "--output", metavar="PNG", help="output image (default FILE with .png)")
+    return parser
+
+
+# ---------------------------------------------------------------------------------------------
+# running
+
+
+def _spec(args, names: Sequence[str], label: str):
+    if args.command == "orient":
+        return sfio.orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
+                                  accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
+                                  mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
+                                  label=label)
+    return sfio.convert_layout(names, src_repr=args.from_repr, columns=args.columns, src_convention=args.from_frame,
+                               src_order=args.order, dst_repr=args.to_repr, dst_convention=args.to_frame,
+                               dst_order=args.to_order, keep=args.keep, continuous=args.continuous, label=label)
+
+
+def _progress_bar(total: int, unit: str, quiet: bool):
+    if quiet or not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, leave=False)
+
+
+def _report_path(args) -> Path | None:
+    if args.error_report:
+        return Path(args.error_report)
+    if args.output and args.on_error == "skip":
+        return Path(str(args.output) + ".errors.csv")
+    return None
+
+
+def _run_local(args) -> int:
+    demo = args.command == "orient" and args.input is None
+    inp = sample_path() if demo else Path(args.input)
+    if str(inp) == "-":
+        raise sfio.UsageError("reading stdin is not supported; give a file name")
+    if args.output is not None:
+        out = sfio.check_output(args.output, [inp], args.overwrite)
+        sink = sfio.AtomicOutput(out)
+    else:
+        sink = sfio.AtomicOutput(None, stream=sys.stdout.buffer)
+    report_path = _report_path(args)
+    if report_path is not None and args.on_error == "skip":
+        sfio.check_output(report_path, [inp], args.overwrite)
+    report = sfio.ErrorReport(report_path if args.on_error == "skip" else None)
+    started = time.perf_counter()
+    with sfio.Reader(inp, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
+        spec = _spec(args, reader.names, str(inp))
+        bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
+        try:
+            summary = sfio.process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
+                                        progress=bar.update if bar else None,
+                                        limit_rows=DEMO_ROWS if demo and args.output is None else None)
+            sink.commit()
+            report.commit()
+        except BaseException:
+            sink.abort()
+            report.abort()
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+    elapsed = time.perf_counter() - started
+    if not args.quiet:
+        _print_summary(args, inp, spec, summary, elapsed, report, demo)
+    return 0
+
+
+def _print_summary(args, inp, spec, summary: sfio.Summary, elapsed: float, report, demo: bool) -> None:
+    err = sys.stderr
+    name = "bundled sample (x-io recording excerpt, MIT licence)" if demo else str(inp)
+    print(f"{PROG} {args.command}: {name}", file=err)
+    print(f"  {spec.describe()}", file=err)
+    for line in summary.lines():
+        print(f"  {line}", file=err)
+    rate = summary.rows / elapsed if elapsed > 0 else float("inf")
+    print(f"  elapsed:         {elapsed:.2f} s ({rate:,.0f} rows/s)", file=err)
+    if report.count:
+        for ex in report.examples:
+            print(f"  skipped {ex.as_error()}", file=err)
+        if report.path is not None:
+            print(f"  skipped rows listed in {report.path}", file=err)
+    if args.output:
+        print(f"  written:         {args.output}", file=err)
+    elif demo:
+        print(f"  (stdout shows the first {DEMO_ROWS} rows; -o FILE writes all of them, INPUT reads your log)",
+              file=err)
+
+
+def _run_dask(args) -> int:
+    from . import dask_engine
+
+    if args.input is None:
+        raise sfio.UsageError("--engine dask needs INPUT: a folder or a glob of Parquet files")
+    if args.output is None:
+        raise sfio.UsageError("--engine dask needs -o OUTPUT_FOLDER")
+    if args.on_error == "skip":
+        raise sfio.UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
+    files = dask_engine.dataset_files(args.input)
+    with sfio.Reader(files[0], batch_rows=args.batch_rows) as first:
+        spec = _spec(args, first.names, str(files[0]))
+    started = time.perf_counter()
+    summary = dask_engine.run(args.command, spec, files, args.output, overwrite=args.overwrite,
+                              scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows)
+    elapsed = time.perf_counter() - started
+    if not args.quiet:
+        _print_summary(args, args.input, spec, summary, elapsed, sfio.ErrorReport(None), False)
+    return 0
+
+
+def _run_figures(args) -> int:
+    from . import plots
+
+    paths, table = plots.draw_figures(args.output, continuous=True)
+    for p in paths:
+        print(p)
+    print(table)
+    return 0
+
+
+def _run_plot(args) -> int:
+    from . import plots
+
+    src = Path(args.file)
+    if not src.is_file():
+        raise sfio.UsageError(f"{src}: no such file")
+    out = Path(args.output) if args.output else src.with_suffix(".png")
+    print(plots.plot_orientation(src, out))
+    return 0
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sensorframes`` command; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: 2 on bad usage, 0 after --help
+        return int(exc.code or 0)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    previous = None
+    with contextlib.suppress(ValueError):  # not in the main thread: leave SIGTERM alone
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    prog = f"{PROG} {args.command}"
+    try:
+        if args.command in ("orient", "convert"):
+            return _run_dask(args) if args.engine == "dask" else _run_local(args)
+        if args.command == "figures":
+            return _run_figures(args)
+        return _run_plot(args)
+    except sfio.UsageError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except sfio.DataError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:
+        with contextlib.suppress(OSError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; no output written", file=sys.stderr)
+        return 130
+    except Terminated:
+        print(f"{prog}: terminated; no output written", file=sys.stderr)
+        return 143
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
