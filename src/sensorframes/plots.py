@@ -577,6 +577,14 @@ def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None 
             drawn.append(name)
         if "compass" in drawn and "yaw" not in drawn and "yaw" in data:
             drawn[drawn.index("compass")] = "compass = yaw"
+        if title == "heading" and drawn:
+            from matplotlib.ticker import MultipleLocator
+
+            lo, hi = ax.get_ylim()
+            if lo >= -20.0 and hi <= 380.0:  # headings in [0, 360): show the whole circle
+                ax.set_ylim(-10.0, 370.0)
+            if hi - lo > 180.0:
+                ax.yaxis.set_major_locator(MultipleLocator(90.0))
         ax.set_ylabel(f"{' / '.join(drawn) or title} (deg)")
         if len(drawn) > 1:
             ax.legend(loc="upper right", fontsize=8)
