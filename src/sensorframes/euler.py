@@ -21,6 +21,7 @@ outer angle is 0 and yaw carries the whole free rotation.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -138,41 +139,21 @@ def _wrap360(x: np.ndarray) -> np.ndarray:
     return np.where(x >= 360.0, x - 360.0, x) + 0.0  # tiny negatives round up to 360; -0.0 becomes 0.0
 
 
-def _natural_angles(frame: Frame, R: np.ndarray):
-    """(outer, middle, yaw, tilt) in degrees in the frame's ranges, before compass and continuity."""
-    i, j, k, e = frame._i, frame._j, 2, frame._parity
-    # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b)
-    y = R[..., j, k] * e + 0.0  # +0.0 avoids atan2(±0, -0) = ±180 at gimbal lock
-    x = R[..., k, k] + 0.0
-    if frame._restrict_outer:
-        # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
-        flip = (x < 0) | ((x == 0) & (y > 0))
-        x = np.where(flip, -x, x)
-        y = np.where(flip, -y, y)
-    a = np.arctan2(y, x)
-    h = np.hypot(x, y)
-    # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
-    free = h == 0
-    hs = np.where(free, 1.0, h)
-    ca = np.where(free, 1.0, x / hs)
-    sa = y / hs
-    # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
-    mkk = np.where(flip, -h, h) if frame._restrict_outer else h
-    b = np.arctan2(-e * R[..., i, k], mkk)
-    # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
-    esa = e * sa
-    mji = ca * R[..., j, i] - esa * R[..., k, i]
-    mjj = ca * R[..., j, j] - esa * R[..., k, j]
-    c = np.arctan2(-e * mji, mjj)
-    tilt = np.arctan2(np.hypot(R[..., 0, 2], R[..., 1, 2]), R[..., 2, 2])
+def _compass(frame: Frame, yaw: np.ndarray) -> np.ndarray:
+    """Compass heading ρ from yaw ψ: ρ = ψ (Eq 2.6.4, 3.6.4) or ρ = -ψ mod 360 (Eq 4.6.8)."""
+    return yaw if frame.compass > 0 else _wrap360(-yaw)
 
-    s = frame.rotation
-    outer = np.multiply(a, s * _RAD)
-    middle = np.multiply(b, s * _RAD)
-    yaw = _wrap360(np.multiply(c, s * _RAD))
+
+def _in_ranges(frame: Frame, outer, middle, yaw, dtype):
+    """One Euler solution (degrees) moved into the frame's ranges, after rounding to ``dtype``.
+
+    Wrapping comes after the cast because float32 rounding can carry 179.99999 to 180.
+    """
+    outer, middle, yaw = (np.asarray(v, dtype=dtype) for v in (outer, middle, yaw))
+    yaw = _wrap360(yaw)
     if frame._restrict_outer:
         middle = _wrap180(middle)
-        # degree conversion can round a value just under 90 up to 90: take the other solution
+        # rounding can carry a value just under 90 up to 90: take the other solution there
         top = outer >= 90.0
         if top.any():
             outer = np.where(top, outer - 180.0, outer)
@@ -180,21 +161,218 @@ def _natural_angles(frame: Frame, R: np.ndarray):
             yaw = np.where(top, _wrap360(yaw + 180.0), yaw)
     else:
         outer = _wrap180(outer)
-    return outer, middle, yaw, np.multiply(tilt, _RAD)
-
-
-def _compass(frame: Frame, yaw: np.ndarray) -> np.ndarray:
-    """Compass heading ρ from yaw ψ: ρ = ψ (Eq 2.6.4, 3.6.4) or ρ = -ψ mod 360 (Eq 4.6.8)."""
-    return yaw if frame.compass > 0 else _wrap360(-yaw)
+    return outer, middle, yaw
 
 
 def _as_angles(frame: Frame, outer, middle, yaw, tilt, dtype, bad) -> Angles:
+    outer, middle, yaw = _in_ranges(frame, outer, middle, yaw, dtype)
     roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
     out = [np.asarray(v, dtype=dtype) for v in (roll, pitch, yaw, _compass(frame, yaw), tilt)]
     if bad is not None:
         for v in out:
             v[bad] = np.nan
     return Angles(*out)
+
+
+# Block size of the batch kernels: one block of input and its temporaries (a few hundred kB) stays
+# in the CPU cache, so each sample's matrix is read from memory once, and the temporaries cost a
+# few blocks instead of a few full-length arrays. The Python loop is over blocks, not samples.
+_BLOCK = 4096
+
+
+def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, flag: np.ndarray) -> None:
+    """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block ``Rb`` (n, 3, 3).
+
+    Writes into the 1-d arrays ``outer``, ``middle``, ``yaw``, ``tilt`` (length n); ``t`` is scratch
+    (4, n) of the block's dtype, ``flag`` boolean scratch (2, n). Every operation is in place.
+    """
+    i, j, k, e = frame._i, frame._j, 2, frame._parity
+    x, y, h, w = t
+    flip, tb = flag
+    # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b)
+    np.add(Rb[:, k, k], 0.0, out=x)  # +0.0 avoids atan2(±0, -0) = ±180 at gimbal lock
+    np.multiply(Rb[:, j, k], e, out=y)
+    y += 0.0
+    restrict = frame._restrict_outer
+    if restrict:
+        # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
+        np.less(x, 0.0, out=flip)
+        np.equal(x, 0.0, out=tb)
+        if tb.any():
+            flip |= tb & (y > 0.0)
+        np.negative(x, out=x, where=flip)
+        np.negative(y, out=y, where=flip)
+    np.arctan2(y, x, out=outer)
+    # h = hypot(x, y); squares underflow only for a column within ~1e-150 of zero: hypot there
+    np.multiply(x, x, out=h)
+    np.multiply(y, y, out=w)
+    h += w
+    np.sqrt(h, out=h)
+    np.less(h, _TINY[h.dtype.char], out=tb)
+    if tb.any():
+        h[tb] = np.hypot(x[tb], y[tb])
+    # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
+    np.divide(x, h, out=x)
+    np.divide(y, h, out=y)
+    np.equal(h, 0.0, out=tb)
+    if tb.any():
+        x[tb] = 1.0
+        y[tb] = 0.0
+    ca, esa = x, y
+    if e < 0:
+        np.negative(esa, out=esa)
+    # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
+    if restrict:
+        np.negative(h, out=h, where=flip)
+    np.multiply(Rb[:, i, k], -e, out=w)
+    np.arctan2(w, h, out=middle)
+    # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
+    np.multiply(ca, Rb[:, j, i], out=h)
+    np.multiply(esa, Rb[:, k, i], out=w)
+    np.subtract(h, w, out=h)  # mji
+    if e > 0:
+        np.negative(h, out=h)
+    np.multiply(esa, Rb[:, k, j], out=w)
+    np.multiply(ca, Rb[:, j, j], out=x)
+    np.subtract(x, w, out=x)  # mjj
+    np.arctan2(h, x, out=yaw)
+    # tilt (Eq 2.6.7, 3.6.7, 4.6.9) = atan2(hypot(R[0,2], R[1,2]), R[2,2])
+    np.multiply(Rb[:, 0, 2], Rb[:, 0, 2], out=x)
+    np.multiply(Rb[:, 1, 2], Rb[:, 1, 2], out=w)
+    x += w
+    np.sqrt(x, out=x)
+    np.arctan2(x, Rb[:, 2, 2], out=tilt)
+
+    rad = outer.dtype.type(_RAD)
+    srad = outer.dtype.type(frame.rotation * _RAD)
+    outer *= srad
+    middle *= srad
+    yaw *= srad
+    tilt *= rad
+    _wrap360_in_place(yaw, tb)
+    if restrict:
+        _wrap180_in_place(middle, tb)
+        # degree conversion can round a value just under 90 up to 90: take the other solution
+        np.greater_equal(outer, 90.0, out=tb)
+        if tb.any():
+            outer[tb] -= 180.0
+            middle[tb] = _wrap180(180.0 - middle[tb])
+            yaw[tb] = _wrap360(yaw[tb] + 180.0)
+    else:
+        _wrap180_in_place(outer, tb)
+
+
+_TINY = {"d": 1e-140, "f": 1e-17}
+
+
+def _wrap360_in_place(v: np.ndarray, tb: np.ndarray) -> None:
+    """Degrees in [-360, 360) into [0, 360), exactly (no rounding of values already in range)."""
+    np.less(v, 0.0, out=tb)
+    np.add(v, 360.0, out=v, where=tb)
+    np.greater_equal(v, 360.0, out=tb)  # a tiny negative + 360 rounds to 360
+    np.subtract(v, 360.0, out=v, where=tb)
+    v += 0.0  # -0.0 becomes 0.0
+
+
+def _wrap180_in_place(v: np.ndarray, tb: np.ndarray) -> None:
+    """Degrees in [-180, 180] into [-180, 180): only +180 moves."""
+    np.greater_equal(v, 180.0, out=tb)
+    np.subtract(v, 360.0, out=v, where=tb)
+
+
+def _angles_batch(frame: Frame, R: np.ndarray, source=None):
+    """Natural angles and tilt of ``R`` (..., 3, 3), block by block: ``(outer, middle, yaw, compass, tilt)``.
+
+    ``source``, if given, is a function returning block ``[lo:hi]`` of the matrices (used to build
+    them from quaternions block by block); ``R`` is then only its leading shape and dtype holder.
+    Non-finite samples give NaN in all five outputs.
+    """
+    lead = R.shape[:-2] if source is None else R.shape
+    dtype = R.dtype
+    n = int(np.prod(lead, dtype=np.int64))
+    flat = R.reshape(n, 3, 3) if source is None else None
+    outs = np.empty((5, n), dtype=dtype)
+    outer, middle, yaw, compass, tilt = outs
+    size = min(n, _BLOCK)
+    t = np.empty((4, size), dtype=dtype)
+    flag = np.empty((2, size), dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
+        for lo in range(0, n, _BLOCK):
+            hi = min(n, lo + _BLOCK)
+            m = hi - lo
+            Rb = flat[lo:hi] if source is None else source(lo, hi)
+            tm, fm = (t, flag) if m == size else (t[:, :m], flag[:, :m])
+            _natural_block(frame, Rb, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, fm)
+            if frame.compass > 0:
+                np.copyto(compass[lo:hi], yaw[lo:hi])
+            else:
+                np.negative(yaw[lo:hi], out=compass[lo:hi])
+                _wrap360_in_place(compass[lo:hi], fm[0])
+            if not np.isfinite(Rb.sum()):  # one cheap test; exact per sample only when it fails
+                bad = ~np.isfinite(Rb).all(axis=(1, 2))
+                outs[:, lo:hi][:, bad] = np.nan
+    return tuple(v.reshape(lead) for v in outs)
+
+
+def _wrap360_one(v: float) -> float:
+    if v < 0.0:
+        v += 360.0
+    if v >= 360.0:
+        v -= 360.0
+    return v + 0.0
+
+
+def _angles_one(frame: Frame, R: np.ndarray) -> Angles:
+    """:func:`angles_from_matrix` of one float64 3x3 matrix with :mod:`math` (no array overhead)."""
+    r = R.tolist()
+    if not all(math.isfinite(v) for v in r[0] + r[1] + r[2]):
+        nan = np.array(np.nan)
+        return Angles(nan, nan.copy(), nan.copy(), nan.copy(), nan.copy())
+    i, j, k, e = frame._i, frame._j, 2, frame._parity
+    x = r[k][k] + 0.0
+    y = r[j][k] * e + 0.0
+    flip = frame._restrict_outer and (x < 0.0 or (x == 0.0 and y > 0.0))
+    if flip:
+        x, y = -x, -y
+    a = math.atan2(y, x)
+    h = math.hypot(x, y)
+    ca, sa = (1.0, 0.0) if h == 0.0 else (x / h, y / h)
+    b = math.atan2(-e * r[i][k], -h if flip else h)
+    esa = e * sa
+    c = math.atan2(-e * (ca * r[j][i] - esa * r[k][i]), ca * r[j][j] - esa * r[k][j])
+    tilt = math.atan2(math.hypot(r[0][2], r[1][2]), r[2][2]) * _RAD
+    s = frame.rotation * _RAD
+    outer, middle, yaw = a * s, b * s, _wrap360_one(c * s)
+    if frame._restrict_outer:
+        middle = middle - 360.0 if middle >= 180.0 else middle
+        if outer >= 90.0:
+            outer -= 180.0
+            middle = 180.0 - middle
+            middle = middle - 360.0 if middle >= 180.0 else middle
+            yaw = yaw + 180.0
+            yaw = yaw - 360.0 if yaw >= 360.0 else yaw
+    elif outer >= 180.0:
+        outer -= 360.0
+    compass = yaw if frame.compass > 0 else _wrap360_one(-yaw)
+    roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
+    return Angles(np.array(roll), np.array(pitch), np.array(yaw), np.array(compass), np.array(tilt))
+
+
+def _finish(frame: Frame, outs, dtype, continuous: bool, previous) -> Angles:
+    outer, middle, yaw, compass, tilt = outs
+    if continuous:
+        bad = np.isnan(tilt)  # tilt is NaN exactly for the non-finite samples
+        bad = bad if bad.any() else None
+        with np.errstate(invalid="ignore"):
+            outer, middle, yaw = _continuous(frame, *(v.astype(np.float64) for v in (outer, middle, yaw)),
+                                             previous, bad)
+        compass = yaw if frame.compass > 0 else -yaw
+        outer, middle, yaw, compass = (np.asarray(v, dtype=dtype) for v in (outer, middle, yaw, compass))
+        if bad is not None:
+            for v in (outer, middle, yaw, compass):
+                v[bad] = np.nan
+    roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
+    return Angles(roll, pitch, yaw, compass, tilt)
 
 
 def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None) -> Angles:
@@ -205,6 +383,8 @@ def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None)
     lock, where the outer angle (NED and Windows 8 roll, Android pitch) is 0 at exact lock and yaw
     carries the free rotation. Works on slightly non-orthonormal input (no ``asin``): the angles
     stay finite and in range. A sample with a NaN or infinite element gives NaN in all five outputs.
+    float32 input is computed in float32 (angles to ~1e-5 degree-consistent rounding), everything
+    else in float64.
 
     With ``continuous=True`` axis 0 is time: each sample takes whichever of its two Euler solutions
     (:func:`alternate`) is nearer the previous sample, and 360-degree jumps are unwrapped, so the
@@ -213,29 +393,26 @@ def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None)
     long series processed in chunks gives the same traces as in one piece.
     """
     R = _arrays.as_matrices(R, "R")
-    dtype = R.dtype
-    bad = ~_arrays.finite_rows(R, 2)
-    bad = bad if bad.any() else None
-    with np.errstate(invalid="ignore", divide="ignore"):
-        outer, middle, yaw, tilt = _natural_angles(frame, R.astype(np.float64, copy=False))
-        if continuous:
-            outer, middle, yaw = _continuous(frame, outer, middle, yaw, previous, bad)
-    if continuous:
-        compass = yaw if frame.compass > 0 else -yaw
-        roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
-        out = [np.asarray(v, dtype=dtype) for v in (roll, pitch, yaw, compass, tilt)]
-        if bad is not None:
-            for v in out:
-                v[bad] = np.nan
-        return Angles(*out)
-    return _as_angles(frame, outer, middle, yaw, tilt, dtype, bad)
+    if R.ndim == 2 and R.dtype == np.float64 and not continuous:
+        return _angles_one(frame, R)
+    return _finish(frame, _angles_batch(frame, R), R.dtype, continuous, previous)
 
 
 def angles_from_quaternion(frame: Frame, q, continuous: bool = False, previous=None) -> Angles:
-    """:func:`angles_from_matrix` of the quaternions ``(..., 4)`` (scalar first, normalised first)."""
+    """:func:`angles_from_matrix` of the quaternions ``(..., 4)`` (scalar first, normalised first).
+
+    The matrices are built block by block (:func:`sensorframes.matrix_from_quaternion`) and never
+    held in full.
+    """
     from .quaternion import matrix_from_quaternion
 
-    return angles_from_matrix(frame, matrix_from_quaternion(q), continuous=continuous, previous=previous)
+    q = _arrays.as_vectors(q, "q", 4)
+    if q.ndim == 1:
+        return angles_from_matrix(frame, matrix_from_quaternion(q), continuous=continuous, previous=previous)
+    flat = q.reshape(-1, 4)
+    shape_holder = np.broadcast_to(np.zeros((), dtype=q.dtype), q.shape[:-1])
+    outs = _angles_batch(frame, shape_holder, source=lambda lo, hi: matrix_from_quaternion(flat[lo:hi]))
+    return _finish(frame, outs, q.dtype, continuous, previous)
 
 
 def alternate(frame: Frame, angles) -> Angles:
@@ -285,11 +462,11 @@ def _continuous(frame: Frame, outer, middle, yaw, previous, bad):
     same = (_wrap180(nat[:, 1:] - nat[:, :-1]) ** 2).sum(axis=0)
     other = (_wrap180(alt[:, 1:] - nat[:, :-1]) ** 2).sum(axis=0)
     flips = other < same
-    branch = np.concatenate([np.zeros_like(flips[:1]), np.cumsum(flips, axis=0) % 2 == 1])
+    branch = np.concatenate([np.zeros((1,) + flips.shape[1:], bool), np.cumsum(flips, axis=0) % 2 == 1])
     chosen = np.where(branch, alt, nat)
     # unwrap by whole turns counted in integers, so that chunked and whole series agree bit for bit
     turns = np.rint((chosen[:, :-1] - chosen[:, 1:]) / 360.0)
-    turns = np.concatenate([np.zeros_like(turns[:, :1]), np.cumsum(turns, axis=1)], axis=1)
+    turns = np.concatenate([np.zeros((3, 1) + turns.shape[2:]), np.cumsum(turns, axis=1)], axis=1)
     traces = (chosen + 360.0 * turns)[:, start:]
     if outer.ndim == 0:
         traces = traces[:, 0]

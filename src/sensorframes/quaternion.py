@@ -41,14 +41,14 @@ def quat_normalize(q) -> np.ndarray:
     """
     q = _arrays.as_vectors(q, "q", 4)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
-        norm = np.sqrt(np.einsum("...i,...i->...", q, q))
-        odd = ~(np.isfinite(norm) & (norm > 1e-150) & (norm < 1e150))
-        if odd.any():  # rescale first where the squares over- or underflow
-            big = np.max(np.abs(q[odd]), axis=-1)
-            norm[odd] = big * np.sqrt(np.einsum("...i,...i->...", q[odd] / big[..., None], q[odd] / big[..., None]))
+        norm = np.asarray(np.sqrt(np.einsum("...i,...i->...", q, q)))
         sign = np.where(q[..., 0] < 0, -1.0, 1.0).astype(q.dtype)
         out = q * (sign / norm)[..., None]
-    bad = ~(np.isfinite(norm) & (norm > 0))
+        odd = ~((norm > 1e-150) & (norm < 1e150))  # squares may have over- or underflowed
+        if odd.any():
+            scaled = q[odd] / np.max(np.abs(q[odd]), axis=-1, keepdims=True)
+            out[odd] = scaled * (sign[odd] / np.sqrt(np.einsum("...i,...i->...", scaled, scaled)))[..., None]
+    bad = ~(_arrays.finite_rows(q, 1) & (np.abs(q).max(axis=-1, initial=0) > 0))
     return _nan_where(out, bad, 1)
 
 
@@ -160,14 +160,15 @@ def quaternion_from_rotvec(v, scale: float = 1.0) -> np.ndarray:
     the same rotation, with the sign of the whole quaternion chosen so that q0 >= 0.
     """
     v = _arrays.as_vectors(v, "v", 3)
-    v = v * (np.asarray(scale, dtype=v.dtype) * v.dtype.type(_DEG))
-    theta = np.sqrt(np.einsum("...i,...i->...", v, v))
-    half = 0.5 * theta
-    zero = theta == 0
-    k = np.where(zero, 0.5, np.sin(half) / np.where(zero, 1.0, theta))
-    q = np.empty(v.shape[:-1] + (4,), dtype=v.dtype)
-    q[..., 0] = np.cos(half)
-    q[..., 1:] = v * k[..., None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = v * (np.asarray(scale, dtype=v.dtype) * v.dtype.type(_DEG))
+        theta = np.sqrt(np.einsum("...i,...i->...", v, v))
+        half = 0.5 * theta
+        zero = theta == 0
+        k = np.where(zero, 0.5, np.sin(half) / np.where(zero, 1.0, theta))
+        q = np.empty(v.shape[:-1] + (4,), dtype=v.dtype)
+        q[..., 0] = np.cos(half)
+        q[..., 1:] = v * k[..., None]
     np.negative(q, out=q, where=q[..., :1] < 0)
     bad = ~_arrays.finite_rows(v, 1)
     return _nan_where(q, bad, 1)
