@@ -287,3 +287,110 @@ def test_real_data_heading_matches_imufusion_excerpt():
 @pytest.mark.skipif(not FULL.exists(), reason="needs ../shared/data/xio_sensor_data.csv")
 def test_real_data_heading_matches_imufusion_full_recording():
     _check_recording(FULL)
+
+
+# -- lpf_orientation ------------------------------------------------------------------------------
+def _hamilton(a, b):
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return [
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    ]
+
+
+def _lpf_by_hand(qs, lpf, dt):
+    """The reference's equations, one sample at a time, in plain Python floats."""
+    import math
+
+    def unit(q):
+        n = math.sqrt(sum(x * x for x in q))
+        q = [x / n for x in q]
+        return [-x for x in q] if q[0] < 0 else q
+
+    p = unit(list(qs[0]))
+    out, rates = [p], [[0.0, 0.0, 0.0]]
+    for q in qs[1:]:
+        q = unit(list(q))
+        d = _hamilton([p[0], -p[1], -p[2], -p[3]], q)
+        if d[0] < 0:
+            d = [-x for x in d]
+        k = lpf + (1 - lpf) * math.sqrt(abs(1 - d[0] ** 2))
+        v = [k * x for x in d[1:]]
+        step = [math.sqrt(abs(1 - sum(x * x for x in v)))] + v
+        s = math.sqrt(sum(x * x for x in v))
+        angle = 2 * math.atan2(s, step[0])
+        rates.append([math.degrees(angle) * x / s / dt if s > 0 else 0.0 for x in v])
+        p = unit(_hamilton(p, step))
+        out.append(p)
+    return np.array(out), np.array(rates)
+
+
+def _random_walk(n, seed, step_deg=8.0):
+    rng = np.random.default_rng(seed)
+    steps = sf.quaternion_from_rotvec(rng.normal(scale=step_deg, size=(n, 3)))
+    q = [np.array([1.0, 0, 0, 0])]
+    for s in steps[1:]:
+        q.append(sf.quat_multiply(q[-1], s))
+    q = np.array(q)
+    return q * np.where(rng.random(n) < 0.3, -1.0, 1.0)[:, None]  # random signs: same orientations
+
+
+@pytest.mark.parametrize("lpf", [0.05, 0.3, 1.0])
+def test_lpf_orientation_matches_the_equations_sample_by_sample(lpf):
+    q = _random_walk(120, 1, step_deg=20.0)
+    out, omega = sf.lpf_orientation(q, lpf, 0.01)
+    want_q, want_w = _lpf_by_hand(q, lpf, 0.01)
+    np.testing.assert_allclose(out, want_q, atol=1e-12)
+    np.testing.assert_allclose(omega, want_w, atol=1e-8)
+    assert (out[:, 0] >= 0).all()
+
+
+def test_lpf_orientation_properties():
+    q = _random_walk(60, 2)
+    # constant input: constant output, zero rate
+    const = np.tile(sf.NED.quaternion(10.0, 20.0, 30.0), (50, 1))
+    out, omega = sf.lpf_orientation(const, 0.1, 0.02)
+    np.testing.assert_allclose(out, const, atol=1e-15)
+    np.testing.assert_allclose(omega, 0.0, atol=1e-12)
+    # lpf = 1 tracks the input exactly; the rate is the step's rotation vector / dt
+    out, omega = sf.lpf_orientation(q, 1.0, 0.5)
+    np.testing.assert_allclose(out, sf.quat_normalize(q), atol=1e-12)
+    steps = sf.quat_conj_multiply(q[:-1], q[1:])
+    np.testing.assert_allclose(omega[1:], sf.rotvec_from_quaternion(steps) / 0.5, atol=1e-9)
+    # a slow constant rotation: the filter lags but its rate converges to the true rate
+    t = np.arange(400) * 0.01
+    slow = sf.NED.quaternion(0.0, 0.0, 5.0 * t)  # 5 deg/s about z
+    out, omega = sf.lpf_orientation(slow, 0.05, 0.01)
+    np.testing.assert_allclose(omega[-1], [0.0, 0.0, 5.0], atol=1e-6)
+    lag = sf.NED.angles_from_quaternion(out[-1]).yaw
+    assert 5.0 * t[-1] - 2.0 < lag < 5.0 * t[-1] - 0.5  # ~ (1 - lpf) / lpf samples of lag
+
+
+def test_lpf_orientation_batches_chunks_and_bad_samples():
+    a, b = _random_walk(40, 3), _random_walk(40, 4)
+    out, omega = sf.lpf_orientation(np.stack([a, b], axis=1), 0.2, 0.01)
+    for k, stream in enumerate((a, b)):
+        oq, ow = sf.lpf_orientation(stream, 0.2, 0.01)
+        np.testing.assert_allclose(out[:, k], oq, atol=1e-15)
+        np.testing.assert_allclose(omega[:, k], ow, atol=1e-12)
+    # chunked with ``initial`` gives the same stream
+    first, _ = sf.lpf_orientation(a[:15], 0.2, 0.01)
+    second, w2 = sf.lpf_orientation(a[15:], 0.2, 0.01, initial=first[-1])
+    np.testing.assert_allclose(np.concatenate([first, second]), sf.lpf_orientation(a, 0.2, 0.01)[0], atol=1e-13)
+    # a bad sample is NaN and skipped
+    bad = a.copy()
+    bad[10] = np.nan
+    out, omega = sf.lpf_orientation(bad, 0.2, 0.01)
+    assert np.isnan(out[10]).all() and np.isnan(omega[10]).all()
+    assert np.isfinite(out[11:]).all()
+    skipped = sf.lpf_orientation(np.delete(a, 10, axis=0), 0.2, 0.01)[0]
+    np.testing.assert_allclose(out[11:], skipped[10:], atol=1e-13)
+    assert sf.lpf_orientation(a.astype(np.float32), 0.2, 0.01)[0].dtype == np.float32
+    for kwargs in ({"lpf": 0.0, "dt": 0.01}, {"lpf": 1.5, "dt": 0.01}, {"lpf": 0.5, "dt": 0.0}):
+        with pytest.raises(ValueError):
+            sf.lpf_orientation(a, **kwargs)
+    with pytest.raises(ValueError, match="q"):
+        sf.lpf_orientation(a[0], 0.5, 0.01)

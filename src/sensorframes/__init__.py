@@ -19,6 +19,7 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
+from .sensors import lpf_orientation
 
 __version__ = "0.1.0"
 
@@ -34,6 +35,7 @@ __all__ = [
     "convert_vector",
     "earth_axes",
     "frame",
+    "lpf_orientation",
     "matrix_from_quaternion",
     "quat_conj_multiply",
     "quat_multiply",
