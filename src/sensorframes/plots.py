@@ -277,9 +277,9 @@ def _table(frames: Iterable[Frame | str], continuous: bool) -> str:
     measured = behaviours(frames, continuous=continuous)
     kind = "continuous traces, continuous=True" if continuous else "angles in each frame's ranges"
     lines = [
-        f"Behaviour during 360-degree sweeps from flat, pointing north, as measured ({kind};",
-        f"{_fmt(SWEEP_STEP)}-degree steps; a jump is a step over {_fmt(JUMP_THRESHOLD)} degrees; "
-        "sweep angles in (-180, 180])",
+        f"Behaviour during 360-degree sweeps from flat, pointing north, as measured ({kind});",
+        f"{_fmt(SWEEP_STEP)}-degree steps, a jump is a step over {_fmt(JUMP_THRESHOLD)} degrees, "
+        "places are sweep angles in (-180, 180]",
     ]
     for sweep in SWEEPS:
         figs = ", ".join(n for n in (figure_number(f, sweep) for f in frames) if n)
@@ -300,7 +300,7 @@ def _table(frames: Iterable[Frame | str], continuous: bool) -> str:
                 b = rows[a]
                 lines.append(f"    {name:<21}{b.summary()}")
                 if not b.unchanged:
-                    lines.append(f"    {'':<21}  trace: {b.story}")
+                    lines.append(f"      trace: {b.story}")
     return "\n".join(lines)
 
 
