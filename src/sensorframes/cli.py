@@ -67,9 +67,10 @@ examples:
   sensorframes convert in_dir/ --engine dask --to-frame win8 -o out_dir/
 
 Conventions: ned, android, win8 (the note's global->sensor R, q0>=0 quaternion, Euler angles);
-android-sm (SensorManager device->world matrix = R.T of android, rotation-vector quaternion);
-windows (OrientationSensor sensor->world = R.T of win8); scipy (Rotation of the NED orientation:
-active matrix R.T, quaternion scalar last). Input columns found by name: q0..q3 or qw,qx,qy,qz,
+android-sm (SensorManager: device->world matrix = R.T of android, rotation-vector quaternion);
+windows (OrientationSensor: sensor->world matrix R.T and quaternion conj(q) of win8); scipy
+(Rotation.from_matrix(R.T) of the NED orientation: matrix R.T, quaternion scalar last, --order xyzw).
+Input columns found by name: q0..q3 or qw,qx,qy,qz,
 r11..r33 (row-major), roll,pitch,yaw (deg); the time column passes through.
 Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
 """
@@ -149,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example:\n  sensorframes orient log.csv -o o.csv && sensorframes plot o.csv -o o.png",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", metavar="ORIENTATION_FILE", help="an orient output (.csv, .csv.gz, .parquet)")
-    p.add_argument("-o", "--output", metavar="PNG", help="output image (default FILE with .png)")
+    p.add_argument("-o", "--output", metavar="PNG", help="output image (default: FILE with .png for its extension)")
     return parser
 
 
@@ -281,8 +282,7 @@ def _run_plot(args) -> int:
     src = Path(args.file)
     if not src.is_file():
         raise sfio.UsageError(f"{src}: no such file")
-    out = Path(args.output) if args.output else src.with_suffix(".png")
-    print(plots.plot_orientation(src, out))
+    print(plots.plot_orientation(src, Path(args.output) if args.output else None))
     return 0
 
 

@@ -687,15 +687,19 @@ def orient_chunk(spec: OrientSpec, columns: dict[str, object], previous=None):
 CONVENTIONS = ("ned", "android", "win8", "android-sm", "windows", "scipy")
 """Orientation conventions ``convert`` reads and writes.
 
-``ned``, ``android``, ``win8``: the note's global->sensor matrix, its scalar-first quaternion
-(q0 >= 0) and its Euler angles in that frame. ``android-sm``: Android ``SensorManager``'s
-device->world matrix (the transpose of the Android-frame R) and rotation-vector quaternion (its
-conjugate). ``windows``: Windows ``OrientationSensor`` sensor->world matrix and quaternion (transpose /
-conjugate of the Windows 8 R). ``scipy``: SciPy ``Rotation`` of the NED orientation, i.e. the active
-matrix ``R.T`` and its quaternion, scalar last. Euler angles exist only for the three frames.
+``ned``, ``android``, ``win8``: the note's global->sensor matrix R, its scalar-first quaternion
+(q0 >= 0) and its Euler angles in that frame. ``android-sm``: Android ``SensorManager``: the
+device->world matrix of ``getRotationMatrix`` (``R.T`` of the Android frame) and the rotation-vector
+quaternion of ``getQuaternionFromVector``, whose (active) matrix is that device->world matrix, so
+its numbers are the project's Android quaternion (:mod:`sensorframes.android`). ``windows``:
+Windows ``OrientationSensor``: sensor->world matrix ``R.T`` and quaternion ``conj(q)`` of the
+Windows 8 frame (:mod:`sensorframes.windows`). ``scipy``: SciPy ``Rotation`` of the NED orientation,
+``Rotation.from_matrix(R.T)``: matrix ``R.T`` and, scalar last, the project's NED quaternion
+(:func:`sensorframes.scipy_interop.to_scipy`). Euler angles exist only for the three frames.
 """
 _BASE = {"ned": "ned", "android": "android", "win8": "win8", "android-sm": "android", "windows": "win8",
          "scipy": "ned"}
+_TRANSPOSED = ("android-sm", "windows", "scipy")
 REPRESENTATIONS = ("quaternion", "matrix", "euler")
 MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
 
@@ -780,8 +784,6 @@ def convert_layout(names: Sequence[str], *, src_repr: str | None = None, columns
         cols, order = candidates[rep]
         if src_order is not None and rep == "quaternion" and src_order != order:
             order = src_order
-    if src_convention == "scipy" and columns is None and rep == "quaternion" and src_order is None:
-        order = "xyzw" if "qw" in lower else order
     if rep == "euler" and src_convention not in ("ned", "android", "win8"):
         raise UsageError(f"Euler angles are only read in the frames ned, android, win8, not {src_convention!r}")
     if dst_repr == "euler" and dst_convention not in ("ned", "android", "win8"):
@@ -812,17 +814,20 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
 
     src = np.stack([columns[c] for c in spec.src_columns], axis=-1)
     base_src, base_dst = _BASE[spec.src_convention], _BASE[spec.dst_convention]
-    transposed_src = spec.src_convention in ("android-sm", "windows", "scipy")
-    transposed_dst = spec.dst_convention in ("android-sm", "windows", "scipy")
     if spec.src_repr == "quaternion":
         q = src if spec.src_order == "wxyz" else src[:, [3, 0, 1, 2]]
-        R = sf.matrix_from_quaternion(q)
+        if spec.src_convention == "windows":
+            from .windows import from_orientation_sensor
+
+            R = from_orientation_sensor(q)
+        else:
+            R = sf.matrix_from_quaternion(q)
     elif spec.src_repr == "matrix":
         R = src.reshape(-1, 3, 3)
+        if spec.src_convention in _TRANSPOSED:
+            R = np.swapaxes(R, -1, -2)
     else:
         R = sf.frame(base_src).matrix(src[:, 0], src[:, 1], src[:, 2])
-    if transposed_src:
-        R = np.swapaxes(R, -1, -2)
     if base_src != base_dst:
         R = sf.convert_matrix(R, sf.frame(base_src), sf.frame(base_dst))
     out: dict[str, object] = {c: columns[c] for c in spec.passthrough}
@@ -836,14 +841,19 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
             last = np.flatnonzero(ok)[-1]
             previous = (ang.roll[last], ang.pitch[last], ang.yaw[last])
         return out, previous
-    if transposed_dst:
-        R = np.swapaxes(R, -1, -2)
     if spec.dst_repr == "matrix":
+        if spec.dst_convention in _TRANSPOSED:
+            R = np.swapaxes(R, -1, -2)
         flat = np.ascontiguousarray(R).reshape(-1, 9)
         for k, name in enumerate(names):
             out[name] = flat[:, k]
     else:
-        q = sf.quaternion_from_matrix(R)
+        if spec.dst_convention == "windows":
+            from .windows import orientation_sensor
+
+            q = orientation_sensor(R)[0]
+        else:
+            q = sf.quaternion_from_matrix(R)
         if spec.dst_order == "xyzw":
             q = q[:, [1, 2, 3, 0]]
         for k, name in enumerate(names):
