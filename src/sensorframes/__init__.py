@@ -6,6 +6,7 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
+from . import android, windows
 from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
@@ -19,6 +20,7 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
+from .scipy_interop import from_scipy, to_scipy
 from .sensors import lpf_orientation
 
 __version__ = "0.1.0"
@@ -30,11 +32,13 @@ __all__ = [
     "WIN8",
     "Angles",
     "Frame",
+    "android",
     "convert_matrix",
     "convert_quaternion",
     "convert_vector",
     "earth_axes",
     "frame",
+    "from_scipy",
     "lpf_orientation",
     "matrix_from_quaternion",
     "quat_conj_multiply",
@@ -44,4 +48,6 @@ __all__ = [
     "quaternion_from_rotvec",
     "rotvec_from_matrix",
     "rotvec_from_quaternion",
+    "to_scipy",
+    "windows",
 ]

@@ -1,0 +1,75 @@
+"""SciPy ``Rotation`` interoperability (SciPy is an optional extra, imported only when used).
+
+SciPy's ``Rotation`` is an active rotation with scalar-last quaternions. This project's matrices
+are global->sensor (``v_sensor = R @ v_global``), so the same orientation is
+``Rotation.from_matrix(R.T)`` (NOTES, "Conventions elsewhere"), whose ``apply`` maps vectors in
+sensor coordinates to global coordinates. :func:`euler_sequence` tells how a frame's
+(roll, pitch, yaw) map to ``from_euler``/``as_euler``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from . import _arrays
+from .frames import Frame
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
+
+
+def to_scipy(R) -> Rotation:
+    """``scipy.spatial.transform.Rotation`` of global->sensor matrices ``(3, 3)`` or ``(N, 3, 3)``.
+
+    ``Rotation.from_matrix(R.T)``: its ``apply`` maps sensor coordinates to global coordinates.
+    Works for any frame (the matrix is the frame's own). SciPy must be installed
+    (``pip install sensorframes[scipy]``).
+    """
+    from scipy.spatial.transform import Rotation
+
+    R = _arrays.as_matrices(R, "R")
+    return Rotation.from_matrix(np.swapaxes(R, -1, -2))
+
+
+def from_scipy(rotation: Rotation) -> np.ndarray:
+    """Global->sensor matrices ``(..., 3, 3)`` of a SciPy ``Rotation``: ``rotation.as_matrix()`` transposed."""
+    return np.swapaxes(rotation.as_matrix(), -1, -2)
+
+
+class EulerSequence(NamedTuple):
+    """How a frame's (roll, pitch, yaw) map to SciPy Euler angles.
+
+    ``Rotation.from_euler(seq, [s * angle[name] for name, s in zip(order, signs)], degrees=True)``
+    is ``to_scipy(frame.matrix(roll, pitch, yaw))``, and ``as_euler(seq, degrees=True)`` gives
+    those values back (in SciPy's ranges, not the frame's).
+    """
+
+    seq: str
+    order: tuple[str, str, str]
+    signs: tuple[int, int, int]
+
+
+def euler_sequence(frame: Frame) -> EulerSequence:
+    """The SciPy intrinsic Euler sequence equivalent to ``frame``'s angles (read from the table).
+
+    ``R = P_outer P_middle P_z`` (global->sensor) is ``R.T = Rz Rmiddle Router`` as active
+    rotations: intrinsic ``"Z" + middle + outer`` with (yaw, middle, outer) multiplied by the
+    frame's rotation sign. NED: ``"ZYX"`` (yaw, pitch, roll); Android: ``"ZYX"`` with
+    (-yaw, -roll, -pitch); Windows 8: ``"ZXY"`` (yaw, pitch, roll).
+    """
+    middle = "roll" if frame.outer == "pitch" else "pitch"
+    seq = "Z" + frame.sequence[1].upper() + frame.sequence[0].upper()
+    s = int(frame.rotation)
+    return EulerSequence(seq, ("yaw", middle, frame.outer), (s, s, s))
+
+
+def angles_to_scipy(frame: Frame, roll, pitch, yaw) -> Rotation:
+    """SciPy ``Rotation`` from a frame's Euler angles in degrees, via :func:`euler_sequence`."""
+    from scipy.spatial.transform import Rotation
+
+    es = euler_sequence(frame)
+    values = {"roll": np.asarray(roll, float), "pitch": np.asarray(pitch, float), "yaw": np.asarray(yaw, float)}
+    angles = np.stack(np.broadcast_arrays(*(s * values[n] for n, s in zip(es.order, es.signs))), axis=-1)
+    return Rotation.from_euler(es.seq, angles, degrees=True)
