@@ -21,7 +21,9 @@ if TYPE_CHECKING:
 
 
 def to_scipy(R) -> Rotation:
-    """``scipy.spatial.transform.Rotation`` of global->sensor matrices ``(3, 3)`` or ``(N, 3, 3)``.
+    """``scipy.spatial.transform.Rotation`` of global->sensor matrices ``(..., 3, 3)``.
+
+    (SciPy 1.17 takes any leading shape; older SciPy accepts ``(3, 3)`` or ``(N, 3, 3)`` only.)
 
     ``Rotation.from_matrix(R.T)``: its ``apply`` maps sensor coordinates to global coordinates.
     Works for any frame (the matrix is the frame's own). SciPy must be installed
