@@ -180,30 +180,34 @@ def _as_angles(frame: Frame, outer, middle, yaw, tilt, dtype, bad) -> Angles:
 _BLOCK = 4096
 
 
-def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, flag: np.ndarray) -> None:
+def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, tb: np.ndarray) -> None:
     """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block ``Rb`` (n, 3, 3).
 
-    Writes into the 1-d arrays ``outer``, ``middle``, ``yaw``, ``tilt`` (length n); ``t`` is scratch
-    (4, n) of the block's dtype, ``flag`` boolean scratch (2, n). Every operation is in place.
+    The same steps as the module docstring describes, written into the 1-d arrays ``outer``,
+    ``middle``, ``yaw``, ``tilt`` (length n) with every operation in place; ``t`` is scratch
+    (5, n) of the block's dtype, ``tb`` boolean scratch (n,). Masked (``where=``) ufuncs are slow,
+    so signs are applied by multiplication and rare cases go through ``any()`` checks.
     """
     i, j, k, e = frame._i, frame._j, 2, frame._parity
-    x, y, h, w = t
-    flip, tb = flag
-    # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b)
-    np.add(Rb[:, k, k], 0.0, out=x)  # +0.0 avoids atan2(±0, -0) = ±180 at gimbal lock
-    np.multiply(Rb[:, j, k], e, out=y)
-    y += 0.0
+    x, y, h, w, sg = t
+    # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b); +0.0 (0 - v for e = -1) turns -0
+    # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock
+    np.add(Rb[:, k, k], 0.0, out=x)
+    if e > 0:
+        np.add(Rb[:, j, k], 0.0, out=y)
+    else:
+        np.subtract(0.0, Rb[:, j, k], out=y)
     restrict = frame._restrict_outer
     if restrict:
         # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
-        np.less(x, 0.0, out=flip)
+        np.copysign(1.0, x, out=sg)  # x is never -0 here
         np.equal(x, 0.0, out=tb)
         if tb.any():
-            flip |= tb & (y > 0.0)
-        np.negative(x, out=x, where=flip)
-        np.negative(y, out=y, where=flip)
+            sg[tb & (y > 0.0)] = -1.0
+        x *= sg
+        y *= sg
     np.arctan2(y, x, out=outer)
-    # h = hypot(x, y); squares underflow only for a column within ~1e-150 of zero: hypot there
+    # h = hypot(x, y); the squares underflow only for a column within ~1e-150 of zero: hypot there
     np.multiply(x, x, out=h)
     np.multiply(y, y, out=w)
     h += w
@@ -223,15 +227,16 @@ def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np
         np.negative(esa, out=esa)
     # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
     if restrict:
-        np.negative(h, out=h, where=flip)
+        h *= sg
     np.multiply(Rb[:, i, k], -e, out=w)
     np.arctan2(w, h, out=middle)
     # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
     np.multiply(ca, Rb[:, j, i], out=h)
     np.multiply(esa, Rb[:, k, i], out=w)
-    np.subtract(h, w, out=h)  # mji
     if e > 0:
-        np.negative(h, out=h)
+        np.subtract(w, h, out=h)  # -mji
+    else:
+        np.subtract(h, w, out=h)  # mji
     np.multiply(esa, Rb[:, k, j], out=w)
     np.multiply(ca, Rb[:, j, j], out=x)
     np.subtract(x, w, out=x)  # mjj
@@ -243,13 +248,12 @@ def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np
     np.sqrt(x, out=x)
     np.arctan2(x, Rb[:, 2, 2], out=tilt)
 
-    rad = outer.dtype.type(_RAD)
     srad = outer.dtype.type(frame.rotation * _RAD)
     outer *= srad
     middle *= srad
     yaw *= srad
-    tilt *= rad
-    _wrap360_in_place(yaw, tb)
+    tilt *= outer.dtype.type(_RAD)
+    _wrap360_in_place(yaw, tb, w)
     if restrict:
         _wrap180_in_place(middle, tb)
         # degree conversion can round a value just under 90 up to 90: take the other solution
@@ -265,19 +269,21 @@ def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np
 _TINY = {"d": 1e-140, "f": 1e-17}
 
 
-def _wrap360_in_place(v: np.ndarray, tb: np.ndarray) -> None:
-    """Degrees in [-360, 360) into [0, 360), exactly (no rounding of values already in range)."""
+def _wrap360_in_place(v: np.ndarray, tb: np.ndarray, w: np.ndarray) -> None:
+    """Degrees in [-360, 360) into [0, 360), exactly (values already in range do not move)."""
     np.less(v, 0.0, out=tb)
-    np.add(v, 360.0, out=v, where=tb)
+    np.multiply(tb, 360.0, out=w)
+    v += w  # also turns -0.0 into 0.0
     np.greater_equal(v, 360.0, out=tb)  # a tiny negative + 360 rounds to 360
-    np.subtract(v, 360.0, out=v, where=tb)
-    v += 0.0  # -0.0 becomes 0.0
+    if tb.any():
+        v[tb] -= 360.0
 
 
 def _wrap180_in_place(v: np.ndarray, tb: np.ndarray) -> None:
     """Degrees in [-180, 180] into [-180, 180): only +180 moves."""
     np.greater_equal(v, 180.0, out=tb)
-    np.subtract(v, 360.0, out=v, where=tb)
+    if tb.any():
+        v[tb] -= 360.0
 
 
 def _angles_batch(frame: Frame, R: np.ndarray, source=None):
@@ -294,21 +300,23 @@ def _angles_batch(frame: Frame, R: np.ndarray, source=None):
     outs = np.empty((5, n), dtype=dtype)
     outer, middle, yaw, compass, tilt = outs
     size = min(n, _BLOCK)
-    t = np.empty((4, size), dtype=dtype)
-    flag = np.empty((2, size), dtype=bool)
+    t = np.empty((5, size), dtype=dtype)
+    tb = np.empty(size, dtype=bool)
+    ones = np.ones(9 * size, dtype=dtype)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
         for lo in range(0, n, _BLOCK):
             hi = min(n, lo + _BLOCK)
             m = hi - lo
-            Rb = flat[lo:hi] if source is None else source(lo, hi)
-            tm, fm = (t, flag) if m == size else (t[:, :m], flag[:, :m])
-            _natural_block(frame, Rb, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, fm)
+            Rb = np.ascontiguousarray(flat[lo:hi] if source is None else source(lo, hi))
+            tm, bm = (t, tb) if m == size else (t[:, :m], tb[:m])
+            _natural_block(frame, Rb, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, bm)
             if frame.compass > 0:
                 np.copyto(compass[lo:hi], yaw[lo:hi])
             else:
                 np.negative(yaw[lo:hi], out=compass[lo:hi])
-                _wrap360_in_place(compass[lo:hi], fm[0])
-            if not np.isfinite(Rb.sum()):  # one cheap test; exact per sample only when it fails
+                _wrap360_in_place(compass[lo:hi], bm, tm[0])
+            # one cheap test (the sum is non-finite if any element is), exact per sample only then
+            if not np.isfinite(Rb.reshape(-1) @ ones[: 9 * m]):
                 bad = ~np.isfinite(Rb).all(axis=(1, 2))
                 outs[:, lo:hi][:, bad] = np.nan
     return tuple(v.reshape(lead) for v in outs)

@@ -80,24 +80,103 @@ def quat_conj_multiply(a, b) -> np.ndarray:
     return _multiply(_arrays.as_vectors(a, "a", 4, dtype), _arrays.as_vectors(b, "b", 4, dtype), True)
 
 
-def matrix_from_quaternion(q) -> np.ndarray:
-    """Global->sensor matrices ``(..., 3, 3)`` of quaternions ``(..., 4)`` (normalised first)."""
-    q = quat_normalize(q)
-    q0, q1, q2, q3 = (q[..., n] for n in range(4))
-    R = np.empty(q.shape[:-1] + (3, 3), dtype=q.dtype)
+# Block size of the batch kernels (see ``euler._BLOCK``): a block and its temporaries stay in cache.
+_BLOCK = 4096
+
+
+def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
+    """Global->sensor matrices of a block of quaternions ``q`` (m, 4) into ``R`` (m, 3, 3).
+
+    The formula of the module docstring divided by |q|² (no square root); rows whose |q|² is
+    outside the range where the squares are exact are normalised first with :func:`quat_normalize`
+    (NaN for zero or non-finite rows).
+    """
+    lo, hi = _SAFE_SQUARED[q.dtype.char]
+    q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     q00, q11, q22, q33 = q0 * q0, q1 * q1, q2 * q2, q3 * q3
-    q01, q02, q03 = q0 * q1, q0 * q2, q0 * q3
-    q12, q13, q23 = q1 * q2, q1 * q3, q2 * q3
-    R[..., 0, 0] = q00 + q11 - q22 - q33
-    R[..., 1, 1] = q00 - q11 + q22 - q33
-    R[..., 2, 2] = q00 - q11 - q22 + q33
-    R[..., 0, 1] = 2 * (q12 + q03)
-    R[..., 1, 0] = 2 * (q12 - q03)
-    R[..., 0, 2] = 2 * (q13 - q02)
-    R[..., 2, 0] = 2 * (q13 + q02)
-    R[..., 1, 2] = 2 * (q23 + q01)
-    R[..., 2, 1] = 2 * (q23 - q01)
-    return R
+    n2 = q00 + q11
+    n2 += q22
+    n2 += q33
+    odd = ~((n2 > lo) & (n2 < hi))
+    if odd.any():
+        q = q.copy()
+        q[odd] = quat_normalize(q[odd])
+        q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        q00, q11, q22, q33 = q0 * q0, q1 * q1, q2 * q2, q3 * q3
+        n2 = q00 + q11
+        n2 += q22
+        n2 += q33
+    s = np.divide(1.0, n2, out=n2)
+    s2 = 2.0 * s
+    a = q00 - q11
+    b = q22 - q33
+    np.subtract(q00 + q11, q22 + q33, out=R[:, 0, 0])
+    np.add(a, b, out=R[:, 1, 1])  # q00 - q11 + q22 - q33
+    np.subtract(a, b, out=R[:, 2, 2])  # q00 - q11 - q22 + q33
+    R[:, 0, 0] *= s
+    R[:, 1, 1] *= s
+    R[:, 2, 2] *= s
+    for (m, n), (u, v, w, sign) in _OFF_DIAGONAL.items():
+        t = q[:, u] * q[:, v]
+        t2 = q[:, w[0]] * q[:, w[1]]
+        if sign > 0:
+            t += t2
+        else:
+            t -= t2
+        np.multiply(t, s2, out=R[:, m, n])
+
+
+# R[m, n] = 2 (q_u q_v ± q_w0 q_w1) / |q|²
+_OFF_DIAGONAL = {
+    (0, 1): (1, 2, (0, 3), +1),
+    (1, 0): (1, 2, (0, 3), -1),
+    (0, 2): (1, 3, (0, 2), -1),
+    (2, 0): (1, 3, (0, 2), +1),
+    (1, 2): (2, 3, (0, 1), +1),
+    (2, 1): (2, 3, (0, 1), -1),
+}
+_SAFE_SQUARED = {"d": (1e-290, 1e290), "f": (1e-30, 1e30)}
+
+
+def matrix_from_quaternion(q) -> np.ndarray:
+    """Global->sensor matrices ``(..., 3, 3)`` of quaternions ``(..., 4)`` of any non-zero norm.
+
+    The matrix of the module docstring for ``q / |q|``; a zero or non-finite quaternion gives a
+    NaN matrix. Computed block by block (no full-length temporaries).
+    """
+    q = _arrays.as_vectors(q, "q", 4)
+    lead = q.shape[:-1]
+    flat = q.reshape(-1, 4)
+    n = flat.shape[0]
+    R = np.empty((n, 3, 3), dtype=q.dtype)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        for lo in range(0, n, _BLOCK):
+            _matrix_block(flat[lo : lo + _BLOCK], R[lo : lo + _BLOCK])
+    return R.reshape(lead + (3, 3))
+
+
+def _shepperd_block(R: np.ndarray) -> np.ndarray:
+    """Unnormalised quaternions (m, 4) of a block of matrices (m, 3, 3) (Shepperd's method)."""
+    r00, r01, r02 = R[:, 0, 0], R[:, 0, 1], R[:, 0, 2]
+    r10, r11, r12 = R[:, 1, 0], R[:, 1, 1], R[:, 1, 2]
+    r20, r21, r22 = R[:, 2, 0], R[:, 2, 1], R[:, 2, 2]
+    p, m = 1 + r00, 1 - r00
+    t0, t1, t2, t3 = p + r11, p - r11, m + r11, m - r11  # 4 q0², 4 q1², 4 q2², 4 q3²
+    t0 += r22
+    t1 -= r22
+    t2 -= r22
+    t3 += r22
+    d1, d2, d3 = r12 - r21, r20 - r02, r01 - r10  # 4 q0 q1, 4 q0 q2, 4 q0 q3
+    s1, s2, s3 = r01 + r10, r20 + r02, r12 + r21  # 4 q1 q2, 4 q1 q3, 4 q2 q3
+    # the row of the largest diagonal term (first of equal ones), by a two-round tournament
+    c01 = t1 > t0
+    c23 = t3 > t2
+    c = np.where(c23, t3, t2) > np.where(c01, t1, t0)
+    rows = ((t0, d1, d2, d3), (d1, t1, s1, s2), (d2, s1, t2, s3), (d3, s2, s3, t3))
+    q = np.empty((R.shape[0], 4), dtype=R.dtype)
+    for n in range(4):
+        q[:, n] = np.where(c, np.where(c23, rows[3][n], rows[2][n]), np.where(c01, rows[1][n], rows[0][n]))
+    return q
 
 
 def quaternion_from_matrix(R) -> np.ndarray:
@@ -105,35 +184,20 @@ def quaternion_from_matrix(R) -> np.ndarray:
 
     Shepperd's method: of the four products 4 q_c q_n that the matrix gives linearly, take the row
     with the largest diagonal term 4 q_c², which is never small, and normalise it. A matrix that is
-    not quite orthonormal gives the quaternion of a nearby rotation.
+    not quite orthonormal gives the quaternion of a nearby rotation. A matrix with a NaN or
+    infinite element gives NaN. Computed block by block (no full-length temporaries).
     """
     R = _arrays.as_matrices(R, "R")
-    r = [[R[..., m, n] for n in range(3)] for m in range(3)]
-    d1, d2, d3 = r[1][2] - r[2][1], r[2][0] - r[0][2], r[0][1] - r[1][0]  # 4 q0 q1, 4 q0 q2, 4 q0 q3
-    s3, s2, s1 = r[1][2] + r[2][1], r[2][0] + r[0][2], r[0][1] + r[1][0]  # 4 q2 q3, 4 q1 q3, 4 q1 q2
-    t = np.stack(
-        [
-            1 + r[0][0] + r[1][1] + r[2][2],
-            1 + r[0][0] - r[1][1] - r[2][2],
-            1 - r[0][0] + r[1][1] - r[2][2],
-            1 - r[0][0] - r[1][1] + r[2][2],
-        ],
-        axis=-1,
-    )  # 4 q0², 4 q1², 4 q2², 4 q3²
-    choice = np.argmax(np.nan_to_num(t, nan=0.0, posinf=0.0, neginf=0.0), axis=-1)
-    t0, t1, t2, t3 = (t[..., n] for n in range(4))
-    rows = (
-        (t0, d1, d2, d3),
-        (d1, t1, s1, s2),
-        (d2, s1, t2, s3),
-        (d3, s2, s3, t3),
-    )
-    q = np.empty(R.shape[:-2] + (4,), dtype=R.dtype)
-    for n in range(4):
-        q[..., n] = np.choose(choice, [rows[c][n] for c in range(4)])
-    bad = ~_arrays.finite_rows(R, 2)
-    q = quat_normalize(q)
-    return _nan_where(q, bad, 1)
+    lead = R.shape[:-2]
+    flat = R.reshape(-1, 3, 3)
+    n = flat.shape[0]
+    q = np.empty((n, 4), dtype=R.dtype)
+    with np.errstate(invalid="ignore", over="ignore"):
+        for lo in range(0, n, _BLOCK):
+            # every row of the tournament holds each element of R (as t, d or s): a non-finite
+            # element makes the chosen row non-finite, which quat_normalize turns into NaN
+            q[lo : lo + _BLOCK] = quat_normalize(_shepperd_block(flat[lo : lo + _BLOCK]))
+    return q.reshape(lead + (4,))
 
 
 def rotvec_from_quaternion(q) -> np.ndarray:
