@@ -946,7 +946,7 @@ class Summary:
         if self.time_first is not None and self.time_last is not None:
             out.append(f"time:            {self.time_first:g} .. {self.time_last:g}")
         if self.heading_n:
-            r = np.hypot(self.heading_cos, self.heading_sin) / self.heading_n
+            r = min(np.hypot(self.heading_cos, self.heading_sin) / self.heading_n, 1.0)
             mean = np.degrees(np.arctan2(self.heading_sin, self.heading_cos)) % 360.0
             spread = np.degrees(np.sqrt(-2.0 * np.log(r))) if r > 0 else float("inf")
             out.append(f"compass heading: circular mean {mean:.1f} deg, circular std {spread:.1f} deg")
