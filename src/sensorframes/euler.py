@@ -69,27 +69,72 @@ def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     """Global->sensor orientation matrix of ``frame`` from Euler angles in degrees.
 
     Eq 2.2.5 (NED), 3.2.5 (Android, with the NOTES erratum for element zy), 4.2.5 (Windows 8).
-    The angles broadcast against each other; the result has shape ``(..., 3, 3)``.
+    The angles broadcast against each other; the result has shape ``(..., 3, 3)``. A sample with
+    a NaN or infinite angle gives a NaN matrix. Computed block by block, in place.
     """
     dtype = _arrays.result_dtype(roll, pitch, yaw)
-    a, b, c = _internal_angles(frame, roll, pitch, yaw, dtype)
-    a, b, c = np.broadcast_arrays(a, b, c)
+    roll = _arrays.as_real(roll, "roll", dtype)
+    pitch = _arrays.as_real(pitch, "pitch", dtype)
+    yaw = _arrays.as_real(yaw, "yaw", dtype)
+    shape = _arrays.broadcast_shape(roll=roll.shape, pitch=pitch.shape, yaw=yaw.shape)
+    outer, middle = (roll, pitch) if frame.outer == "roll" else (pitch, roll)
+    flat = [np.broadcast_to(v, shape).reshape(-1) for v in (outer, middle, yaw)]
+    n = flat[0].shape[0]
+    R = np.empty((n, 3, 3), dtype=dtype)
+    size = min(n, _BLOCK)
+    t = np.empty((11, size), dtype=dtype)
+    scale = dtype.type(frame.rotation * _DEG)
     with np.errstate(invalid="ignore"):
-        ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+        for lo in range(0, n, _BLOCK):
+            hi = min(n, lo + _BLOCK)
+            tm = t if hi - lo == size else t[:, : hi - lo]
+            for v, a in zip(flat, tm[:3]):
+                np.multiply(v[lo:hi], scale, out=a)
+            _matrix_block(frame, R[lo:hi], tm)
+    return R.reshape(shape + (3, 3))
+
+
+def _matrix_block(frame: Frame, R: np.ndarray, t: np.ndarray) -> None:
+    """``R = P_i(a) P_j(b) P_z(c)`` for a block: ``t[:3]`` holds (a, b, c) in radians, ``t[3:]`` scratch."""
     i, j, k, e = frame._i, frame._j, 2, frame._parity
-    R = np.empty(a.shape + (3, 3), dtype=dtype)
-    R[..., i, i] = cb * cc
-    R[..., i, j] = e * cb * sc
-    R[..., i, k] = -e * sb
-    sa_sb = sa * sb
-    ca_sb = ca * sb
-    R[..., j, i] = sa_sb * cc - e * ca * sc
-    R[..., j, j] = ca * cc + e * sa_sb * sc
-    R[..., j, k] = e * cb * sa
-    R[..., k, i] = e * ca_sb * cc + sa * sc
-    R[..., k, j] = ca_sb * sc - e * sa * cc
-    R[..., k, k] = ca * cb
-    return _nan_where_not_finite(R, a, b, c)
+    a, b, c, ca, sa, cb, sb, cc, sc, u, v = t
+    trig = t[3:9]
+    np.cos(a, out=ca)
+    np.sin(a, out=sa)
+    np.cos(b, out=cb)
+    np.sin(b, out=sb)
+    np.cos(c, out=cc)
+    np.sin(c, out=sc)
+    bad = None
+    if not np.isfinite(trig.sum()):  # sin and cos are finite exactly for finite angles
+        bad = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))
+    w = a  # the angles are free from here
+    np.multiply(cb, cc, out=R[:, i, i])
+    np.multiply(cb, sc, out=R[:, i, j])
+    np.multiply(sb, -e, out=R[:, i, k])
+    np.multiply(cb, sa, out=R[:, j, k])
+    if e < 0:
+        np.negative(R[:, i, j], out=R[:, i, j])
+        np.negative(R[:, j, k], out=R[:, j, k])
+    np.multiply(ca, cb, out=R[:, k, k])
+    np.multiply(sa, sb, out=u)  # sa sb
+    np.multiply(ca, sb, out=v)  # ca sb
+    # R[j,i] = sa sb cc - e ca sc;  R[j,j] = ca cc + e sa sb sc
+    # R[k,i] = e ca sb cc + sa sc;  R[k,j] = ca sb sc - e sa cc
+    np.multiply(u, cc, out=R[:, j, i])
+    np.multiply(ca, sc, out=w)
+    (np.subtract if e > 0 else np.add)(R[:, j, i], w, out=R[:, j, i])
+    np.multiply(ca, cc, out=R[:, j, j])
+    np.multiply(u, sc, out=w)
+    (np.add if e > 0 else np.subtract)(R[:, j, j], w, out=R[:, j, j])
+    np.multiply(sa, sc, out=R[:, k, i])
+    np.multiply(v, cc, out=w)
+    (np.add if e > 0 else np.subtract)(R[:, k, i], w, out=R[:, k, i])
+    np.multiply(v, sc, out=R[:, k, j])
+    np.multiply(sa, cc, out=w)
+    (np.subtract if e > 0 else np.add)(R[:, k, j], w, out=R[:, k, j])
+    if bad is not None and bad.any():
+        R[bad] = np.nan
 
 
 def _nan_where_not_finite(out: np.ndarray, a, b, c) -> np.ndarray:

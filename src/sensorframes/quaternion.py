@@ -155,6 +155,30 @@ def matrix_from_quaternion(q) -> np.ndarray:
     return R.reshape(lead + (3, 3))
 
 
+def _normalize_block(q: np.ndarray) -> np.ndarray:
+    """:func:`quat_normalize` of a block (m, 4), in place, with one pass of fast in-place ufuncs.
+
+    Rows whose squared norm is outside the range where the squares are exact (including zero and
+    non-finite rows) go through :func:`quat_normalize`.
+    """
+    lo, hi = _SAFE_SQUARED[q.dtype.char]
+    q0 = q[:, 0]
+    n2 = q0 * q0
+    for c in (1, 2, 3):
+        n2 += q[:, c] * q[:, c]
+    ok = n2 > lo
+    ok &= n2 < hi
+    odd = None if ok.all() else ~ok
+    rows = q[odd] if odd is not None else None
+    np.sqrt(n2, out=n2)
+    np.divide(1.0, n2, out=n2)
+    np.copysign(n2, q0 + 0.0, out=n2)  # q0 >= 0 (+0.0: -0.0 keeps the sign +)
+    q *= n2[:, None]
+    if odd is not None:
+        q[odd] = quat_normalize(rows)
+    return q
+
+
 def _shepperd_block(R: np.ndarray) -> np.ndarray:
     """Unnormalised quaternions (m, 4) of a block of matrices (m, 3, 3) (Shepperd's method)."""
     r00, r01, r02 = R[:, 0, 0], R[:, 0, 1], R[:, 0, 2]
@@ -195,8 +219,8 @@ def quaternion_from_matrix(R) -> np.ndarray:
     with np.errstate(invalid="ignore", over="ignore"):
         for lo in range(0, n, _BLOCK):
             # every row of the tournament holds each element of R (as t, d or s): a non-finite
-            # element makes the chosen row non-finite, which quat_normalize turns into NaN
-            q[lo : lo + _BLOCK] = quat_normalize(_shepperd_block(flat[lo : lo + _BLOCK]))
+            # element makes the chosen row non-finite, which the normalisation turns into NaN
+            q[lo : lo + _BLOCK] = _normalize_block(_shepperd_block(flat[lo : lo + _BLOCK]))
     return q.reshape(lead + (4,))
 
 
