@@ -218,7 +218,7 @@ def _run_case(n: int, dtype, repeats: int, loop_cap: int, rng, memory: bool) -> 
             if fn is None:
                 row[peer + "_s"] = None
             elif isinstance(fn, tuple):  # per-sample loop: (loop, ...)
-                row[peer + "_s"], m = _loop_time(fn[0], n, loop_cap, repeats)
+                row[peer + "_s"], m = _loop_time(fn[0], n, fn[1], repeats)
                 if m < n:
                     row["note"] = (row["note"] + f" {peer} loop timed on {m} samples, scaled").strip()
             else:
@@ -264,14 +264,15 @@ def _run_case(n: int, dtype, repeats: int, loop_cap: int, rng, memory: bool) -> 
         import imufusion
 
         a64, m64 = accel.astype(np.float64), mag.astype(np.float64)
-        peers["imufusion"] = (lambda m, a=a64, g=m64: [imufusion.compass(a[k], g[k]) for k in range(m)],)
+        peers["imufusion"] = (lambda m, a=a64, g=m64: [imufusion.compass(a[k], g[k]) for k in range(m)], loop_cap)
     else:
         peers["imufusion"] = None
     if avail["ahrs"]:
         from ahrs.common.orientation import ecompass as ahrs_ecompass
 
         a64, m64 = accel.astype(np.float64), mag.astype(np.float64)
-        peers["ahrs"] = (lambda m, a=a64, g=m64: [ahrs_ecompass(a[k], g[k], frame="NED") for k in range(m)],)
+        peers["ahrs"] = (lambda m, a=a64, g=m64: [ahrs_ecompass(a[k], g[k], frame="NED") for k in range(m)],
+                         max(1, loop_cap // 10))
     else:
         peers["ahrs"] = None
     add("ecompass(accel, mag)", (lambda: ours(accel, mag)) if ours else None, frame="ned",
@@ -512,7 +513,7 @@ def main(argv=None) -> int:
                    help="comma-separated sizes, e.g. 1e3,1e5,1e6")
     p.add_argument("--dtypes", default="float64,float32")
     p.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median; >= 5 recommended)")
-    p.add_argument("--loop-cap", type=int, default=100_000, help="samples timed for per-sample peer loops")
+    p.add_argument("--loop-cap", type=int, default=100_000, help="samples timed for the imufusion loop (ahrs: a tenth)")
     p.add_argument("--cli", action="store_true", help="run the command-line benchmark")
     p.add_argument("--cli-rows", type=lambda s: int(float(s)), default=5_000_000)
     p.add_argument("--cli-args", default="", help="extra arguments for 'sensorframes orient'")

@@ -347,7 +347,6 @@ def _angles_batch(frame: Frame, R: np.ndarray, source=None):
     size = min(n, _BLOCK)
     t = np.empty((5, size), dtype=dtype)
     tb = np.empty(size, dtype=bool)
-    ones = np.ones(9 * size, dtype=dtype)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
         for lo in range(0, n, _BLOCK):
             hi = min(n, lo + _BLOCK)
@@ -360,8 +359,9 @@ def _angles_batch(frame: Frame, R: np.ndarray, source=None):
             else:
                 np.negative(yaw[lo:hi], out=compass[lo:hi])
                 _wrap360_in_place(compass[lo:hi], bm, tm[0])
-            # one cheap test (the sum is non-finite if any element is), exact per sample only then
-            if not np.isfinite(Rb.reshape(-1) @ ones[: 9 * m]):
+            # two cheap reductions (NaN propagates through max), exact per sample only if they fail;
+            # not a BLAS dot product, whose threads fight over busy cores
+            if not (math.isfinite(Rb.max()) and math.isfinite(Rb.min())):
                 bad = ~np.isfinite(Rb).all(axis=(1, 2))
                 outs[:, lo:hi][:, bad] = np.nan
     return tuple(v.reshape(lead) for v in outs)
