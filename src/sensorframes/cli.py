@@ -91,6 +91,8 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="local (default) or dask: a Parquet dataset (folder or glob) -> a Parquet folder")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: an existing Dask scheduler")
     p.add_argument("--workers", type=int, default=2, help="with --engine dask: local worker processes (default 2)")
+    p.add_argument("--threads", type=int, default=sfio.default_threads(),
+                   help="local engine: compute threads (default: CPUs available, at most 4)")
     p.add_argument("--block-size", type=int, default=sfio.BLOCK_BYTES, help=argparse.SUPPRESS)
     p.add_argument("--batch-rows", type=int, default=sfio.BATCH_ROWS, help=argparse.SUPPRESS)
 
@@ -208,7 +210,8 @@ def _run_local(args) -> int:
         try:
             summary = sfio.process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
                                         progress=bar.update if bar else None,
-                                        limit_rows=DEMO_ROWS if demo and args.output is None else None)
+                                        limit_rows=DEMO_ROWS if demo and args.output is None else None,
+                                        threads=args.threads)
             sink.commit()
             report.commit()
         except BaseException:

@@ -160,7 +160,8 @@ class Reader:
         import pyarrow.parquet as pq
 
         try:
-            self._pq = pq.ParquetFile(self.path)
+            # no pre-buffering, buffered column reads: memory stays near one batch, not one row group
+            self._pq = pq.ParquetFile(self.path, pre_buffer=False, buffer_size=1 << 20)
         except Exception as exc:  # pyarrow raises ArrowInvalid / OSError for damaged files
             raise DataError(f"not a readable Parquet file (truncated or damaged?): {exc}", self.label) from None
         self.names = list(self._pq.schema_arrow.names)
@@ -402,7 +403,7 @@ class AtomicOutput:
                 raise UsageError(f"{self.path}: cannot write in folder {str(self.path.parent)!r}: "
                                  f"{exc.strerror}") from None
             if self.format == "parquet":
-                self._writer = pq.ParquetWriter(self._tmp, table.schema, compression="snappy")
+                self._writer = pq.ParquetWriter(self._tmp, table.schema, compression="snappy", use_dictionary=False)
                 return
             sink = pa.OSFile(self._tmp, "wb")
             if self.format == "csv.gz":
@@ -966,30 +967,75 @@ def _to_table(out: dict[str, object]):
     return pa.table({k: v for k, v in out.items()})
 
 
+def _computed(fn, spec, chunks: Iterator[Chunk], threads: int):
+    """(chunk, output columns, output table) in input order, computed on up to ``threads`` threads.
+
+    NumPy and Arrow release the GIL in their loops, so chunks overlap with reading and writing.
+    At most ``threads + 1`` chunks are in flight, so memory stays bounded. ``--continuous`` carries
+    state from chunk to chunk and runs in order on one thread.
+    """
+    if threads <= 1 or getattr(spec, "continuous", False):
+        previous = None
+        for chunk in chunks:
+            out, previous = fn(spec, chunk.columns, previous)
+            yield chunk, out, _to_table(out)
+        return
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    def work(columns):
+        out, _ = fn(spec, columns, None)
+        return out, _to_table(out)
+
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sensorframes") as pool:
+        pending: deque = deque()
+        try:
+            for chunk in chunks:
+                pending.append((chunk, pool.submit(work, chunk.columns)))
+                if len(pending) > threads:
+                    done, fut = pending.popleft()
+                    yield (done, *fut.result())
+            while pending:
+                done, fut = pending.popleft()
+                yield (done, *fut.result())
+        finally:
+            for _, fut in pending:
+                fut.cancel()
+
+
+def default_threads() -> int:
+    """Compute threads for the local engine: the CPUs available, at most 4."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(n, 4))
+
+
 def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink: AtomicOutput, *,
                  on_error: str = "fail", report: ErrorReport | None = None,
-                 progress: Callable[[int], None] | None = None, limit_rows: int | None = None) -> Summary:
+                 progress: Callable[[int], None] | None = None, limit_rows: int | None = None,
+                 threads: int = 1) -> Summary:
     """Run ``orient`` or ``convert`` (``kind``) over every chunk of ``reader`` into ``sink``.
 
-    The same function serves the local engine and every Dask task. ``limit_rows`` stops writing
-    after that many rows (the statistics still cover the whole file). The caller commits or aborts
-    ``sink``.
+    The same function serves the local engine and every Dask task; the output does not depend on
+    ``threads`` or on the chunk sizes. ``limit_rows`` stops writing after that many rows (the
+    statistics still cover the whole file). The caller commits or aborts ``sink``.
     """
     fn = orient_chunk if kind == "orient" else convert_chunk
     summary = Summary(files=1)
-    previous = None
     report = report or ErrorReport(None)
     written = 0
     last_pos = 0
     time = getattr(spec, "time", None) or next((p for p in getattr(spec, "passthrough", ()) if p in TIME_NAMES),
                                                None)
-    for chunk in reader.chunks(spec.numeric, spec.passthrough, on_error=on_error, on_skip=report.add):
-        out, previous = fn(spec, chunk.columns, previous)
+    chunks = reader.chunks(spec.numeric, spec.passthrough, on_error=on_error, on_skip=report.add)
+    for _chunk, out, table in _computed(fn, spec, chunks, threads):
         summary.update(out, time)
         if limit_rows is None:
-            sink.write(_to_table(out))
+            sink.write(table)
         elif written < limit_rows:
-            table = _to_table(out).slice(0, limit_rows - written)
+            table = table.slice(0, limit_rows - written)
             sink.write(table)
             written += table.num_rows
         if progress is not None:
