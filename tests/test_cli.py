@@ -311,3 +311,20 @@ def test_plot_and_figures_are_wired_to_plots(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(plots, "draw_figures", fake)
     code, out, _ = run(["figures", "-o", tmp_path / "figs"], capsys)
     assert code == 0 and calls == [(str(tmp_path / "figs"), True)] and "TABLE" in out
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    for quiet, tty in ((False, True), (True, True), (False, False)):
+        err = Terminal() if tty else io.StringIO()
+        monkeypatch.setattr(sys, "stderr", err)
+        out = tmp_path / f"o-{quiet}-{tty}.csv"
+        assert cli.main(["orient", "-o", str(out), "--block-size", "20000"] + (["-q"] if quiet else [])) == 0
+        text = err.getvalue()
+        assert ("B/s" in text) == (tty and not quiet), (quiet, tty, text)
+        assert ("rows:" in text) == (not quiet)

@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-BLOCK_BYTES = 8 << 20
-"""Default CSV block size in bytes (about 80k rows of a typical 10-column log)."""
-BATCH_ROWS = 131_072
+BLOCK_BYTES = 4 << 20
+"""Default CSV block size in bytes (about 40k rows of a typical 10-column log)."""
+BATCH_ROWS = 65_536
 """Default Parquet batch size in rows."""
 
 _NUMBER = re.compile(
@@ -186,7 +186,10 @@ class Reader:
                 for name in wanted:
                     arr = batch.column(name)
                     if name in numeric:
-                        arr = pc.fill_null(pc.cast(arr, pa.float64()), float("nan"))
+                        if arr.type != pa.float64():
+                            arr = pc.cast(arr, pa.float64())
+                        if arr.null_count:
+                            arr = pc.fill_null(arr, float("nan"))
                         cols[name] = arr.to_numpy(zero_copy_only=False)
                     else:
                         cols[name] = arr
