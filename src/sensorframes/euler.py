@@ -225,8 +225,10 @@ def _as_angles(frame: Frame, outer, middle, yaw, tilt, dtype, bad) -> Angles:
 _BLOCK = 4096
 
 
-def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, tb: np.ndarray) -> None:
-    """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block ``Rb`` (n, 3, 3).
+def _natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, tb: np.ndarray) -> None:
+    """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block of matrices.
+
+    ``E[row, col]`` is element (row, col) of the block's matrices, an array of length n.
 
     The same steps as the module docstring describes, written into the 1-d arrays ``outer``,
     ``middle``, ``yaw``, ``tilt`` (length n) with every operation in place; ``t`` is scratch
@@ -237,11 +239,11 @@ def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np
     x, y, h, w, sg = t
     # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b); +0.0 (0 - v for e = -1) turns -0
     # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock
-    np.add(Rb[:, k, k], 0.0, out=x)
+    np.add(E[k, k], 0.0, out=x)
     if e > 0:
-        np.add(Rb[:, j, k], 0.0, out=y)
+        np.add(E[j, k], 0.0, out=y)
     else:
-        np.subtract(0.0, Rb[:, j, k], out=y)
+        np.subtract(0.0, E[j, k], out=y)
     restrict = frame._restrict_outer
     if restrict:
         # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
@@ -273,25 +275,25 @@ def _natural_block(frame: Frame, Rb: np.ndarray, outer, middle, yaw, tilt, t: np
     # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
     if restrict:
         h *= sg
-    np.multiply(Rb[:, i, k], -e, out=w)
+    np.multiply(E[i, k], -e, out=w)
     np.arctan2(w, h, out=middle)
     # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
-    np.multiply(ca, Rb[:, j, i], out=h)
-    np.multiply(esa, Rb[:, k, i], out=w)
+    np.multiply(ca, E[j, i], out=h)
+    np.multiply(esa, E[k, i], out=w)
     if e > 0:
         np.subtract(w, h, out=h)  # -mji
     else:
         np.subtract(h, w, out=h)  # mji
-    np.multiply(esa, Rb[:, k, j], out=w)
-    np.multiply(ca, Rb[:, j, j], out=x)
+    np.multiply(esa, E[k, j], out=w)
+    np.multiply(ca, E[j, j], out=x)
     np.subtract(x, w, out=x)  # mjj
     np.arctan2(h, x, out=yaw)
     # tilt (Eq 2.6.7, 3.6.7, 4.6.9) = atan2(hypot(R[0,2], R[1,2]), R[2,2])
-    np.multiply(Rb[:, 0, 2], Rb[:, 0, 2], out=x)
-    np.multiply(Rb[:, 1, 2], Rb[:, 1, 2], out=w)
+    np.multiply(E[0, 2], E[0, 2], out=x)
+    np.multiply(E[1, 2], E[1, 2], out=w)
     x += w
     np.sqrt(x, out=x)
-    np.arctan2(x, Rb[:, 2, 2], out=tilt)
+    np.arctan2(x, E[2, 2], out=tilt)
 
     srad = outer.dtype.type(frame.rotation * _RAD)
     outer *= srad
@@ -331,17 +333,15 @@ def _wrap180_in_place(v: np.ndarray, tb: np.ndarray) -> None:
         v[tb] -= 360.0
 
 
-def _angles_batch(frame: Frame, R: np.ndarray, source=None):
-    """Natural angles and tilt of ``R`` (..., 3, 3), block by block: ``(outer, middle, yaw, compass, tilt)``.
+def _angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements):
+    """Natural angles and tilt, block by block: ``(outer, middle, yaw, compass, tilt)`` of shape ``lead``.
 
-    ``source``, if given, is a function returning block ``[lo:hi]`` of the matrices (used to build
-    them from quaternions block by block); ``R`` is then only its leading shape and dtype holder.
-    Non-finite samples give NaN in all five outputs.
+    ``elements(lo, hi)`` gives block ``[lo:hi]`` as ``(E, Rb)``: ``E`` (3, 3, m) indexable as
+    ``E[row, col]`` (a positive multiple of the matrices is enough: the angles do not change), and
+    ``Rb``, the block's matrices to test for non-finite elements, or None when non-finite samples
+    already reach the outputs as NaN. Non-finite samples give NaN in all five outputs.
     """
-    lead = R.shape[:-2] if source is None else R.shape
-    dtype = R.dtype
     n = int(np.prod(lead, dtype=np.int64))
-    flat = R.reshape(n, 3, 3) if source is None else None
     outs = np.empty((5, n), dtype=dtype)
     outer, middle, yaw, compass, tilt = outs
     size = min(n, _BLOCK)
@@ -351,9 +351,9 @@ def _angles_batch(frame: Frame, R: np.ndarray, source=None):
         for lo in range(0, n, _BLOCK):
             hi = min(n, lo + _BLOCK)
             m = hi - lo
-            Rb = np.ascontiguousarray(flat[lo:hi] if source is None else source(lo, hi))
+            E, Rb = elements(lo, hi)
             tm, bm = (t, tb) if m == size else (t[:, :m], tb[:m])
-            _natural_block(frame, Rb, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, bm)
+            _natural_block(frame, E, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, bm)
             if frame.compass > 0:
                 np.copyto(compass[lo:hi], yaw[lo:hi])
             else:
@@ -361,10 +361,88 @@ def _angles_batch(frame: Frame, R: np.ndarray, source=None):
                 _wrap360_in_place(compass[lo:hi], bm, tm[0])
             # two cheap reductions (NaN propagates through max), exact per sample only if they fail;
             # not a BLAS dot product, whose threads fight over busy cores
-            if not (math.isfinite(Rb.max()) and math.isfinite(Rb.min())):
+            if Rb is not None and not (math.isfinite(Rb.max()) and math.isfinite(Rb.min())):
                 bad = ~np.isfinite(Rb).all(axis=(1, 2))
                 outs[:, lo:hi][:, bad] = np.nan
     return tuple(v.reshape(lead) for v in outs)
+
+
+def _matrix_elements(R: np.ndarray):
+    """``elements`` for :func:`_angles_batch` reading matrices ``R`` (..., 3, 3) in place."""
+    flat = R.reshape(-1, 3, 3)
+
+    def elements(lo: int, hi: int):
+        Rb = flat[lo:hi]
+        return Rb.transpose(1, 2, 0), Rb
+
+    return elements
+
+
+def _quaternion_elements(frame: Frame, q: np.ndarray):
+    """``elements`` for :func:`_angles_batch` from quaternions ``q`` (..., 4), block by block.
+
+    Each block gets ``|q|² R`` (the module docstring of :mod:`sensorframes.quaternion`), only the
+    seven elements the angles read, with no normalisation: the angles are the same for any
+    positive multiple of R. Rows whose |q|² is outside the range where the squares are exact
+    (zero, tiny, huge, non-finite) are normalised first, which makes zero and non-finite rows NaN;
+    NaN then reaches every output.
+    """
+    from .quaternion import _SAFE_SQUARED, quat_normalize
+
+    flat = q.reshape(-1, 4)
+    small, big = _SAFE_SQUARED[q.dtype.char]
+    size = min(flat.shape[0], _BLOCK)
+    E = np.empty((3, 3, size), dtype=q.dtype)
+    s = np.empty((14, size), dtype=q.dtype)
+    i, j, k = frame._i, frame._j, 2
+    needed = [(j, k), (i, k), (j, i), (k, i), (k, j)]
+
+    def elements(lo: int, hi: int):
+        m = hi - lo
+        qb = flat[lo:hi]
+        Eb, sb = (E, s) if m == size else (E[:, :, :m], s[:, :m])
+        Q, sq, D = sb[0:4], sb[4:8], sb[8:12]
+        u, v = sb[12], sb[13]
+        np.copyto(Q, qb.T)
+        np.multiply(Q, Q, out=sq)
+        np.add(sq[0], sq[1], out=u)
+        u += sq[2]
+        u += sq[3]
+        ok = (u > small) & (u < big)
+        if not ok.all():
+            odd = ~ok
+            Q[:, odd] = quat_normalize(qb[odd]).T
+            np.multiply(Q, Q, out=sq)
+        np.multiply(Q, 2.0, out=D)
+        # diagonal: R00 = q00+q11-q22-q33, R11 = q00-q11+q22-q33, R22 = q00-q11-q22+q33
+        np.subtract(sq[0], sq[1], out=u)
+        np.subtract(sq[2], sq[3], out=v)
+        np.subtract(u, v, out=Eb[2, 2])
+        if j == 1:
+            np.add(u, v, out=Eb[1, 1])
+        else:
+            np.add(sq[0], sq[1], out=u)
+            np.add(sq[2], sq[3], out=v)
+            np.subtract(u, v, out=Eb[0, 0])
+        for r, c in needed:
+            a, b, (w0, w1), sign = _OFF_DIAGONAL[(r, c)]
+            np.multiply(Q[a], D[b], out=Eb[r, c])
+            np.multiply(Q[w0], D[w1], out=u)
+            (np.add if sign > 0 else np.subtract)(Eb[r, c], u, out=Eb[r, c])
+        return Eb, None
+
+    return elements
+
+
+# R[m, n] = 2 (q_a q_b ± q_w0 q_w1) / |q|² (the module docstring of sensorframes.quaternion)
+_OFF_DIAGONAL = {
+    (0, 1): (1, 2, (0, 3), +1),
+    (1, 0): (1, 2, (0, 3), -1),
+    (0, 2): (1, 3, (0, 2), -1),
+    (2, 0): (1, 3, (0, 2), +1),
+    (1, 2): (2, 3, (0, 1), +1),
+    (2, 1): (2, 3, (0, 1), -1),
+}
 
 
 def _wrap360_one(v: float) -> float:
@@ -448,23 +526,21 @@ def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None)
     R = _arrays.as_matrices(R, "R")
     if R.ndim == 2 and R.dtype == np.float64 and not continuous:
         return _angles_one(frame, R)
-    return _finish(frame, _angles_batch(frame, R), R.dtype, continuous, previous)
+    return _finish(frame, _angles_batch(frame, R.shape[:-2], R.dtype, _matrix_elements(R)), R.dtype, continuous,
+                   previous)
 
 
 def angles_from_quaternion(frame: Frame, q, continuous: bool = False, previous=None) -> Angles:
     """:func:`angles_from_matrix` of the quaternions ``(..., 4)`` (scalar first, normalised first).
 
-    The matrices are built block by block (:func:`sensorframes.matrix_from_quaternion`) and never
-    held in full.
+    The matrix elements the angles need are built block by block and never held in full.
     """
     from .quaternion import matrix_from_quaternion
 
     q = _arrays.as_vectors(q, "q", 4)
     if q.ndim == 1:
         return angles_from_matrix(frame, matrix_from_quaternion(q), continuous=continuous, previous=previous)
-    flat = q.reshape(-1, 4)
-    shape_holder = np.broadcast_to(np.zeros((), dtype=q.dtype), q.shape[:-1])
-    outs = _angles_batch(frame, shape_holder, source=lambda lo, hi: matrix_from_quaternion(flat[lo:hi]))
+    outs = _angles_batch(frame, q.shape[:-1], q.dtype, _quaternion_elements(frame, q))
     return _finish(frame, outs, q.dtype, continuous, previous)
 
 
