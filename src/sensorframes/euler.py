@@ -82,7 +82,7 @@ def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
     n = flat[0].shape[0]
     R = np.empty((n, 3, 3), dtype=dtype)
     size = min(n, _BLOCK)
-    t = np.empty((11, size), dtype=dtype)
+    t = np.empty((20, size), dtype=dtype)
     scale = dtype.type(frame.rotation * _DEG)
     with np.errstate(invalid="ignore"):
         for lo in range(0, n, _BLOCK):
@@ -95,9 +95,14 @@ def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
 
 
 def _matrix_block(frame: Frame, R: np.ndarray, t: np.ndarray) -> None:
-    """``R = P_i(a) P_j(b) P_z(c)`` for a block: ``t[:3]`` holds (a, b, c) in radians, ``t[3:]`` scratch."""
+    """``R = P_i(a) P_j(b) P_z(c)`` for a block: ``t[:3]`` holds (a, b, c) in radians, ``t[3:]`` scratch.
+
+    The elements are computed into contiguous rows of ``t`` and written into ``R`` by one
+    transposing copy (strided writes element by element cost twice as much).
+    """
     i, j, k, e = frame._i, frame._j, 2, frame._parity
-    a, b, c, ca, sa, cb, sb, cc, sc, u, v = t
+    a, b, c, ca, sa, cb, sb, cc, sc, u, v = t[:11]
+    S = t[11:20]
     trig = t[3:9]
     np.cos(a, out=ca)
     np.sin(a, out=sa)
@@ -109,30 +114,31 @@ def _matrix_block(frame: Frame, R: np.ndarray, t: np.ndarray) -> None:
     if not np.isfinite(trig.sum()):  # sin and cos are finite exactly for finite angles
         bad = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))
     w = a  # the angles are free from here
-    np.multiply(cb, cc, out=R[:, i, i])
-    np.multiply(cb, sc, out=R[:, i, j])
-    np.multiply(sb, -e, out=R[:, i, k])
-    np.multiply(cb, sa, out=R[:, j, k])
+    np.multiply(cb, cc, out=S[3 * i + i])
+    np.multiply(cb, sc, out=S[3 * i + j])
+    np.multiply(sb, -e, out=S[3 * i + k])
+    np.multiply(cb, sa, out=S[3 * j + k])
     if e < 0:
-        np.negative(R[:, i, j], out=R[:, i, j])
-        np.negative(R[:, j, k], out=R[:, j, k])
-    np.multiply(ca, cb, out=R[:, k, k])
+        np.negative(S[3 * i + j], out=S[3 * i + j])
+        np.negative(S[3 * j + k], out=S[3 * j + k])
+    np.multiply(ca, cb, out=S[3 * k + k])
     np.multiply(sa, sb, out=u)  # sa sb
     np.multiply(ca, sb, out=v)  # ca sb
     # R[j,i] = sa sb cc - e ca sc;  R[j,j] = ca cc + e sa sb sc
     # R[k,i] = e ca sb cc + sa sc;  R[k,j] = ca sb sc - e sa cc
-    np.multiply(u, cc, out=R[:, j, i])
+    np.multiply(u, cc, out=S[3 * j + i])
     np.multiply(ca, sc, out=w)
-    (np.subtract if e > 0 else np.add)(R[:, j, i], w, out=R[:, j, i])
-    np.multiply(ca, cc, out=R[:, j, j])
+    (np.subtract if e > 0 else np.add)(S[3 * j + i], w, out=S[3 * j + i])
+    np.multiply(ca, cc, out=S[3 * j + j])
     np.multiply(u, sc, out=w)
-    (np.add if e > 0 else np.subtract)(R[:, j, j], w, out=R[:, j, j])
-    np.multiply(sa, sc, out=R[:, k, i])
+    (np.add if e > 0 else np.subtract)(S[3 * j + j], w, out=S[3 * j + j])
+    np.multiply(sa, sc, out=S[3 * k + i])
     np.multiply(v, cc, out=w)
-    (np.add if e > 0 else np.subtract)(R[:, k, i], w, out=R[:, k, i])
-    np.multiply(v, sc, out=R[:, k, j])
+    (np.add if e > 0 else np.subtract)(S[3 * k + i], w, out=S[3 * k + i])
+    np.multiply(v, sc, out=S[3 * k + j])
     np.multiply(sa, cc, out=w)
-    (np.subtract if e > 0 else np.add)(R[:, k, j], w, out=R[:, k, j])
+    (np.subtract if e > 0 else np.add)(S[3 * k + j], w, out=S[3 * k + j])
+    np.copyto(R.reshape(-1, 9), S.T)
     if bad is not None and bad.any():
         R[bad] = np.nan
 
