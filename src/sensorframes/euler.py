@@ -266,13 +266,14 @@ def _natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.
     h += w
     np.sqrt(h, out=h)
     np.less(h, _TINY[h.dtype.char], out=tb)
-    if tb.any():
+    tiny = tb.any()
+    if tiny:
         h[tb] = np.hypot(x[tb], y[tb])
     # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
     np.divide(x, h, out=x)
     np.divide(y, h, out=y)
-    np.equal(h, 0.0, out=tb)
-    if tb.any():
+    if tiny:  # h == 0 only among the tiny ones
+        np.equal(h, 0.0, out=tb)
         x[tb] = 1.0
         y[tb] = 0.0
     ca, esa = x, y
