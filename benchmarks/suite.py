@@ -199,6 +199,8 @@ def run_batch(sizes, dtypes, repeats: int, loop_cap: int, rng, with_memory: bool
     rows = []
     for n in sizes:
         for dtype in dtypes:
+            if n > TARGET_N and np.dtype(dtype) != np.float64:
+                continue  # N = 1e7 once (float64), to show the growth stays linear
             memory = with_memory and np.dtype(dtype) == np.float64 and n == max(sizes)
             rows += _run_case(n, dtype, repeats, loop_cap, rng, memory)
     return rows
@@ -342,17 +344,30 @@ def write_inputs(folder: Path, n: int, rng) -> tuple[Path, Path | None]:
 
 
 def run_cli_once(path: Path, out: Path, extra: list[str]) -> dict:
-    """Wall time and peak resident memory of one ``sensorframes orient`` subprocess."""
-    cmd = [sys.executable, "-m", "sensorframes.cli", "orient", str(path), "-o", str(out), *extra]
+    """Wall time and peak resident memory of one ``sensorframes orient`` subprocess.
+
+    The peak RSS comes from GNU ``time -f %M`` where it exists: Linux starts a forked child's
+    ``ru_maxrss`` at its parent's resident size, so ``wait4`` from this (large) process would
+    report this process's memory, not the command's. Without GNU time, ``wait4`` is used.
+    """
+    cmd = [sys.executable, "-m", "sensorframes.cli", "orient", str(path), "-o", str(out), "--overwrite", "-q", *extra]
+    gnu_time = Path("/usr/bin/time")
+    if gnu_time.exists():
+        cmd = [str(gnu_time), "-f", "MAXRSS_KB=%M", *cmd]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    err_bytes = proc.stderr.read() if proc.stderr else b""
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
-    err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
+    err = err_bytes.decode(errors="replace")
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}): {err[-2000:]}")
-    return {"wall_s": wall, "peak_rss_bytes": usage.ru_maxrss * 1024}
+    rss = usage.ru_maxrss * 1024
+    for line in err.splitlines():
+        if line.startswith("MAXRSS_KB="):
+            rss = int(line.split("=", 1)[1]) * 1024
+    return {"wall_s": wall, "peak_rss_bytes": rss}
 
 
 def run_cli(n: int, repeats: int, rng, extra: list[str]) -> list[dict]:
@@ -365,12 +380,13 @@ def run_cli(n: int, repeats: int, rng, extra: list[str]) -> list[dict]:
         for kind, path in (("csv", csv_path), ("parquet", pq_path)):
             if path is None:
                 continue
-            runs = [run_cli_once(path, folder / f"out_{kind}.csv", extra) for _ in range(repeats)]
+            out = folder / ("out.parquet" if kind == "parquet" else "out.csv")
+            runs = [run_cli_once(path, out, extra) for _ in range(repeats)]
             wall = statistics.median(r["wall_s"] for r in runs)
             rss = max(r["peak_rss_bytes"] for r in runs)
             row = {"operation": f"cli orient {kind}", "frame": "", "N": n, "dtype": "", "ours_s": wall,
                    "rows_per_s": n / wall, "peak_rss_bytes": rss, "file_bytes": path.stat().st_size,
-                   "note": f"median of {repeats} subprocess runs"}
+                   "note": f"median of {repeats} subprocess runs, output {out.suffix[1:]}"}
             rows.append(row)
             print(_format_row(row), flush=True)
     return rows
