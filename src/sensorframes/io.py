@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-BLOCK_BYTES = 4 << 20
-"""Default CSV block size in bytes (about 40k rows of a typical 10-column log)."""
-BATCH_ROWS = 65_536
+BLOCK_BYTES = 2 << 20
+"""Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
+BATCH_ROWS = 32_768
 """Default Parquet batch size in rows."""
 
 _NUMBER = re.compile(
@@ -376,6 +376,25 @@ def check_output(output: str | os.PathLike, inputs: Sequence[str | os.PathLike],
     return out
 
 
+def encode_csv_rows(table) -> bytes:
+    """The rows of a ``pyarrow.Table`` as CSV bytes (no header; floats in shortest round-trip form)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    buf = pa.BufferOutputStream()
+    pacsv.write_csv(table, buf, write_options=pacsv.WriteOptions(include_header=False, batch_size=8192))
+    return buf.getvalue().to_pybytes()
+
+
+GZIP_LEVEL = 1
+"""gzip compression level of ``.csv.gz`` outputs."""
+
+
+def encode_csv_gzip_member(table) -> bytes:
+    """:func:`encode_csv_rows` compressed as one gzip member."""
+    return gzip.compress(encode_csv_rows(table), compresslevel=GZIP_LEVEL, mtime=0)
+
+
 class AtomicOutput:
     """A table sink (CSV, CSV.gz or Parquet by extension, or CSV on a binary stream).
 
@@ -395,7 +414,6 @@ class AtomicOutput:
 
     def _open(self, table) -> None:
         import pyarrow as pa
-        import pyarrow.csv as pacsv
         import pyarrow.parquet as pq
 
         self._schema = table.schema
@@ -408,23 +426,36 @@ class AtomicOutput:
             if self.format == "parquet":
                 self._writer = pq.ParquetWriter(self._tmp, table.schema, compression="snappy", use_dictionary=False)
                 return
-            sink = pa.OSFile(self._tmp, "wb")
-            if self.format == "csv.gz":
-                sink = pa.CompressedOutputStream(sink, "gzip")
-            self._sink = sink
+            self._sink = pa.OSFile(self._tmp, "wb")
         else:
             self._sink = self._stream
         header = io.StringIO()
         csv.writer(header, lineterminator="\n").writerow(table.schema.names)
-        self._sink.write(header.getvalue().encode())
-        self._writer = pacsv.CSVWriter(self._sink, table.schema,
-                                       write_options=pacsv.WriteOptions(include_header=False, batch_size=8192))
+        data = header.getvalue().encode()
+        self._sink.write(gzip.compress(data, compresslevel=GZIP_LEVEL, mtime=0) if self.format == "csv.gz" else data)
+        self._writer = "csv"
 
-    def write(self, table) -> None:
-        """Append a ``pyarrow.Table`` (every call must have the same schema)."""
+    def encoder(self) -> Callable | None:
+        """A thread-safe function turning a table into the bytes :meth:`write` appends, or None (Parquet).
+
+        CSV: the rows as text; CSV.gz: those rows as one gzip member (a gzip file may hold many
+        members one after the other; every reader decompresses them as one stream).
+        """
+        if self.format == "parquet":
+            return None
+        return encode_csv_rows if self.format == "csv" else encode_csv_gzip_member
+
+    def write(self, table, encoded: bytes | None = None) -> None:
+        """Append a ``pyarrow.Table`` (every call must have the same columns).
+
+        ``encoded``: the table already encoded by :meth:`encoder`'s function (CSV rows, no header).
+        """
         if self._writer is None:
             self._open(table)
-        self._writer.write_table(table)
+        if self.format == "parquet":
+            self._writer.write_table(table)
+        else:
+            self._sink.write(self.encoder()(table) if encoded is None else encoded)
         self.rows += table.num_rows
 
     def commit(self) -> None:
@@ -436,7 +467,8 @@ class AtomicOutput:
 
     def _close(self) -> None:
         if self._writer is not None:
-            self._writer.close()
+            if self._writer != "csv":
+                self._writer.close()
             self._writer = None
         if self._sink is not None and self._sink is not self._stream:
             self._sink.close()
@@ -970,8 +1002,8 @@ def _to_table(out: dict[str, object]):
     return pa.table({k: v for k, v in out.items()})
 
 
-def _computed(fn, spec, chunks: Iterator[Chunk], threads: int):
-    """(chunk, output columns, output table) in input order, computed on up to ``threads`` threads.
+def _computed(fn, spec, chunks: Iterator[Chunk], threads: int, encode: Callable | None = None):
+    """(chunk, output columns, table, encoded) in input order, computed on up to ``threads`` threads.
 
     NumPy and Arrow release the GIL in their loops, so chunks overlap with reading and writing.
     At most ``threads + 1`` chunks are in flight, so memory stays bounded. ``--continuous`` carries
@@ -981,14 +1013,15 @@ def _computed(fn, spec, chunks: Iterator[Chunk], threads: int):
         previous = None
         for chunk in chunks:
             out, previous = fn(spec, chunk.columns, previous)
-            yield chunk, out, _to_table(out)
+            yield chunk, out, _to_table(out), None
         return
     from collections import deque
     from concurrent.futures import ThreadPoolExecutor
 
     def work(columns):
         out, _ = fn(spec, columns, None)
-        return out, _to_table(out)
+        table = _to_table(out)
+        return out, table, encode(table) if encode is not None else None
 
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="sensorframes") as pool:
         pending: deque = deque()
@@ -1033,10 +1066,10 @@ def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink
     time = getattr(spec, "time", None) or next((p for p in getattr(spec, "passthrough", ()) if p in TIME_NAMES),
                                                None)
     chunks = reader.chunks(spec.numeric, spec.passthrough, on_error=on_error, on_skip=report.add)
-    for _chunk, out, table in _computed(fn, spec, chunks, threads):
+    for _chunk, out, table, encoded in _computed(fn, spec, chunks, threads, sink.encoder()):
         summary.update(out, time)
         if limit_rows is None:
-            sink.write(table)
+            sink.write(table, encoded)
         elif written < limit_rows:
             table = table.slice(0, limit_rows - written)
             sink.write(table)
