@@ -56,6 +56,7 @@ sign unless --axes/--accel-sign say otherwise). Flags override what the header i
 Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
+With --engine dask each file is one task (--continuous traces restart at each file).
 Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
 """
 
