@@ -309,3 +309,38 @@ def test_summary_merges_like_one_run():
     np.testing.assert_allclose(parts.incl_sum, incl[valid].sum())
     np.testing.assert_allclose(parts.heading_sin, whole.heading_sin)
     assert sf.NED.name == "ned"
+
+
+def test_convert_round_trips_through_every_convention():
+    rng = np.random.default_rng(8)
+    q = rng.normal(size=(30, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 0] < 0] *= -1
+    start = _table(q0=q[:, 0], q1=q[:, 1], q2=q[:, 2], q3=q[:, 3])
+    P = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]])
+    R_ned = np.stack([  # NOTES quaternion -> matrix rule, written out
+        [2 * q[:, 0] ** 2 + 2 * q[:, 1] ** 2 - 1, 2 * (q[:, 1] * q[:, 2] + q[:, 0] * q[:, 3]),
+         2 * (q[:, 1] * q[:, 3] - q[:, 0] * q[:, 2])],
+        [2 * (q[:, 1] * q[:, 2] - q[:, 0] * q[:, 3]), 2 * q[:, 0] ** 2 + 2 * q[:, 2] ** 2 - 1,
+         2 * (q[:, 2] * q[:, 3] + q[:, 0] * q[:, 1])],
+        [2 * (q[:, 1] * q[:, 3] + q[:, 0] * q[:, 2]), 2 * (q[:, 2] * q[:, 3] - q[:, 0] * q[:, 1]),
+         2 * q[:, 0] ** 2 + 2 * q[:, 3] ** 2 - 1],
+    ]).transpose(2, 0, 1)
+    expect_matrix = {"ned": R_ned, "android": P @ R_ned @ P.T, "win8": P @ R_ned @ P.T,
+                     "android-sm": np.swapaxes(P @ R_ned @ P.T, 1, 2), "windows": np.swapaxes(P @ R_ned @ P.T, 1, 2),
+                     "scipy": np.swapaxes(R_ned, 1, 2)}
+    for conv in sfio.CONVENTIONS:
+        spec = sfio.convert_layout(list(start), dst_repr="matrix", dst_convention=conv)
+        out, _ = sfio.convert_chunk(spec, start)
+        M = np.stack([out[c] for c in sfio.MATRIX_COLUMNS], axis=-1).reshape(-1, 3, 3)
+        np.testing.assert_allclose(M, expect_matrix[conv], atol=1e-12, err_msg=conv)
+        for rep in ("quaternion", "matrix") + (("euler",) if conv in ("ned", "android", "win8") else ()):
+            for order in ("wxyz", "xyzw"):
+                spec = sfio.convert_layout(list(start), dst_repr=rep, dst_convention=conv, dst_order=order)
+                mid, _ = sfio.convert_chunk(spec, start)
+                back_spec = sfio.convert_layout(list(mid), src_convention=conv, src_repr=rep, dst_repr="quaternion",
+                                                dst_convention="ned")
+                assert back_spec.src_repr == rep
+                back, _ = sfio.convert_chunk(back_spec, mid)
+                qb = np.stack([back[f"q{k}"] for k in range(4)], axis=-1)
+                np.testing.assert_allclose(qb, q, atol=1e-9, err_msg=f"{conv} {rep} {order}")
