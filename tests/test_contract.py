@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import sensorframes as sf
-from sensorframes.rotation import is_rotation, orthonormalize
+from sensorframes import is_rotation, orthonormalize
 
 FRAMES = [sf.NED, sf.ANDROID, sf.WIN8]
 

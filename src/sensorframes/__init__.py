@@ -20,6 +20,7 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
+from .rotation import is_rotation, orthonormalize
 from .scipy_interop import from_scipy, to_scipy
 from .sensors import lpf_orientation
 
@@ -39,8 +40,10 @@ __all__ = [
     "earth_axes",
     "frame",
     "from_scipy",
+    "is_rotation",
     "lpf_orientation",
     "matrix_from_quaternion",
+    "orthonormalize",
     "quat_conj_multiply",
     "quat_multiply",
     "quat_normalize",
