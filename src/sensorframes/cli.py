@@ -212,7 +212,7 @@ def _run_local(args) -> int:
             summary = sfio.process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
                                         progress=bar.update if bar else None,
                                         limit_rows=DEMO_ROWS if demo and args.output is None else None,
-                                        threads=args.threads)
+                                        threads=args.threads, check=_check_stop)
             sink.commit()
             report.commit()
         except BaseException:
@@ -290,8 +290,39 @@ def _run_plot(args) -> int:
     return 0
 
 
-def _on_sigterm(signum, frame) -> None:
-    raise Terminated()
+_STOP: dict[str, int | None] = {"signal": None}
+
+
+def _on_signal(signum, frame) -> None:
+    """SIGINT/SIGTERM: remember it, and raise at once (KeyboardInterrupt or :class:`Terminated`).
+
+    An exception raised from a signal handler can be lost when it lands in a callback or a
+    destructor, so :func:`_check_stop` raises it again between chunks.
+    """
+    _STOP["signal"] = signum
+    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+
+
+def _check_stop() -> None:
+    if _STOP["signal"] is not None:
+        raise KeyboardInterrupt if _STOP["signal"] == signal.SIGINT else Terminated()
+
+
+def _install_signal_handlers() -> dict:
+    """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT; the previous ones."""
+    _STOP["signal"] = None
+    previous = {}
+    try:
+        import pyarrow
+
+        pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
+    except ImportError:
+        pass
+    with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
+        previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
+    return previous
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -304,9 +335,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    previous = None
-    with contextlib.suppress(ValueError):  # not in the main thread: leave SIGTERM alone
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous = _install_signal_handlers()
     prog = f"{PROG} {args.command}"
     try:
         if args.command in ("orient", "convert"):
@@ -336,8 +365,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 if __name__ == "__main__":

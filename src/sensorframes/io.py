@@ -1051,12 +1051,13 @@ def default_threads() -> int:
 def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink: AtomicOutput, *,
                  on_error: str = "fail", report: ErrorReport | None = None,
                  progress: Callable[[int], None] | None = None, limit_rows: int | None = None,
-                 threads: int = 1) -> Summary:
+                 threads: int = 1, check: Callable[[], None] | None = None) -> Summary:
     """Run ``orient`` or ``convert`` (``kind``) over every chunk of ``reader`` into ``sink``.
 
     The same function serves the local engine and every Dask task; the output does not depend on
     ``threads`` or on the chunk sizes. ``limit_rows`` stops writing after that many rows (the
-    statistics still cover the whole file). The caller commits or aborts ``sink``.
+    statistics still cover the whole file). ``check`` is called after every chunk (the command line
+    raises there when interrupted). The caller commits or aborts ``sink``.
     """
     fn = orient_chunk if kind == "orient" else convert_chunk
     summary = Summary(files=1)
@@ -1077,5 +1078,7 @@ def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink
         if progress is not None:
             progress(reader.position - last_pos)
             last_pos = reader.position
+        if check is not None:
+            check()
     summary.skipped = report.count
     return summary
