@@ -134,6 +134,19 @@ def test_truncated_parquet(tmp_path, capsys, cut):
     assert not out.exists() and leftovers(tmp_path) == []
 
 
+@pytest.mark.parametrize("name, content", [("junk.parquet", b"\x00garbage, not Parquet" * 100),
+                                           ("plain.csv.gz", HEADER.encode() + b"\n" + GOOD.encode() + b"\n"),
+                                           ("packed.csv", gzip.compress(HEADER.encode() + b"\n"))])
+def test_content_that_contradicts_the_extension(tmp_path, capsys, name, content):
+    """A file is read as what its name says, or refused as bad data: never parsed as something else."""
+    inp = tmp_path / name
+    inp.write_bytes(content)
+    out = tmp_path / "out.csv"
+    code, _, err = run(["orient", inp, "-o", out], capsys)
+    assert code == 1 and str(inp) in err and "disagree" in err, err
+    assert not out.exists() and leftovers(tmp_path) == []
+
+
 def test_empty_and_header_only(tmp_path, capsys):
     (tmp_path / "empty.csv").write_bytes(b"")
     write(tmp_path / "header.csv", [])

@@ -114,14 +114,24 @@ def file_format(path: str | os.PathLike) -> str:
 
 
 def sniff_format(path: str | os.PathLike) -> str:
-    """The input's format from its first bytes (gzip magic, Parquet ``PAR1``), else ``"csv"``."""
+    """The input's format: by extension (.parquet/.pq, .gz, .csv/.txt), checked against the first
+    bytes (gzip magic, Parquet ``PAR1``); by those bytes alone for any other name, else ``"csv"``.
+
+    A file whose content contradicts its extension is bad data (:class:`DataError`), never read as
+    something else.
+    """
     with open(path, "rb") as fh:
         head = fh.read(4)
-    if head[:2] == b"\x1f\x8b":
-        return "csv.gz"
-    if head == b"PAR1":
-        return "parquet"
-    return "csv"
+    found = "csv.gz" if head[:2] == b"\x1f\x8b" else "parquet" if head == b"PAR1" else "csv"
+    try:
+        named = file_format(path)
+    except UsageError:
+        return found
+    if named != found and head:
+        expected = {"parquet": "a Parquet file", "csv.gz": "a gzip file", "csv": "a text CSV file"}[named]
+        raise DataError(f"not {expected} (its first bytes say {found}); the name and the content disagree",
+                        str(path))
+    return named
 
 
 # ---------------------------------------------------------------------------------------------
