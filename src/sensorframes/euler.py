@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from . import _arrays
+from .quaternion import _OFF_DIAGONAL  # R[m, n] = 2 (q_a q_b ± q_w0 q_w1) / |q|²
 
 if TYPE_CHECKING:
     from .frames import Frame
@@ -458,15 +459,6 @@ def _quaternion_elements(frame: Frame, q: np.ndarray):
     return elements
 
 
-# R[m, n] = 2 (q_a q_b ± q_w0 q_w1) / |q|² (the module docstring of sensorframes.quaternion)
-_OFF_DIAGONAL = {
-    (0, 1): (1, 2, (0, 3), +1),
-    (1, 0): (1, 2, (0, 3), -1),
-    (0, 2): (1, 3, (0, 2), -1),
-    (2, 0): (1, 3, (0, 2), +1),
-    (1, 2): (2, 3, (0, 1), +1),
-    (2, 1): (2, 3, (0, 1), -1),
-}
 
 
 def _wrap360_one(v: float) -> float:
