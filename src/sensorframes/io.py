@@ -405,6 +405,15 @@ def encode_csv_gzip_member(table) -> bytes:
     return gzip.compress(encode_csv_rows(table), compresslevel=GZIP_LEVEL, mtime=0)
 
 
+def _remove_quietly(path) -> None:
+    """Delete a temporary file if there is one; a failure to delete must not hide the real error."""
+    if path is not None:
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
+
+
 class AtomicOutput:
     """A table sink (CSV, CSV.gz or Parquet by extension, or CSV on a binary stream).
 
@@ -492,12 +501,8 @@ class AtomicOutput:
             self._close()
         except Exception:
             pass
-        if self._tmp is not None:
-            try:
-                os.unlink(self._tmp)
-            except OSError:
-                pass
-            self._tmp = None
+        _remove_quietly(self._tmp)
+        self._tmp = None
 
     def __enter__(self) -> AtomicOutput:
         return self
@@ -548,12 +553,8 @@ class ErrorReport:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
-        if self._tmp is not None:
-            try:
-                os.unlink(self._tmp)
-            except OSError:
-                pass
-            self._tmp = None
+        _remove_quietly(self._tmp)
+        self._tmp = None
 
 
 # ---------------------------------------------------------------------------------------------
