@@ -165,6 +165,120 @@ def test_ecompass_broadcasts_and_keeps_float32():
         sf.NED.ecompass(["a", "b", "c"], [1.0, 2.0, 3.0])
 
 
+def _ecompass_reference(frame, accel, mag, g=1.0, free_fall=0.1, min_horizontal=1e-3):
+    """The module docstring's construction, written out with np.cross and norms, in float64."""
+    a = np.asarray(accel, float)
+    m = np.asarray(mag, float)
+    a, m = np.broadcast_arrays(a, m)
+    sign = 1.0 if frame.accelerometer == "gravity" else -1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        norm_a = np.linalg.norm(a, axis=-1, keepdims=True)
+        down = sign * a / norm_a
+        m_down = np.sum(m * down, axis=-1, keepdims=True)
+        horizontal = m - m_down * down
+        norm_h = np.linalg.norm(horizontal, axis=-1, keepdims=True)
+        north = horizontal / norm_h
+        east = np.cross(down, north)
+        inclination = np.degrees(np.arctan2(m_down, norm_h))[..., 0]
+    basis = np.stack([north, east, down], axis=-1)  # columns N, E, D
+    R = basis @ frame.earth.T  # column c = sum_k basis_k earth[c, k]
+    bad = ~(np.isfinite(norm_a) & (norm_a > 0) & (norm_a >= free_fall * g))[..., 0]
+    bad |= ~(np.isfinite(np.linalg.norm(m, axis=-1)) & (norm_h[..., 0] > min_horizontal * np.linalg.norm(m, axis=-1)))
+    R[bad] = np.nan
+    inclination[bad] = np.nan
+    return R, inclination
+
+
+def _readings_with_degenerate_rows(rng, n, g=1.0):
+    """Random directions and sizes, with every degenerate case planted across block boundaries."""
+    unit = rng.normal(size=(n, 3))
+    unit /= np.linalg.norm(unit, axis=-1, keepdims=True)
+    accel = unit * rng.uniform(0.3, 3.0, (n, 1)) * g
+    mag = rng.normal(size=(n, 3)) * 40.0
+    rows = rng.choice(n, 40, replace=False)
+    edges = [r for r in (0, 4095, 4096, n - 1) if r < n]  # first and last sample, both sides of a block edge
+    rows = np.concatenate([edges, rows[~np.isin(rows, edges)]])[:40]
+    cases = np.resize(np.arange(10), rows.size)
+    for row, case in zip(rows, cases):
+        if case == 0:
+            accel[row] = 0.0
+        elif case == 1:
+            accel[row] = unit[row] * 0.05 * g  # free fall
+        elif case == 2:
+            accel[row, rng.integers(3)] = np.nan
+        elif case == 3:
+            accel[row, rng.integers(3)] = -np.inf
+        elif case == 4:
+            mag[row] = 0.0
+        elif case == 5:
+            mag[row, rng.integers(3)] = np.inf
+        elif case == 6:
+            mag[row, rng.integers(3)] = np.nan
+        elif case == 7:
+            mag[row] = unit[row] * rng.choice([-30.0, 30.0])  # (anti)parallel to gravity
+        elif case == 8:  # 0.01 degrees from the vertical: below min_horizontal
+            side = np.cross(unit[row], [1.0, 0.0, 0.0])
+            mag[row] = 30.0 * unit[row] + 30.0 * np.radians(0.01) * side / np.linalg.norm(side)
+        else:  # 0.2 degrees from the vertical: a valid heading, badly conditioned
+            side = np.cross(unit[row], [0.0, 1.0, 0.0])
+            mag[row] = -30.0 * unit[row] + 30.0 * np.radians(0.2) * side / np.linalg.norm(side)
+    return accel, mag, rows, cases
+
+
+@pytest.mark.parametrize("frame", [*FRAMES, sf.NED.with_accelerometer("acceleration")], ids=[*IDS, "ned-acc"])
+@pytest.mark.parametrize("n", [1, 4095, 2 * 4096 + 123])
+def test_ecompass_blocks_equal_the_reference_with_degenerate_rows(frame, n):
+    rng = np.random.default_rng(n)
+    g = 9.80665
+    if n == 1:
+        accel, mag = rng.normal(size=(1, 3)) * g, rng.normal(size=(1, 3))
+        rows, cases = np.zeros(0, int), np.zeros(0, int)
+    else:
+        accel, mag, rows, cases = _readings_with_degenerate_rows(rng, n, g)
+    R, inc = frame.ecompass(accel, mag, g=g)
+    R0, inc0 = _ecompass_reference(frame, accel, mag, g=g)
+    assert R.shape == (n, 3, 3) and inc.shape == (n,)
+    np.testing.assert_array_equal(np.isnan(R).any(axis=(1, 2)), np.isnan(R0[:, 0, 0]))
+    np.testing.assert_array_equal(np.isnan(R).all(axis=(1, 2)), np.isnan(R).any(axis=(1, 2)))
+    np.testing.assert_array_equal(np.isnan(inc), np.isnan(inc0))
+    # the 0.2-degree rows lose about 300x in conditioning: 1e-13 leaves room for that
+    np.testing.assert_allclose(R, R0, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(inc, inc0, rtol=0, atol=1e-11)
+    assert np.isnan(inc[rows[cases < 9]]).all() and np.isfinite(inc[rows[cases == 9]]).all()
+    assert np.isfinite(inc).sum() == n - np.count_nonzero(cases < 9)
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_ecompass_blocks_float32_and_broadcasting(frame):
+    rng = np.random.default_rng(7)
+    n = 4096 + 1000
+    accel, mag, rows, cases = _readings_with_degenerate_rows(rng, n)
+    R0, inc0 = _ecompass_reference(frame, accel, mag)
+    R, inc = frame.ecompass(accel.astype(np.float32), mag.astype(np.float32))
+    assert R.dtype == np.float32 and inc.dtype == np.float32
+    np.testing.assert_array_equal(np.isnan(R).any(axis=(1, 2)), np.isnan(R0[:, 0, 0]))
+    np.testing.assert_array_equal(np.isnan(inc), np.isnan(inc0))
+    # float32 rounding of the inputs already moves the 0.2-degree rows by ~1e-5: compare the rest tightly
+    sharp = np.ones(n, bool)
+    sharp[rows[cases == 9]] = False
+    np.testing.assert_allclose(R[sharp], R0[sharp], rtol=0, atol=2e-6)
+    np.testing.assert_allclose(R[~sharp], R0[~sharp], rtol=0, atol=1e-3)
+    np.testing.assert_allclose(inc, inc0, rtol=0, atol=2e-4)
+    # one accelerometer reading for a grid of fields, and a column of readings against a row of fields
+    grid = mag[:5000].reshape(50, 100, 3)
+    R, inc = frame.ecompass(accel[3], grid)
+    R0, inc0 = _ecompass_reference(frame, accel[3], grid)
+    assert R.shape == (50, 100, 3, 3)
+    np.testing.assert_allclose(R, R0, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(inc, inc0, rtol=0, atol=1e-9)
+    col, row = accel[:70, None, :], mag[None, 100:161, :]
+    R, inc = frame.ecompass(col, row)
+    R0, inc0 = _ecompass_reference(frame, col, row)
+    assert R.shape == (70, 61, 3, 3)
+    np.testing.assert_allclose(R, R0, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(inc, inc0, rtol=0, atol=1e-9)
+
+
 # -- tilt -----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("frame", FRAMES, ids=IDS)
 def test_tilt_yaw_zero_in_own_convention_and_vertical_right(frame):

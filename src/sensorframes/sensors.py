@@ -61,10 +61,98 @@ def _accel_bad(a: np.ndarray, g: float, free_fall: float) -> np.ndarray:
     return ~np.isfinite(na) | ~(na > 0) | (na < free_fall * g)
 
 
-def _matrix_from_basis(frame: Frame, north: np.ndarray, east: np.ndarray, down: np.ndarray) -> np.ndarray:
-    """R whose column c is the frame's global axis c, from N, E, D in sensor coordinates."""
-    basis = np.stack([north, east, down], axis=-1)  # columns N, E, D
-    return np.einsum("...ik,ck->...ic", basis, frame.earth)
+def _basis_columns(frame: Frame) -> list[tuple[int, float]]:
+    """For N, E and D in turn, ``(c, sign)``: column c of R is ``sign`` times that vector.
+
+    Read from the frame's table row: ``frame.earth`` row c is the (N, E, D) direction of global
+    axis c, one signed unit element per row (NED: columns N, E, D; ENU: E, N, -D).
+    """
+    columns = []
+    for k in range(3):
+        c = int(np.flatnonzero(frame.earth[:, k])[0])
+        columns.append((c, float(frame.earth[c, k])))
+    return columns
+
+
+# Block size of the batch kernel (see ``euler._BLOCK``): a block's inputs, its 9 output rows and
+# the scratch rows (about 30 rows of 4096 samples) stay in the CPU cache.
+_BLOCK = 4096
+
+
+def _sum_rows(t: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out = t[0] + t[1] + t[2]`` in place (two adds beat ``np.add.reduce`` over axis 0)."""
+    np.add(t[0], t[1], out=out)
+    out += t[2]
+    return out
+
+
+def _ecompass_block(
+    columns, sign: float, a, m, R, inclination, W, M, t, threshold: float, min_horizontal: float
+) -> None:
+    """:func:`ecompass` for one block of k samples, every operation in place.
+
+    ``a``, ``m`` (k, 3) readings; ``R`` (k, 3, 3) and ``inclination`` (k,) are written. Scratch of
+    the block's dtype: ``W`` (15, k) holds the matrix elements, element (r, c) in row 3r + c, so
+    that the 9 rows go into R with one transposing copy (strided writes element by element cost
+    about three times as much); rows 9-14 repeat rows 0-5, so ``W[c::3]`` is column c as the five
+    rows (x, y, z, x, y), and a cross product is three whole-array operations on shifted views:
+    ``u x v = u[1:4] v[2:5] - u[2:5] v[1:4]``. ``M`` (5, k) is the field in the same layout, ``t``
+    (8, k) is scratch.
+
+    With ``D = sign a/|a|`` the horizontal part of the field has the size of ``D x m`` and the
+    direction of ``(D x m) x D``, so ``E = D x N = (D x m)/|D x m|`` and ``N = E x D``; no
+    horizontal vector is formed. The vectors are computed already multiplied by their column
+    signs (D' = sD D, ...), which turns ``E x D`` into ``±(E' x D')``.
+    """
+    (cn, sn), (ce, se), (cd, sd) = columns
+    north, east, down = W[cn::3], W[ce::3], W[cd::3]
+    norm_a, c2, norm_c, m_down, w = t[:5]
+    prod = t[5:8]
+    np.copyto(M[:3], m.T)
+    np.copyto(M[3:], M[:2])
+    # D' = sD D = sD sign a / |a|
+    np.copyto(down[:3], a.T)
+    np.multiply(down[:3], down[:3], out=prod)
+    np.sqrt(_sum_rows(prod, norm_a), out=norm_a)
+    np.divide(sd * sign, norm_a, out=w)
+    for row in down[:3]:
+        row *= w
+    np.copyto(down[3:], down[:2])
+    # D' x m = sD (D x m), whose norm is that of the horizontal field
+    np.multiply(down[1:4], M[2:5], out=east[:3])
+    np.multiply(down[2:5], M[1:4], out=prod)
+    east[:3] -= prod
+    np.multiply(east[:3], east[:3], out=prod)
+    np.sqrt(_sum_rows(prod, c2), out=norm_c)
+    # inclination = atan2(m.D, |horizontal|); atan2 is odd in its first argument
+    np.multiply(M[:3], down[:3], out=prod)
+    np.arctan2(_sum_rows(prod, m_down), norm_c, out=inclination)
+    inclination *= sd * _RAD
+    # E' = sE E = sE sD (D' x m) / |D' x m|
+    np.divide(se * sd, norm_c, out=w)
+    for row in east[:3]:
+        row *= w
+    np.copyto(east[3:], east[:2])
+    # N' = sN (E x D) = sN sE sD (E' x D')
+    u, v = (east, down) if sn * se * sd > 0 else (down, east)
+    np.multiply(u[1:4], v[2:5], out=north[:3])
+    np.multiply(u[2:5], v[1:4], out=prod)
+    north[:3] -= prod
+    np.copyto(R.reshape(-1, 9), W[:9].T)
+    # degenerate samples: the horizontal part must exceed min_horizontal |m|, compared as squares
+    # with |m|² = (m.D)² + |D x m|², and |a| >= free_fall g. Every non-finite input, a zero
+    # accelerometer reading (D = 0/0) and a zero field fail one of the two, as NaN compares false:
+    # an infinite field makes w -inf or NaN, a NaN or infinite accelerometer element makes D x m
+    # NaN. Two reductions check a whole block (NaN propagates through min); the masks are built
+    # only for a block that fails them.
+    np.multiply(m_down, m_down, out=w)
+    w += c2
+    w *= min_horizontal * min_horizontal
+    np.subtract(c2, w, out=w)
+    if not (w.min() > 0.0 and norm_a.min() >= threshold):
+        bad = ~((w > 0.0) & (norm_a >= threshold))
+        R[bad] = np.nan
+        inclination[bad] = np.nan
 
 
 def ecompass(
@@ -90,28 +178,36 @@ def ecompass(
     ``|a| < free_fall * g`` (free fall; ``g`` is one gravity in the units of ``accel``, e.g.
     9.80665 for m/s²), ``|m| == 0``, or a horizontal field part below ``min_horizontal * |m|``
     (field parallel or antiparallel to gravity, no heading).
+
+    Computed block by block, in place (:func:`_ecompass_block`), in the dtype of the result:
+    float32 readings are computed in float32 (headings within about 1e-4 degrees of float64).
     """
     dtype = _arrays.result_dtype(accel, mag)
-    a = _arrays.as_vectors(accel, "accel", 3).astype(np.float64, copy=False)
-    m = _arrays.as_vectors(mag, "mag", 3).astype(np.float64, copy=False)
+    a = _arrays.as_vectors(accel, "accel", 3, dtype)
+    m = _arrays.as_vectors(mag, "mag", 3, dtype)
     shape = _arrays.broadcast_shape(accel=a.shape[:-1], mag=m.shape[:-1])
-    a = np.broadcast_to(a, shape + (3,))
-    m = np.broadcast_to(m, shape + (3,))
-    down = _down(frame, a)
-    m_down = np.einsum("...i,...i->...", m, down)
-    horizontal = m - m_down[..., None] * down
-    nh = _norm(horizontal)
-    nm = _norm(m)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        north = horizontal / nh[..., None]
-    east = np.cross(down, north)
-    R = _matrix_from_basis(frame, north, east, down)
-    inclination = np.arctan2(m_down, nh) * _RAD
-    bad = _accel_bad(a, g, free_fall) | ~np.isfinite(nm) | ~(nh > min_horizontal * nm)
-    if bad.any():
-        R[bad] = np.nan
-        inclination = np.where(bad, np.nan, inclination)
-    return R.astype(dtype, copy=False), np.asarray(inclination, dtype=dtype)
+    # a broadcast reading (e.g. one accelerometer vector for many fields) stays a stride-0 view
+    a = np.broadcast_to(a, shape + (3,)).reshape(-1, 3)
+    m = np.broadcast_to(m, shape + (3,)).reshape(-1, 3)
+    n = a.shape[0]
+    R = np.empty((n, 3, 3), dtype=dtype)
+    inclination = np.empty(n, dtype=dtype)
+    size = min(n, _BLOCK)
+    W = np.empty((15, size), dtype=dtype)
+    M = np.empty((5, size), dtype=dtype)
+    t = np.empty((8, size), dtype=dtype)
+    columns = _basis_columns(frame)
+    sign = 1.0 if frame.accelerometer == "gravity" else -1.0
+    threshold = free_fall * g
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        for lo in range(0, n, _BLOCK):
+            hi = min(n, lo + _BLOCK)
+            k = hi - lo
+            Wk, Mk, tk = (W, M, t) if k == size else (W[:, :k], M[:, :k], t[:, :k])
+            _ecompass_block(
+                columns, sign, a[lo:hi], m[lo:hi], R[lo:hi], inclination[lo:hi], Wk, Mk, tk, threshold, min_horizontal
+            )
+    return R.reshape(shape + (3, 3)), inclination.reshape(shape)
 
 
 def tilt(frame: Frame, accel, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
