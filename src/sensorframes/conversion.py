@@ -97,7 +97,9 @@ def convert_vector(
             C = -C
     elif src_sign is not None or dst_sign is not None:
         raise ValueError(f"src_sign/dst_sign apply to accelerometer readings only, not {kind}")
-    return np.einsum("rc,...c->...r", C.astype(v.dtype), v)
+    # C is a signed permutation (each axis is one earth direction): a gather and a sign flip
+    source = np.argmax(np.abs(C), axis=1)
+    return v[..., source] * C[np.arange(3), source].astype(v.dtype)
 
 
 def convert_matrix(R, src: System, dst: System) -> np.ndarray:

@@ -711,7 +711,7 @@ def orient_chunk(spec: OrientSpec, columns: dict[str, object], previous=None):
     R, inclination = out_frame.ecompass(a, m)
     ang = out_frame.angles(R, continuous=spec.continuous, previous=previous)
     q = sf.quaternion_from_matrix(R)
-    valid = np.isfinite(R).all(axis=(-2, -1)) & np.isfinite(inclination)
+    valid = np.isfinite(inclination)  # ecompass makes every output of a degenerate sample NaN
     out: dict[str, object] = {}
     if spec.time:
         out[spec.time] = columns[spec.time]
