@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 # A short profile for CI and a long one for fuzzing sessions: HYPOTHESIS_PROFILE=long pytest
-settings.register_profile("ci", max_examples=60, deadline=None)
-settings.register_profile("long", max_examples=5000, deadline=None)
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True)  # same examples every run
+settings.register_profile("long", max_examples=5000, deadline=None)  # random examples, many
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
