@@ -246,11 +246,12 @@ def test_real_data_equals_vqf_called_directly(xio, offline, with_mag):
             np.testing.assert_array_equal(res.mag_disturbance, out["magDistDetected"])
         else:
             assert res.mag_disturbance is None
-    # NED quaternion by hand: (q0, q2, q1, -q3), sign so that q0 >= 0
+    # NED quaternion by hand: (q0, q2, q1, -q3), sign so that q0 >= 0. Bit for bit: VQF is given the same
+    # numbers (sign flips and one multiplication by pi/180 or 9.80665) and the output is a signed permutation.
     expected = q_vqf[:, [0, 2, 1, 3]] * [1, 1, 1, -1] * np.where(q_vqf[:, :1] < 0, -1, 1)
     res = fusion.fuse(sf.NED, *ned_readings(gyro, accel, mag)[:2], mag * [1, -1, -1] if with_mag else None,
                       rate_hz=rate, offline=offline)
-    np.testing.assert_allclose(res.quaternion, expected, atol=1e-9)
+    np.testing.assert_array_equal(res.quaternion, expected)
 
 
 @pytest.mark.parametrize("with_mag", [True, False], ids=["9D", "6D"])

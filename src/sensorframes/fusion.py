@@ -43,11 +43,12 @@ AccelUnits = Literal["g", "m/s^2"]
 Method = Literal["vqf", "imufusion"]
 
 _GYRO_RAD = {"deg/s": math.pi / 180.0, "rad/s": 1.0}  # input unit -> rad/s
-_ACCEL_G = {"g": 1.0, "m/s^2": 1.0 / STANDARD_GRAVITY}  # input unit -> g
-# each engine: (earth rows in North, East, Down terms, its gyroscope unit in rad/s, its accelerometer unit in g)
+_ACCEL_MS2 = {"g": STANDARD_GRAVITY, "m/s^2": 1.0}  # input unit -> m/s²
+# each engine: (earth rows in North, East, Down terms, its gyroscope unit in rad/s, its accelerometer unit in m/s²)
+# (factors chosen so that the usual cases, e.g. g -> m/s² for VQF, are one exact multiplication)
 _ENGINES = {
-    "vqf": (np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]), 1.0, 1.0 / STANDARD_GRAVITY),  # ENU, rad/s, m/s²
-    "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), math.pi / 180.0, 1.0),  # NWU, deg/s, g
+    "vqf": (np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]), 1.0, 1.0),  # ENU, rad/s, m/s²
+    "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), math.pi / 180.0, STANDARD_GRAVITY),  # NWU, deg/s, g
 }
 _RESERVED = {"vqf": ("gyrTs", "accTs", "magTs"), "imufusion": ("sample_rate", "convention")}
 _EXTRA = 'pip install "sensorframes[fusion]"'
@@ -128,7 +129,7 @@ class _Convention:
         self.q_sign = np.concatenate([[1.0], C[back, np.arange(3)]])
         self.gyro_factor = _GYRO_RAD[gyro_units] / gyro_unit
         # engines want specific force (acceleration-positive): a gravity-positive frame is negated
-        self.accel_factor = _ACCEL_G[accel_units] / accel_unit * (-1.0 if sign == "gravity" else 1.0)
+        self.accel_factor = _ACCEL_MS2[accel_units] / accel_unit * (-1.0 if sign == "gravity" else 1.0)
 
     def readings(self, gyro, accel, mag):
         """Readings in the engine's axes and units, C-contiguous float64 (the engines need contiguous rows)."""
@@ -265,7 +266,7 @@ class FusionStream:
         method = _choice(method, tuple(_ENGINES), "method")
         rate = _rate(rate_hz)
         self._conv = _Convention(frame, method, _choice(gyro_units, tuple(_GYRO_RAD), "gyro_units"),
-                                 _choice(accel_units, tuple(_ACCEL_G), "accel_units"))
+                                 _choice(accel_units, tuple(_ACCEL_MS2), "accel_units"))
         self._engine = (_VQF if method == "vqf" else _Imufusion)(rate, _params(params, method))
         self.method, self.use_mag, self.samples = method, bool(use_mag), 0
 
@@ -347,7 +348,7 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
     if _choice(method, tuple(_ENGINES), "method") != "vqf":
         raise ValueError(f"offline=True is VQF's offline variant (method='vqf'), not available for {method!r}")
     conv = _Convention(frame, "vqf", _choice(gyro_units, tuple(_GYRO_RAD), "gyro_units"),
-                       _choice(accel_units, tuple(_ACCEL_G), "accel_units"))
+                       _choice(accel_units, tuple(_ACCEL_MS2), "accel_units"))
     rate, params = _rate(rate_hz), _params(params, "vqf")
     gyro, accel, mag = _inputs(gyro, accel, mag)
     offline_vqf = _import("vqf").offlineVQF
