@@ -12,8 +12,8 @@ exactly, in both directions:
   +90 degrees about z).
 * **x-io Fusion** (``imufusion.Ahrs``, MIT) takes deg/s, g (acceleration-positive) and any magnetometer
   unit; with ``CONVENTION_NWU`` its quaternion rotates sensor coordinates into a North-West-Up earth frame
-  (checked the same way). Its ``CONVENTION_ENU`` output is not an ENU orientation (a still sensor with
-  its axes east, north, up reads -90 degrees of yaw), so only the NWU convention is used.
+  (checked the same way). In imufusion 1.3.3 its ``CONVENTION_ENU`` output is not an ENU orientation (a still
+  sensor with its axes east, north, up reads -90 degrees of yaw), so only the NWU convention is used.
 
 Translation. The readings of any right-handed frame are relabelled, by a signed permutation (exact in
 floating point), into the sensor axes that coincide with the engine's earth axes when the frame's sensor is
@@ -25,8 +25,9 @@ sensor->earth rotation), whose quaternion in the project's convention is ``(q0, 
 again a signed permutation, exact, then q0 >= 0.
 
 Heading. With a magnetometer the yaw is relative to **magnetic** north (the horizontal part of the
-measured field); no declination is applied. Without one (6-axis fusion) yaw is unobservable: its zero is
-wherever the filter started and it drifts with the gyroscope bias.
+measured field); no declination is applied. Without one (6-axis fusion) yaw is unobservable: the engines
+start from the identity, so its zero is about the sensor's heading at the first sample, and it drifts
+with the gyroscope bias.
 """
 
 from __future__ import annotations
