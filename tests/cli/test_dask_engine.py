@@ -15,6 +15,7 @@ from conftest import SHARED
 
 import sensorframes as sf
 from sensorframes import cli
+from sensorframes.cli import commands
 
 distributed = pytest.importorskip("distributed")
 
@@ -32,7 +33,7 @@ def dataset(tmp_path_factory):
     """The bundled sample split into three Parquet files, with degenerate rows in the second."""
     folder = tmp_path_factory.mktemp("ds") / "in"
     folder.mkdir()
-    t = pacsv.read_csv(str(cli.sample_path()))
+    t = pacsv.read_csv(str(commands.sample_path()))
     parts = [t.slice(0, 1000), t.slice(1000, 1200), t.slice(2200)]
     az = parts[1].column("Accelerometer Z (g)").to_numpy().copy()
     ax = parts[1].column("Accelerometer X (g)").to_numpy().copy()

@@ -20,10 +20,11 @@ from conftest import SHARED
 
 import sensorframes as sf
 from sensorframes import cli
-from sensorframes import io as sfio
+from sensorframes.cli import commands
+from sensorframes.cli.orient import ORIENT_COLUMNS
 
 XIO = SHARED / "data" / "xio_sensor_data.csv"
-SAMPLE = cli.sample_path()
+SAMPLE = commands.sample_path()
 
 
 def read_table(path):
@@ -74,9 +75,9 @@ def test_bundled_sample_prints_summary_and_first_rows(capsys):
     code, out, err = run(["orient"], capsys)
     assert code == 0
     lines = out.splitlines()
-    assert len(lines) == 1 + cli.DEMO_ROWS
+    assert len(lines) == 1 + commands.DEMO_ROWS
     assert lines[0].split(",")[:4] == ["Time (s)", "Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)"]
-    assert lines[0].split(",")[4:] == list(sfio.ORIENT_COLUMNS)
+    assert lines[0].split(",")[4:] == list(ORIENT_COLUMNS)
     assert "rows:            3000" in err and "invalid rows:    0" in err and "x-io layout" in err
     assert (SAMPLE.parent / "LICENSE-xio_sample.md").read_text().count("MIT License") == 1
 
@@ -296,7 +297,7 @@ def test_entry_point_runs_as_a_program(tmp_path):
 
 def test_plot_and_figures_are_wired_to_plots(tmp_path, capsys, monkeypatch):
     pytest.importorskip("matplotlib")
-    from sensorframes import plots
+    from sensorframes.cli import plots
 
     assert run(["orient", "-q", "-o", tmp_path / "o.csv"], capsys)[0] == 0
     code, out, err = run(["plot", tmp_path / "o.csv", "-o", tmp_path / "o.png"], capsys)

@@ -17,24 +17,22 @@ import contextlib
 import os
 import signal
 import sys
-import time
 from collections.abc import Sequence
-from pathlib import Path
 
-from . import io as sfio
+import sensorframes as sf
 
-PROG = "sensorframes"
-SAMPLE = "xio_sample.csv"
-DEMO_ROWS = 5
+from . import commands
+from .convert import REPRESENTATIONS, convention_names
+from .errors import DataError, UsageError
+from .layouts import ACCEL_UNITS, MAG_UNITS
+from .run import default_threads
+from .tables.read import BATCH_ROWS, BLOCK_BYTES
+
+PROG = commands.PROG
 
 
 class Terminated(BaseException):
     """Raised in the main thread by SIGTERM, so that cleanup runs and the exit code is 143."""
-
-
-def sample_path() -> Path:
-    """The bundled sample: the first 3000 rows of the x-io recording (licence notice beside it)."""
-    return Path(__file__).resolve().parent / "data" / SAMPLE
 
 
 # ---------------------------------------------------------------------------------------------
@@ -92,10 +90,10 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="local (default) or dask: a Parquet dataset (folder or glob) -> a Parquet folder")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: an existing Dask scheduler")
     p.add_argument("--workers", type=int, default=2, help="with --engine dask: local worker processes (default 2)")
-    p.add_argument("--threads", type=int, default=sfio.default_threads(),
+    p.add_argument("--threads", type=int, default=default_threads(),
                    help="local engine: compute threads (default: CPUs available, at most 4)")
-    p.add_argument("--block-size", type=int, default=sfio.BLOCK_BYTES, help=argparse.SUPPRESS)
-    p.add_argument("--batch-rows", type=int, default=sfio.BATCH_ROWS, help=argparse.SUPPRESS)
+    p.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    p.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -105,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
                "  sensorframes figures -o figures/\n  sensorframes <command> --help")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
 
     o = sub.add_parser("orient", help="eCompass orientation of accelerometer + magnetometer logs",
                        description="Orientation (roll, pitch, yaw, compass, tilt, inclination, quaternion) "
@@ -112,12 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     o.add_argument("input", nargs="?", metavar="INPUT",
                    help="sensor log (.csv, .csv.gz, .parquet); the bundled x-io sample if absent")
-    o.add_argument("--frame", default="ned", choices=("ned", "android", "win8"), help="output frame (default ned)")
+    o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
     o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
     o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
                    help="input accelerometer sign: gravity-positive or acceleration-positive (specific force)")
-    o.add_argument("--accel-units", choices=tuple(sfio.ACCEL_UNITS), help="accelerometer units")
-    o.add_argument("--mag-units", choices=tuple(sfio.MAG_UNITS), help="magnetometer units")
+    o.add_argument("--accel-units", choices=tuple(ACCEL_UNITS), help="accelerometer units")
+    o.add_argument("--mag-units", choices=tuple(MAG_UNITS), help="magnetometer units")
     o.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
     o.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
     o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
@@ -129,13 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
                        "another frame, convention or representation, row by row.", epilog=_CONVERT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet)")
-    c.add_argument("--from-frame", default="ned", choices=sfio.CONVENTIONS, help="input convention (default ned)")
-    c.add_argument("--from-repr", choices=sfio.REPRESENTATIONS,
+    c.add_argument("--from-frame", default="ned", choices=conventions, help="input convention (default ned)")
+    c.add_argument("--from-repr", choices=REPRESENTATIONS,
                    help="input representation (default: quaternion, else matrix, else euler, as found)")
     c.add_argument("--columns", metavar="A,B,...", help="input orientation column names (4, 9 or 3)")
     c.add_argument("--order", choices=("wxyz", "xyzw"), help="input quaternion component order")
-    c.add_argument("--to-frame", choices=sfio.CONVENTIONS, help="output convention (default: the input's)")
-    c.add_argument("--to-repr", default="euler", choices=sfio.REPRESENTATIONS,
+    c.add_argument("--to-frame", choices=conventions, help="output convention (default: the input's)")
+    c.add_argument("--to-repr", default="euler", choices=REPRESENTATIONS,
                    help="output representation (default euler)")
     c.add_argument("--to-order", default="wxyz", choices=("wxyz", "xyzw"), help="output quaternion order")
     c.add_argument("--keep", metavar="COLS", help="more columns to pass through (comma-separated)")
@@ -159,135 +158,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ---------------------------------------------------------------------------------------------
 # running
-
-
-def _spec(args, names: Sequence[str], label: str):
-    if args.command == "orient":
-        return sfio.orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
-                                  accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
-                                  mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
-                                  label=label)
-    return sfio.convert_layout(names, src_repr=args.from_repr, columns=args.columns, src_convention=args.from_frame,
-                               src_order=args.order, dst_repr=args.to_repr, dst_convention=args.to_frame,
-                               dst_order=args.to_order, keep=args.keep, continuous=args.continuous, label=label)
-
-
-def _progress_bar(total: int, unit: str, quiet: bool):
-    if quiet or not sys.stderr.isatty():
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, unit=unit, unit_scale=True, file=sys.stderr, leave=False)
-
-
-def _report_path(args) -> Path | None:
-    if args.error_report:
-        return Path(args.error_report)
-    if args.output and args.on_error == "skip":
-        return Path(str(args.output) + ".errors.csv")
-    return None
-
-
-def _run_local(args) -> int:
-    demo = args.command == "orient" and args.input is None
-    inp = sample_path() if demo else Path(args.input)
-    if str(inp) == "-":
-        raise sfio.UsageError("reading stdin is not supported; give a file name")
-    if args.output is not None:
-        out = sfio.check_output(args.output, [inp], args.overwrite)
-        sink = sfio.AtomicOutput(out)
-    else:
-        sink = sfio.AtomicOutput(None, stream=sys.stdout.buffer)
-    report_path = _report_path(args)
-    if report_path is not None and args.on_error == "skip":
-        sfio.check_output(report_path, [inp], args.overwrite)
-    report = sfio.ErrorReport(report_path if args.on_error == "skip" else None)
-    started = time.perf_counter()
-    with sfio.Reader(inp, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
-        spec = _spec(args, reader.names, str(inp))
-        bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
-        try:
-            summary = sfio.process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
-                                        progress=bar.update if bar else None,
-                                        limit_rows=DEMO_ROWS if demo and args.output is None else None,
-                                        threads=args.threads, check=_check_stop)
-            sink.commit()
-            report.commit()
-        except BaseException:
-            sink.abort()
-            report.abort()
-            raise
-        finally:
-            if bar is not None:
-                bar.close()
-    elapsed = time.perf_counter() - started
-    if not args.quiet:
-        _print_summary(args, inp, spec, summary, elapsed, report, demo)
-    return 0
-
-
-def _print_summary(args, inp, spec, summary: sfio.Summary, elapsed: float, report, demo: bool) -> None:
-    err = sys.stderr
-    name = "bundled sample (x-io recording excerpt, MIT licence)" if demo else str(inp)
-    print(f"{PROG} {args.command}: {name}", file=err)
-    print(f"  {spec.describe()}", file=err)
-    for line in summary.lines():
-        print(f"  {line}", file=err)
-    rate = summary.rows / elapsed if elapsed > 0 else float("inf")
-    print(f"  elapsed:         {elapsed:.2f} s ({rate:,.0f} rows/s)", file=err)
-    if report.count:
-        for ex in report.examples:
-            print(f"  skipped {ex.as_error()}", file=err)
-        if report.path is not None:
-            print(f"  skipped rows listed in {report.path}", file=err)
-    if args.output:
-        print(f"  written:         {args.output}", file=err)
-    elif demo:
-        print(f"  (stdout shows the first {DEMO_ROWS} rows; -o FILE writes all of them, INPUT reads your log)",
-              file=err)
-
-
-def _run_dask(args) -> int:
-    from . import dask_engine
-
-    if args.input is None:
-        raise sfio.UsageError("--engine dask needs INPUT: a folder or a glob of Parquet files")
-    if args.output is None:
-        raise sfio.UsageError("--engine dask needs -o OUTPUT_FOLDER")
-    if args.on_error == "skip":
-        raise sfio.UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
-    files = dask_engine.dataset_files(args.input)
-    with sfio.Reader(files[0], batch_rows=args.batch_rows) as first:
-        spec = _spec(args, first.names, str(files[0]))
-    started = time.perf_counter()
-    summary = dask_engine.run(args.command, spec, files, args.output, overwrite=args.overwrite,
-                              scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows)
-    elapsed = time.perf_counter() - started
-    if not args.quiet:
-        _print_summary(args, args.input, spec, summary, elapsed, sfio.ErrorReport(None), False)
-    return 0
-
-
-def _run_figures(args) -> int:
-    from . import plots
-
-    paths, table = plots.draw_figures(args.output, continuous=True)
-    for p in paths:
-        print(p)
-    print(table)
-    return 0
-
-
-def _run_plot(args) -> int:
-    from . import plots
-
-    src = Path(args.file)
-    if not src.is_file():
-        raise sfio.UsageError(f"{src}: no such file")
-    print(plots.plot_orientation(src, Path(args.output) if args.output else None))
-    return 0
 
 
 _STOP: dict[str, int | None] = {"signal": None}
@@ -339,14 +209,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     prog = f"{PROG} {args.command}"
     try:
         if args.command in ("orient", "convert"):
-            return _run_dask(args) if args.engine == "dask" else _run_local(args)
+            return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
         if args.command == "figures":
-            return _run_figures(args)
-        return _run_plot(args)
-    except sfio.UsageError as exc:
+            return commands.run_figures(args)
+        return commands.run_plot(args)
+    except UsageError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
-    except sfio.DataError as exc:
+    except DataError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 1
     except BrokenPipeError:

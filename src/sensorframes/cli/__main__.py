@@ -1,0 +1,7 @@
+"""``python -m sensorframes.cli``: the ``sensorframes`` command."""
+
+import sys
+
+from .main import main
+
+sys.exit(main())

@@ -1,0 +1,118 @@
+"""``--engine dask``: ``orient`` and ``convert`` over a Parquet dataset on ``dask.distributed``.
+
+One task per input file runs :func:`sensorframes.cli.run.process_file`, the very function the local
+engine runs, so each output file is bit-identical to what the local engine writes for that input
+file (``--continuous`` traces restart at the start of each file). The output is a folder holding one
+Parquet file per input file, with the same names; it is assembled in a temporary folder beside the
+destination and renamed into place only when every task has succeeded.
+
+Without ``scheduler`` a ``LocalCluster`` with worker processes (one thread each) is started for the
+run and closed after it; with ``scheduler`` (an address such as ``tcp://10.0.0.5:8786``) the
+existing cluster is used, and its workers must be able to import ``sensorframes`` and to read the
+input and write the output paths.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import DataError, UsageError
+from .run import process_file
+from .summary import Summary
+from .tables.read import BATCH_ROWS, Reader
+from .tables.write import AtomicOutput, staging_folder
+
+
+def dataset_files(dataset: str | os.PathLike) -> list[Path]:
+    """The Parquet files of a dataset: a folder (its ``*.parquet`` files), a glob, or one file."""
+    text = str(dataset)
+    path = Path(text)
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in (".parquet", ".pq"))
+    elif path.is_file():
+        files = [path]
+    else:
+        files = sorted(Path(p) for p in glob.glob(text) if Path(p).is_file())
+    if not files:
+        raise UsageError(f"{text}: no Parquet files found (give a folder, a glob or a .parquet file)")
+    names = [f.name for f in files]
+    if len(set(names)) != len(names):
+        raise UsageError(f"{text}: several input files share a name; the output folder needs unique names")
+    return files
+
+
+def process_one(kind: str, spec, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
+    """One task: the local engine on one file, written as Parquet to ``out_path``."""
+    with Reader(in_path, batch_rows=batch_rows) as reader:
+        sink = AtomicOutput(out_path)
+        try:
+            summary = process_file(kind, spec, reader, sink)
+            sink.commit()
+        except BaseException:
+            sink.abort()
+            raise
+    return summary
+
+
+def _check_destination(out: Path, files: Sequence[Path], overwrite: bool) -> None:
+    if out.suffix.lower() in (".csv", ".gz"):
+        raise UsageError(f"{out}: --engine dask writes a Parquet dataset folder, not a single file")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a folder")
+    resolved = out.resolve()
+    for f in files:
+        if f.resolve().parent == resolved:
+            raise UsageError(f"{out}: output folder is the input folder; choose another")
+    if out.exists() and not overwrite:
+        raise UsageError(f"{out}: exists; pass --overwrite to replace it")
+    if not out.parent.is_dir():
+        raise UsageError(f"{out}: folder {str(out.parent)!r} does not exist")
+
+
+def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
+        scheduler: str | None = None, n_workers: int = 2, batch_rows: int = BATCH_ROWS) -> Summary:
+    """Process ``files`` on Dask into the folder ``output``; the merged :class:`~sensorframes.cli.summary.Summary`."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise UsageError("--engine dask needs dask and distributed: pip install 'sensorframes[dask]'") from None
+    out = Path(output)
+    _check_destination(out, files, overwrite)
+    cluster = None
+    with staging_folder(out) as staging:
+        try:
+            if scheduler:
+                client = Client(scheduler)
+            else:
+                cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+            try:
+                results = _gather(client, kind, spec, files, staging, batch_rows)
+            finally:
+                client.close()
+        finally:
+            if cluster is not None:
+                cluster.close()
+    summary = Summary(files=0)
+    for r in results:
+        summary.merge(r)
+    return summary
+
+
+def _gather(client, kind: str, spec, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:
+    """Submit one task per file and wait for all; a task's failure is a :class:`DataError`."""
+    futures = [client.submit(process_one, kind, spec, str(f), str(staging / f.name), batch_rows,
+                             pure=False, key=f"sensorframes-{kind}-{n}-{os.getpid()}-{id(staging)}")
+               for n, f in enumerate(files)]
+    try:
+        return client.gather(futures)
+    except (DataError, UsageError):
+        raise
+    except Exception as exc:
+        raise DataError(f"a Dask task failed: {type(exc).__name__}: {exc}") from None
+    finally:
+        client.cancel(futures)

@@ -1,0 +1,174 @@
+"""``orient``: which columns to read and how (:class:`OrientSpec`), and one chunk's orientation.
+
+Readings are converted from the input's convention (sensor axes, accelerometer sign, units) into
+the output frame with :func:`sensorframes.convert_vector`; :meth:`sensorframes.Frame.ecompass`
+gives the global->sensor matrix R and the inclination (deg), :meth:`sensorframes.Frame.angles`
+roll, pitch, yaw, compass and tilt (deg), and :func:`sensorframes.quaternion_from_matrix` the
+scalar-first quaternion (q0 >= 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+import sensorframes as sf
+
+from .errors import UsageError
+from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column
+
+ORIENT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "q0", "q1", "q2", "q3", "valid")
+"""The columns ``orient`` computes, after the pass-through time and gyroscope columns."""
+
+
+@dataclasses.dataclass(frozen=True)
+class OrientSpec:
+    """What ``orient`` reads and how: columns, the input's convention, the output frame.
+
+    ``axes`` (e.g. ``"NWU"``) and ``accel_sign`` (``"gravity"`` or ``"acceleration"``) describe the
+    input readings; ``frame`` (a name in :data:`sensorframes.FRAMES`) is the output system.
+    """
+
+    accel: tuple[str, str, str]
+    mag: tuple[str, str, str]
+    gyro: tuple[str, ...] = ()
+    time: str | None = None
+    axes: str = "NED"
+    accel_sign: str = "gravity"
+    accel_units: str = "g"
+    mag_units: str = "uT"
+    frame: str = "ned"
+    continuous: bool = False
+    layout: str = "columns"
+
+    @property
+    def numeric(self) -> tuple[str, ...]:
+        return tuple(self.accel) + tuple(self.mag)
+
+    @property
+    def passthrough(self) -> tuple[str, ...]:
+        return ((self.time,) if self.time else ()) + tuple(self.gyro)
+
+    def describe(self) -> str:
+        return (f"{self.layout} layout, axes {self.axes}, accelerometer {self.accel_sign}-positive in "
+                f"{self.accel_units}, magnetometer in {self.mag_units} -> frame {self.frame}")
+
+
+def split_names(cols: str | Sequence[str] | None, n: int, flag: str) -> tuple[str, ...] | None:
+    """``"a,b,c"`` (or a sequence) as ``n`` column names; a :class:`UsageError` naming ``flag`` otherwise."""
+    if cols is None:
+        return None
+    names = tuple(c.strip() for c in cols.split(",")) if isinstance(cols, str) else tuple(cols)
+    if len(names) != n:
+        raise UsageError(f"{flag} takes {n} comma-separated column names, got {len(names)}: {cols!r}")
+    return names
+
+
+def _one_unit(units: tuple[str, ...], sensor: str, flag: str, label: str) -> str:
+    """The unit of a sensor whose axes all carry the same one; mixed units are refused."""
+    if len(set(units)) > 1:
+        raise UsageError(f"{label}: the {sensor} axes are in different units ({', '.join(units)}); "
+                         f"rewrite them in one unit or give {flag}")
+    return units[0]
+
+
+def _found(names: Sequence[str], label: str) -> dict:
+    """What the header's layout implies (empty when no layout is recognised)."""
+    try:
+        hit = recognise(names)
+    except AmbiguousColumns as exc:
+        raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
+    if hit is None:
+        return {}
+    layout, cols = hit
+    found = dict(layout=layout.name, axes=layout.axes, accel_sign=layout.accel_sign,
+                 accel=cols["accel"][0], mag=cols["mag"][0], gyro=cols["gyro"][0] if "gyro" in cols else (),
+                 accel_units=cols["accel"][1], mag_units=cols["mag"][1])
+    return found
+
+
+def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None = None,
+                  accel_sign: str | None = None, accel_units: str | None = None, mag_units: str | None = None,
+                  accel: str | Sequence[str] | None = None, mag: str | Sequence[str] | None = None,
+                  gyro: str | Sequence[str] | None = None, time: str | None = None,
+                  continuous: bool = False, label: str = "input") -> OrientSpec:
+    """Recognise the input's layout from its header; flags given override what is recognised.
+
+    Known layouts are in :data:`sensorframes.cli.layouts.LAYOUTS`. Any other header needs
+    ``accel`` and ``mag`` (three names each), and raises a :class:`UsageError` listing the columns
+    found otherwise.
+    """
+    out = sf.frame(frame)
+    names = list(names)
+    found = _found(names, label)
+    accel_cols = split_names(accel, 3, "--accel") or found.get("accel")
+    mag_cols = split_names(mag, 3, "--mag") or found.get("mag")
+    if accel_cols is None or mag_cols is None:
+        raise UsageError(
+            f"{label}: unknown column layout; columns found: {', '.join(repr(n) for n in names)}.\n"
+            "  Name the columns with --accel X,Y,Z --mag X,Y,Z (optionally --gyro X,Y,Z, --time NAME) and give\n"
+            "  their convention with --axes (e.g. NWU) --accel-sign gravity|acceleration --accel-units g|m/s^2\n"
+            "  --mag-units uT, or rename them to ax,ay,az,mx,my,mz (plain layout).")
+    gyro_cols = split_names(gyro, 3, "--gyro") if gyro is not None else found.get("gyro", ())
+    time = time if time is not None else time_column(names)
+    for name in (*accel_cols, *mag_cols, *gyro_cols, *((time,) if time else ())):
+        if name not in names:
+            raise UsageError(f"{label}: no column {name!r}; columns found: {', '.join(repr(n) for n in names)}")
+    spec_axes = (axes or found.get("axes") or out.axes).upper()
+    sf.earth_axes(spec_axes)
+    sign = accel_sign or found.get("accel_sign") or out.accelerometer
+    if sign not in ("gravity", "acceleration"):
+        raise UsageError(f"--accel-sign must be gravity or acceleration, got {sign!r}")
+    a_units = accel_units or (_one_unit(found["accel_units"], "accelerometer", "--accel-units", label)
+                              if accel is None and "accel_units" in found else "g")
+    m_units = mag_units or (_one_unit(found["mag_units"], "magnetometer", "--mag-units", label)
+                            if mag is None and "mag_units" in found else "uT")
+    if a_units not in ACCEL_UNITS:
+        raise UsageError(f"accelerometer units {a_units!r} not known; give --accel-units {'|'.join(ACCEL_UNITS)}")
+    if m_units not in MAG_UNITS:
+        raise UsageError(f"magnetometer units {m_units!r} not known; give --mag-units {'|'.join(MAG_UNITS)}")
+    layout = found.get("layout", "columns") if accel is None and mag is None else "columns"
+    return OrientSpec(accel=tuple(accel_cols), mag=tuple(mag_cols), gyro=tuple(gyro_cols), time=time,
+                      axes=spec_axes, accel_sign=sign, accel_units=a_units, mag_units=m_units,
+                      frame=out.name, continuous=continuous, layout=layout)
+
+
+def last_valid(ang, valid: np.ndarray, previous):
+    """``previous`` for the next chunk of a continuous trace: the last valid (roll, pitch, yaw)."""
+    if valid.any():
+        k = np.flatnonzero(valid)[-1]
+        return (ang.roll[k], ang.pitch[k], ang.yaw[k])
+    return previous
+
+
+def orient_chunk(spec: OrientSpec, columns: dict[str, object], previous=None):
+    """Orientation of one chunk: (output columns dict, ``previous`` for the next chunk).
+
+    ``valid`` is False on degenerate samples (all outputs NaN there). ``previous`` carries the
+    last valid (roll, pitch, yaw) for ``continuous`` traces across chunks.
+    """
+    out_frame = sf.frame(spec.frame)
+    accel = np.stack([columns[c] for c in spec.accel], axis=-1)
+    mag = np.stack([columns[c] for c in spec.mag], axis=-1)
+    if spec.accel_units != "g":
+        accel = accel * ACCEL_UNITS[spec.accel_units]
+    if spec.mag_units != "uT":
+        mag = mag * MAG_UNITS[spec.mag_units]
+    a = sf.convert_vector(accel, spec.axes, out_frame, "accelerometer", src_sign=spec.accel_sign)
+    m = sf.convert_vector(mag, spec.axes, out_frame, "magnetometer")
+    R, inclination = out_frame.ecompass(a, m)
+    ang = out_frame.angles(R, continuous=spec.continuous, previous=previous)
+    q = sf.quaternion_from_matrix(R)
+    valid = np.isfinite(inclination)  # ecompass makes every output of a degenerate sample NaN
+    out: dict[str, object] = {name: columns[name] for name in spec.passthrough}
+    for name, v in zip(("roll", "pitch", "yaw", "compass", "tilt"), ang):
+        out[name] = v
+    out["inclination"] = np.asarray(inclination, dtype=np.float64)
+    for k in range(4):
+        out[f"q{k}"] = q[:, k]
+    out["valid"] = valid
+    if spec.continuous:
+        previous = last_valid(ang, valid, previous)
+    return out, previous

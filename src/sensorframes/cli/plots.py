@@ -1,0 +1,260 @@
+"""Drawing: the note's sweep figures (from :mod:`sensorframes.sweeps`) and plots of ``orient`` outputs.
+
+Figures are drawn on matplotlib's Agg canvas (``matplotlib.figure.Figure``, no pyplot), so no GUI
+is ever opened and the user's matplotlib backend is left alone. Every PNG goes through the one
+atomic writer (:func:`sensorframes.cli.tables.write.write_atomically`).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+import sensorframes as sf
+from sensorframes.sweeps import ANGLES, JUMP_THRESHOLD, SWEEPS, behaviour_table, figure_number, sweep_angles, sweeps
+
+from .errors import DataError
+from .layouts import time_column
+from .tables.read import Reader
+from .tables.write import write_atomically
+
+COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple"}
+
+
+
+def _figure_class():
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("plotting needs matplotlib: pip install 'sensorframes[cli]'") from exc
+    return Figure
+
+
+def _save(fig, path: Path, dpi: int) -> Path:
+    """Write ``fig`` as PNG to ``path`` (its folder is created) through the atomic writer."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+
+
+def _broken(x: np.ndarray, y: np.ndarray, threshold: float = JUMP_THRESHOLD):
+    """``x, y`` with a NaN inserted at every jump of ``y`` (so no vertical line is drawn across it)."""
+    cut = np.flatnonzero(np.abs(np.diff(y)) > threshold) + 1
+    if cut.size == 0:
+        return x, y
+    return np.insert(x.astype(float), cut, np.nan), np.insert(y.astype(float), cut, np.nan)
+
+
+def _degree_ticks(ax, lo: float, hi: float) -> None:
+    from matplotlib.ticker import MultipleLocator
+
+    span = hi - lo
+    step = 90.0 if span > 360 else 45.0 if span > 90 else 15.0 if span > 20 else None
+    if step:
+        ax.yaxis.set_major_locator(MultipleLocator(step))
+
+
+def _draw_sweep(axes, f: sf.Frame, sweep: str, ang: sf.Angles, t: np.ndarray, continuous: bool,
+                label_x: bool = True) -> None:
+    """Four stacked panels (roll, pitch, yaw, compass) of one sweep; jumps drawn as gaps."""
+    for ax, a in zip(axes, ANGLES):
+        y = np.asarray(getattr(ang, a), dtype=float)
+        xs, ys = _broken(t, y)
+        ax.plot(xs, ys, color=COLOURS[a], lw=1.6)
+        for k in np.flatnonzero(np.abs(np.diff(y)) > JUMP_THRESHOLD):
+            ax.axvline(0.5 * (t[k] + t[k + 1]), color="0.5", lw=0.8, ls=":")
+            ax.plot(t[k : k + 2], y[k : k + 2], ls="none", marker="o", ms=3.5, color=COLOURS[a], clip_on=False)
+        lo, hi = float(np.nanmin(y)), float(np.nanmax(y))
+        if hi - lo < 1.0:
+            mid = 0.5 * (hi + lo)
+            ax.set_ylim(mid - 20.0, mid + 20.0)
+        else:
+            pad = 0.08 * (hi - lo)
+            ax.set_ylim(lo - pad, hi + pad)
+        _degree_ticks(ax, *ax.get_ylim())
+        ax.set_ylabel(f"{a} (deg)")
+        ax.grid(True, color="0.9", lw=0.6)
+        ax.set_xlim(0.0, 360.0)
+    from matplotlib.ticker import MultipleLocator
+
+    axes[-1].xaxis.set_major_locator(MultipleLocator(45.0))
+    if label_x:
+        axes[-1].set_xlabel(f"{sweep} rotation from flat, pointing north (deg)")
+
+
+def _sweep_title(f: sf.Frame, sweep: str, continuous: bool) -> str:
+    others = " and ".join(a for a in SWEEPS if a != sweep)
+    number = figure_number(f, sweep)
+    head = f"Figure {number}: " if number else ""
+    tail = "\ncontinuous traces (continuous=True)" if continuous else "\nangles in the system's ranges"
+    return f"{head}360° {sweep} rotation at zero {others}\n{f.title}{tail}"
+
+
+def draw_figures(out_dir: str | os.PathLike = "figures", continuous: bool = True) -> tuple[list[Path], str]:
+    """Draw the note's Figures 2-2..2-4, 3-2..3-4, 4-2..4-4 as PNG files in ``out_dir``.
+
+    One file per system and sweep (roll, pitch, yaw, compass in degrees against the sweep angle,
+    :func:`sweeps`), named ``fig2-2_ned_roll.png`` etc.; with ``continuous=True`` also the same
+    nine with continuous traces (``..._continuous.png``), 18 files. Jumps (steps over
+    :data:`JUMP_THRESHOLD` degrees) are drawn as gaps marked by a dotted vertical line. Returns
+    the paths written and the behaviour table (:func:`behaviour_table`, plus, with
+    ``continuous=True``, the same measured on the continuous traces).
+    """
+    Figure = _figure_class()
+    out = Path(out_dir)
+    t = sweep_angles()
+    paths: list[Path] = []
+    for cont in (False, True) if continuous else (False,):
+        for f in sf.FRAMES.values():
+            for sweep, ang in sweeps(f, continuous=cont).items():
+                fig = Figure(figsize=(6.4, 7.2), layout="constrained")
+                axes = fig.subplots(4, 1, sharex=True)
+                _draw_sweep(axes, f, sweep, ang, t, cont)
+                fig.suptitle(_sweep_title(f, sweep, cont), fontsize=11)
+                name = f"fig{figure_number(f, sweep)}_{f.name}_{sweep}" + ("_continuous" if cont else "")
+                paths.append(_save(fig, out / f"{name}.png", dpi=90))
+    table = behaviour_table()
+    if continuous:
+        table += "\n\n" + behaviour_table(continuous=True)
+    return paths, table
+
+
+def draw_comparison(out_png: str | os.PathLike, frames: Sequence[sf.Frame | str] = ("ned", "win8"),
+                    sweep: str = "roll", dpi: int = 72) -> Path:
+    """The ``sweep`` of several systems side by side (the README's figure: NED and Windows 8 roll)."""
+    Figure = _figure_class()
+    frames = [sf.frame(f) for f in frames]
+    t = sweep_angles()
+    fig = Figure(figsize=(4.0 * len(frames), 6.4), layout="constrained")
+    grid = fig.subplots(4, len(frames), sharex=True, squeeze=False)
+    for col, f in enumerate(frames):
+        _draw_sweep(grid[:, col], f, sweep, sweeps(f)[sweep], t, False)
+        number = figure_number(f, sweep)
+        grid[0, col].set_title((f"Figure {number}: " if number else "") + f.title, fontsize=10)
+    for row in grid:  # one y scale per row, so that the systems compare at a glance
+        lo = min(ax.get_ylim()[0] for ax in row)
+        hi = max(ax.get_ylim()[1] for ax in row)
+        for ax in row:
+            ax.set_ylim(lo, hi)
+            _degree_ticks(ax, lo, hi)
+    others = " and ".join(a for a in SWEEPS if a != sweep)
+    fig.suptitle(f"360° {sweep} rotation at zero {others}, from flat pointing north", fontsize=11)
+    return _save(fig, Path(out_png), dpi=dpi)
+
+
+# ---------------------------------------------------------------------------------------------
+# orientation logs
+
+PLOT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination")
+
+
+def default_png(path: Path) -> Path:
+    """The input's name with ``.png`` for its table extension."""
+    name = path.name
+    for ext in (".csv.gz", ".csv", ".parquet", ".pq"):
+        if name.lower().endswith(ext):
+            return path.with_name(name[: -len(ext)] + ".png")
+    return path.with_name(name + ".png")
+
+
+def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str, np.ndarray]]:
+    """Read the columns :func:`plot_orientation` draws from an ``orient`` output file.
+
+    ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader.
+    Returns ``(x, x_label, columns)``: the time column (a name of
+    :data:`~sensorframes.cli.layouts.TIME_NAMES`, matched case-insensitively) or the sample index
+    when there is none, and float arrays of the present columns among ``roll, pitch, yaw, compass,
+    tilt, inclination`` (degrees), with rows whose ``valid`` flag is false (or 0) set to NaN, and
+    ``columns["valid"]`` (bool; all true when the file has no ``valid`` column). Raises
+    :class:`UsageError` for a missing file and :class:`DataError` naming the file and the columns
+    found when no angle column is present, or for a malformed row.
+    """
+    path = Path(path)
+    with Reader(path) as reader:
+        names = reader.names
+        lower = {n.lower(): n for n in names}
+        if not any(c in lower for c in ("roll", "pitch", "yaw", "compass", "inclination")):
+            raise DataError(f"not an orientation file: columns found are {', '.join(names) or '(none)'}; "
+                            "expected roll, pitch, yaw, compass, tilt, inclination, valid (from `sensorframes orient`)",
+                            str(path))
+        angles = [lower[c] for c in PLOT_COLUMNS if c in lower]
+        time_col = time_column(names)
+        numeric = angles + ([time_col] if time_col else [])
+        flags = [lower["valid"]] if "valid" in lower else []
+        parts: dict[str, list[np.ndarray]] = {c: [] for c in numeric + flags}
+        for chunk in reader.chunks(numeric, flags=flags):
+            for c in parts:
+                parts[c].append(np.asarray(chunk.columns[c]))
+    data = {c: np.concatenate(v) for c, v in parts.items()}
+    n = len(next(iter(data.values())))
+    valid = data[flags[0]] if flags else np.ones(n, dtype=bool)
+    out = {c: np.where(valid, data[lower[c]], np.nan) for c in PLOT_COLUMNS if c in lower}
+    out["valid"] = valid
+    if time_col:
+        return data[time_col], time_col, out
+    return np.arange(n, dtype=float), "sample", out
+
+
+def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None = None) -> Path:
+    """Draw roll, pitch, yaw/compass and inclination of an ``orient`` output file as a PNG.
+
+    ``path``: ``.csv``, ``.csv.gz`` or ``.parquet`` with columns ``roll, pitch, yaw, compass, tilt,
+    inclination, q0..q3, valid`` (degrees) and optionally a time column (:func:`load_orientation`).
+    Four panels against time (or sample index): roll; pitch; compass heading (and yaw where it
+    differs, as in Windows 8); geomagnetic inclination. Rows flagged invalid are gaps; so are jumps
+    of more than :data:`JUMP_THRESHOLD` degrees between consecutive rows (range wraps and Euler
+    solution changes), so that no vertical line crosses the plot. ``out_png`` defaults to the input's
+    name with ``.png``. Returns the path written.
+    """
+    Figure = _figure_class()
+    path = Path(path)
+    x, xlabel, data = load_orientation(path)
+    out = default_png(path) if out_png is None else Path(out_png)
+    n = x.size
+    invalid = int(np.count_nonzero(~data.pop("valid")))
+    panels = [
+        ("roll", ["roll"]),
+        ("pitch", ["pitch"]),
+        ("heading", ["compass", "yaw"]),
+        ("inclination", ["inclination"]),
+    ]
+    fig = Figure(figsize=(9.0, 7.5), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True)
+    for ax, (title, names) in zip(axes, panels):
+        drawn = []
+        for name in names:
+            if name not in data:
+                continue
+            y = data[name]
+            if name == "yaw" and "compass" in data and np.allclose(y, data["compass"], equal_nan=True):
+                continue  # yaw is the compass heading in NED and Android: one line
+            xs, ys = _broken(x, y) if name != "inclination" else (x, y)
+            style = {"lw": 1.0, "color": COLOURS.get(name, "tab:red")}
+            if drawn:
+                style.update(lw=0.8, ls="--")
+            ax.plot(xs, ys, label=name, **style)
+            drawn.append(name)
+        if "compass" in drawn and "yaw" not in drawn and "yaw" in data:
+            drawn[drawn.index("compass")] = "compass = yaw"
+        if title == "heading" and drawn:
+            from matplotlib.ticker import MultipleLocator
+
+            lo, hi = ax.get_ylim()
+            if lo >= -20.0 and hi <= 380.0:  # headings in [0, 360): show the whole circle
+                ax.set_ylim(-10.0, 370.0)
+            if hi - lo > 180.0:
+                ax.yaxis.set_major_locator(MultipleLocator(90.0))
+        ax.set_ylabel(f"{' / '.join(drawn) or title} (deg)")
+        if len(drawn) > 1:
+            ax.legend(loc="upper right", fontsize=8)
+        if not drawn:
+            ax.text(0.5, 0.5, f"no {title} column", transform=ax.transAxes, ha="center", va="center")
+        ax.grid(True, color="0.9", lw=0.6)
+    axes[-1].set_xlabel(xlabel)
+    gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
+    fig.suptitle(f"{path.name}: {n} rows, {gaps}", fontsize=11)
+    return _save(fig, out, dpi=100)
+

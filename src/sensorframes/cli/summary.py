@@ -1,0 +1,102 @@
+"""Running statistics of a run, mergeable across files: rows, invalid rows, heading, inclination, tilt."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class Summary:
+    """Running statistics of a run (mergeable, for many files): rows, invalid rows, heading, inclination."""
+
+    rows: int = 0
+    invalid: int = 0
+    skipped: int = 0
+    files: int = 0
+    heading_cos: float = 0.0
+    heading_sin: float = 0.0
+    heading_n: int = 0
+    incl_n: int = 0
+    incl_sum: float = 0.0
+    incl_sq: float = 0.0
+    incl_min: float = float("inf")
+    incl_max: float = float("-inf")
+    tilt_max: float = float("-inf")
+    time_first: float | None = None
+    time_last: float | None = None
+
+    def update(self, out: dict[str, object], time: str | None = None) -> None:
+        n = len(next(iter(out.values()))) if out else 0
+        self.rows += n
+        if "valid" in out:
+            ok = np.asarray(out["valid"], dtype=bool)
+        else:
+            body = [np.asarray(v) for k, v in out.items() if k in ("roll", "q0", "qw", "r11")]
+            ok = np.isfinite(body[0]) if body else np.ones(n, dtype=bool)
+        self.invalid += int(n - np.count_nonzero(ok))
+        if "compass" in out:
+            c = np.radians(np.asarray(out["compass"])[ok])
+            self.heading_cos += float(np.cos(c).sum())
+            self.heading_sin += float(np.sin(c).sum())
+            self.heading_n += int(c.size)
+        if "inclination" in out:
+            d = np.asarray(out["inclination"])[ok]
+            if d.size:
+                self.incl_n += int(d.size)
+                self.incl_sum += float(d.sum())
+                self.incl_sq += float((d * d).sum())
+                self.incl_min = min(self.incl_min, float(d.min()))
+                self.incl_max = max(self.incl_max, float(d.max()))
+        if "tilt" in out:
+            t = np.asarray(out["tilt"])[ok]
+            if t.size:
+                self.tilt_max = max(self.tilt_max, float(t.max()))
+        if time and time in out and n:
+            tv = out[time]
+            try:
+                first, last = float(tv[0].as_py() if hasattr(tv[0], "as_py") else tv[0]), None
+                last = float(tv[-1].as_py() if hasattr(tv[-1], "as_py") else tv[-1])
+            except (TypeError, ValueError):
+                first = last = None
+            if first is not None:
+                if self.time_first is None:
+                    self.time_first = first
+                self.time_last = last
+
+    def merge(self, other: Summary) -> Summary:
+        for f in ("rows", "invalid", "skipped", "files", "heading_cos", "heading_sin", "heading_n", "incl_n",
+                  "incl_sum", "incl_sq"):
+            setattr(self, f, getattr(self, f) + getattr(other, f))
+        self.incl_min = min(self.incl_min, other.incl_min)
+        self.incl_max = max(self.incl_max, other.incl_max)
+        self.tilt_max = max(self.tilt_max, other.tilt_max)
+        if self.time_first is None:
+            self.time_first = other.time_first
+        if other.time_last is not None:
+            self.time_last = other.time_last
+        return self
+
+    def lines(self) -> list[str]:
+        """The one-screen summary."""
+        pct = 100.0 * self.invalid / self.rows if self.rows else 0.0
+        out = [f"rows:            {self.rows}" + (f" in {self.files} files" if self.files > 1 else "")]
+        out.append(f"invalid rows:    {self.invalid} ({pct:.2f}%, degenerate or non-finite; kept, valid=false)")
+        if self.skipped:
+            out.append(f"skipped rows:    {self.skipped} (malformed, --on-error skip)")
+        if self.time_first is not None and self.time_last is not None:
+            out.append(f"time:            {self.time_first:g} .. {self.time_last:g}")
+        if self.heading_n:
+            r = min(np.hypot(self.heading_cos, self.heading_sin) / self.heading_n, 1.0)
+            mean = np.degrees(np.arctan2(self.heading_sin, self.heading_cos)) % 360.0
+            spread = np.degrees(np.sqrt(-2.0 * np.log(r))) if r > 0 else float("inf")
+            out.append(f"compass heading: circular mean {mean:.1f} deg, circular std {spread:.1f} deg")
+        if self.incl_n:
+            m = self.incl_sum / self.incl_n
+            sd = np.sqrt(max(self.incl_sq / self.incl_n - m * m, 0.0))
+            out.append(f"inclination:     mean {m:.2f} deg, std {sd:.2f}, min {self.incl_min:.2f}, "
+                       f"max {self.incl_max:.2f}")
+        if self.tilt_max > float("-inf"):
+            out.append(f"tilt:            max {self.tilt_max:.1f} deg")
+        return out

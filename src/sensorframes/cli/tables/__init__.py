@@ -1,0 +1,1 @@
+"""Tables in and out: :mod:`.read` (the one reader) and :mod:`.write` (the one atomic writer)."""

@@ -1,0 +1,75 @@
+"""Tests of ``sensorframes.cli.tables.write``.
+
+Expected values come from the standard library ``csv`` module, from SciPy and from the NOTES
+examples, never from the code under test.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from sensorframes.cli.errors import UsageError
+from sensorframes.cli.tables.write import AtomicOutput, check_output
+
+XIO_HEADER = ["Time (s)", "Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)",
+              "Accelerometer X (g)", "Accelerometer Y (g)", "Accelerometer Z (g)",
+              "Magnetometer X (uT)", "Magnetometer Y (uT)", "Magnetometer Z (uT)"]
+
+
+def write_csv(path, header, rows, newline="\n"):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator=newline)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def random_rows(n, seed=0):
+    rng = np.random.default_rng(seed)
+    data = rng.normal(size=(n, 6))
+    return [[f"{v:.17g}" for v in row] for row in data]
+
+
+def read_all(reader, numeric, **kw):
+    chunks = list(reader.chunks(numeric, **kw))
+    return {c: np.concatenate([ch.columns[c] for ch in chunks]) for c in numeric}, chunks
+
+
+
+
+def test_atomic_output_commit_and_abort(tmp_path):
+    t = pa.table({"a": np.arange(3.0), "valid": np.array([True, False, True])})
+    for name in ("o.csv", "o.csv.gz", "o.parquet"):
+        sink = AtomicOutput(tmp_path / name)
+        sink.write(t)
+        assert not (tmp_path / name).exists()
+        assert len(list(tmp_path.glob(f".{name}.*.part"))) == 1
+        sink.commit()
+        assert (tmp_path / name).exists() and not list(tmp_path.glob("*.part"))
+    assert gzip.open(tmp_path / "o.csv.gz", "rt").read() == (tmp_path / "o.csv").read_text() == (
+        "a,valid\n0,true\n1,false\n2,true\n")
+    assert pq.read_table(tmp_path / "o.parquet").equals(t)
+    with pytest.raises(RuntimeError), AtomicOutput(tmp_path / "x.csv") as sink:
+        sink.write(t)
+        raise RuntimeError("boom")
+    assert not (tmp_path / "x.csv").exists() and not list(tmp_path.glob("*.part"))
+
+
+def test_check_output_refusals(tmp_path):
+    inp = tmp_path / "in.csv"
+    inp.write_text("ax\n1\n")
+    with pytest.raises(UsageError, match="is the input"):
+        check_output(inp, [inp], overwrite=True)
+    with pytest.raises(UsageError, match="is the input"):
+        check_output(tmp_path / "." / "in.csv", [inp], overwrite=True)
+    with pytest.raises(UsageError, match="exists"):
+        check_output(tmp_path / "in.csv", [tmp_path / "other.csv"], overwrite=False)
+    with pytest.raises(UsageError, match="does not exist"):
+        check_output(tmp_path / "nope" / "o.csv", [inp], overwrite=False)
+    with pytest.raises(UsageError, match="does not exist"):
+        check_output(inp / "o.csv", [inp], overwrite=False)

@@ -1,0 +1,57 @@
+"""Tests of ``sensorframes.cli.summary``.
+
+Expected values come from the standard library ``csv`` module, from SciPy and from the NOTES
+examples, never from the code under test.
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+
+import sensorframes as sf
+from sensorframes.cli.summary import Summary
+
+XIO_HEADER = ["Time (s)", "Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)",
+              "Accelerometer X (g)", "Accelerometer Y (g)", "Accelerometer Z (g)",
+              "Magnetometer X (uT)", "Magnetometer Y (uT)", "Magnetometer Z (uT)"]
+
+
+def write_csv(path, header, rows, newline="\n"):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator=newline)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def random_rows(n, seed=0):
+    rng = np.random.default_rng(seed)
+    data = rng.normal(size=(n, 6))
+    return [[f"{v:.17g}" for v in row] for row in data]
+
+
+def read_all(reader, numeric, **kw):
+    chunks = list(reader.chunks(numeric, **kw))
+    return {c: np.concatenate([ch.columns[c] for ch in chunks]) for c in numeric}, chunks
+
+
+
+
+def test_summary_merges_like_one_run():
+    rng = np.random.default_rng(3)
+    compass = rng.uniform(0, 360, 100)
+    incl = rng.uniform(60, 70, 100)
+    valid = rng.uniform(size=100) > 0.1
+    whole = Summary()
+    whole.update({"compass": compass, "inclination": incl, "valid": valid})
+    parts = Summary()
+    for s in (slice(0, 37), slice(37, 100)):
+        p = Summary()
+        p.update({"compass": compass[s], "inclination": incl[s], "valid": valid[s]})
+        parts.merge(p)
+    assert (parts.rows, parts.invalid, parts.incl_min, parts.incl_max) == (100, int((~valid).sum()),
+                                                                           incl[valid].min(), incl[valid].max())
+    np.testing.assert_allclose(parts.incl_sum, incl[valid].sum())
+    np.testing.assert_allclose(parts.heading_sin, whole.heading_sin)
+    assert sf.NED.name == "ned"
