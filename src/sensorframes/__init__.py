@@ -9,6 +9,7 @@ every angle is in degrees.
 from . import android, windows
 from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
+from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
 from .quaternion import (
     matrix_from_quaternion,
@@ -22,7 +23,6 @@ from .quaternion import (
 )
 from .rotation import is_rotation, orthonormalize
 from .scipy_interop import from_scipy, to_scipy
-from .sensors import lpf_orientation
 
 __version__ = "0.1.0"
 

@@ -63,3 +63,19 @@ def finite_rows(arr: np.ndarray, trailing: int) -> np.ndarray:
     """True where every element of the last ``trailing`` axes is finite."""
     ok = np.isfinite(arr)
     return ok.all(axis=tuple(range(-trailing, 0))) if trailing else ok
+
+
+# Block size of the batch kernels: one block of input and its temporaries (a few hundred kB) stays
+# in the CPU cache, so each sample is read from memory once, and the temporaries cost a few blocks
+# instead of a few full-length arrays. The Python loops are over blocks, not samples.
+BLOCK = 4096
+
+DEG = np.pi / 180.0
+"""Radians per degree."""
+RAD = 180.0 / np.pi
+"""Degrees per radian."""
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (no BLAS: its threads fight over busy cores)."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))

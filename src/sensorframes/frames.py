@@ -4,8 +4,10 @@ A :class:`Frame` row holds every convention that distinguishes the note's three 
 NOTES table, sections 1.2-1.5): the earth directions of the sensor axes when the device lies flat
 pointing north, the accelerometer sign, the sign of a positive rotation, the Euler sequence,
 which angle is the outer rotation, which angle is range-restricted and the compass rule. The
-functions in ``euler``, ``sensors`` and ``conversion`` read these fields; adding a fourth system
-is one more row in :data:`FRAMES`.
+functions in ``euler``, ``ecompass``, ``conversion`` and ``conventions`` read these fields and
+the public properties derived from them (``outer_axis``, ``middle_axis``, ``parity``,
+``restricts_outer``, ``accelerometer_sign``, ``earth``); adding a fourth system is one more row
+in :data:`FRAMES`, e.g. ``FRAMES["nwu"] = Frame("nwu", axes="NWU", accelerometer="acceleration")``.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import ecompass as _ecompass
 from . import euler
 
 AccelerometerSign = Literal["gravity", "acceleration"]
@@ -54,19 +57,35 @@ class Frame:
         outer: which angle, ``"roll"`` or ``"pitch"``, is the outer rotation; the other is the middle.
         restricted: the angle kept within ±90 degrees to pick one of the two Euler solutions.
         compass: +1 where compass heading ρ = ψ, -1 where ρ = 360 - ψ.
+        title: a label for plots and reports, e.g. ``"Aerospace (NED)"``; default ``"<name> (<axes>)"``.
+        section: the note's section describing the system (2, 3, 4), None for a user's row.
+
+    Every field after ``axes`` has the default of the NED row (gravity-positive, clockwise, x then
+    y, roll outer, pitch restricted, ρ = ψ). ``title`` and ``section`` are labels: two rows with the
+    same conventions compare equal whatever their labels.
     """
 
     name: str
     axes: str
-    accelerometer: AccelerometerSign
-    rotation: int
-    sequence: str
-    outer: Literal["roll", "pitch"]
-    restricted: Literal["roll", "pitch"]
-    compass: int
+    accelerometer: AccelerometerSign = "gravity"
+    rotation: int = +1
+    sequence: str = "xy"
+    outer: Literal["roll", "pitch"] = "roll"
+    restricted: Literal["roll", "pitch"] = "pitch"
+    compass: int = +1
+    title: str = dataclasses.field(default="", compare=False)
+    section: int | None = dataclasses.field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         earth_axes(self.axes)
+        if not self.title:
+            object.__setattr__(self, "title", f"{self.name} ({self.axes.upper()})")
+        for label, value in (("rotation", self.rotation), ("compass", self.compass)):
+            if value not in (1, -1):
+                raise ValueError(f"{label} must be +1 or -1, got {value!r}")
+        for label, value in (("outer", self.outer), ("restricted", self.restricted)):
+            if value not in ("roll", "pitch"):
+                raise ValueError(f"{label} must be 'roll' or 'pitch', got {value!r}")
         if self.accelerometer not in ("gravity", "acceleration"):
             raise ValueError(f"accelerometer must be 'gravity' or 'acceleration', got {self.accelerometer!r}")
         if len(self.sequence) != 2 or set(self.sequence) != {"x", "y"}:
@@ -74,20 +93,37 @@ class Frame:
 
     # -- derived constants the implementation reads ------------------------------------------
     @property
-    def _i(self) -> int:
+    def outer_axis(self) -> int:
+        """Index (0 = x, 1 = y) of the axis of the outer Euler rotation, ``sequence[0]``."""
         return "xyz".index(self.sequence[0])
 
     @property
-    def _j(self) -> int:
+    def middle_axis(self) -> int:
+        """Index (0 = x, 1 = y) of the axis of the middle Euler rotation, ``sequence[1]``."""
         return "xyz".index(self.sequence[1])
 
     @property
-    def _parity(self) -> int:
+    def parity(self) -> int:
+        """+1 for the sequence x, y, z (an even permutation), -1 for y, x, z."""
         return 1 if self.sequence == "xy" else -1
 
     @property
-    def _restrict_outer(self) -> bool:
+    def middle(self) -> str:
+        """The angle of the middle rotation: the one of roll and pitch that is not :attr:`outer`."""
+        return "pitch" if self.outer == "roll" else "roll"
+
+    @property
+    def restricts_outer(self) -> bool:
+        """True where the outer angle is the one kept within ±90 degrees."""
         return self.restricted == self.outer
+
+    @property
+    def accelerometer_sign(self) -> float:
+        """+1.0 for a gravity-positive accelerometer, -1.0 for an acceleration-positive one.
+
+        A still reading is ``accelerometer_sign * g * down`` (down in sensor coordinates).
+        """
+        return 1.0 if self.accelerometer == "gravity" else -1.0
 
     @property
     def earth(self) -> np.ndarray:
@@ -97,8 +133,7 @@ class Frame:
     @property
     def accelerometer_flat(self) -> np.ndarray:
         """What a still accelerometer reads at the identity orientation, in g (section 1.2 table)."""
-        down = self.earth[:, 2]
-        return down if self.accelerometer == "gravity" else -down
+        return self.earth[:, 2] * self.accelerometer_sign
 
     def with_accelerometer(self, sign: AccelerometerSign) -> Frame:
         """The same frame with accelerometer readings ``"gravity"``- or ``"acceleration"``-positive."""
@@ -128,38 +163,30 @@ class Frame:
         """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1)."""
         return euler.alternate(self, angles)
 
-    # -- orientation from sensors (sensors.py) --------------------------------------------------
+    # -- orientation from sensors (ecompass.py) --------------------------------------------------
     def ecompass(self, accel, mag, **options) -> tuple[np.ndarray, np.ndarray]:
-        """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`sensors.ecompass`."""
-        from . import sensors
-
-        return sensors.ecompass(self, accel, mag, **options)
+        """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`ecompass.ecompass`."""
+        return _ecompass.ecompass(self, accel, mag, **options)
 
     def tilt(self, accel, **options) -> np.ndarray:
-        """Accelerometer-only orientation, yaw 0 in this frame; see :func:`sensors.tilt`."""
-        from . import sensors
-
-        return sensors.tilt(self, accel, **options)
+        """Accelerometer-only orientation, yaw 0 in this frame; see :func:`ecompass.tilt`."""
+        return _ecompass.tilt(self, accel, **options)
 
     def mag_compass(self, mag, **options) -> np.ndarray:
-        """Level magnetometer compass (device flat); see :func:`sensors.mag_compass`."""
-        from . import sensors
-
-        return sensors.mag_compass(self, mag, **options)
+        """Level magnetometer compass (device flat); see :func:`ecompass.mag_compass`."""
+        return _ecompass.mag_compass(self, mag, **options)
 
     def gravity_reading(self, R, g: float = 1.0) -> np.ndarray:
-        """What a still accelerometer reads at orientation R; see :func:`sensors.gravity_reading`."""
-        from . import sensors
-
-        return sensors.gravity_reading(self, R, g)
+        """What a still accelerometer reads at orientation R; see :func:`ecompass.gravity_reading`."""
+        return _ecompass.gravity_reading(self, R, g)
 
 
 NED = Frame("ned", axes="NED", accelerometer="gravity", rotation=+1, sequence="xy",
-            outer="roll", restricted="pitch", compass=+1)
+            outer="roll", restricted="pitch", compass=+1, title="Aerospace (NED)", section=2)
 ANDROID = Frame("android", axes="ENU", accelerometer="acceleration", rotation=-1, sequence="xy",
-                outer="pitch", restricted="roll", compass=+1)
+                outer="pitch", restricted="roll", compass=+1, title="Android (ENU)", section=3)
 WIN8 = Frame("win8", axes="ENU", accelerometer="gravity", rotation=+1, sequence="yx",
-             outer="roll", restricted="roll", compass=-1)
+             outer="roll", restricted="roll", compass=-1, title="Windows 8 (ENU)", section=4)
 
 FRAMES: dict[str, Frame] = {f.name: f for f in (NED, ANDROID, WIN8)}
 

@@ -23,9 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _arrays
-
-_RAD = 180.0 / np.pi
-_DEG = np.pi / 180.0
+from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
 
 
 def _nan_where(out: np.ndarray, bad: np.ndarray, trailing: int) -> np.ndarray:
@@ -80,10 +78,6 @@ def quat_conj_multiply(a, b) -> np.ndarray:
     return _multiply(_arrays.as_vectors(a, "a", 4, dtype), _arrays.as_vectors(b, "b", 4, dtype), True)
 
 
-# Block size of the batch kernels (see ``euler._BLOCK``): a block and its temporaries stay in cache.
-_BLOCK = 4096
-
-
 def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
     """Global->sensor matrices of a block of quaternions ``q`` (m, 4) into ``R`` (m, 3, 3).
 
@@ -91,7 +85,7 @@ def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
     outside the range where the squares are exact are normalised first with :func:`quat_normalize`
     (NaN for zero or non-finite rows).
     """
-    lo, hi = _SAFE_SQUARED[q.dtype.char]
+    lo, hi = SAFE_SQUARED[q.dtype.char]
     q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     q00, q11, q22, q33 = q0 * q0, q1 * q1, q2 * q2, q3 * q3
     n2 = q00 + q11
@@ -116,7 +110,7 @@ def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
     R[:, 0, 0] *= s
     R[:, 1, 1] *= s
     R[:, 2, 2] *= s
-    for (m, n), (u, v, w, sign) in _OFF_DIAGONAL.items():
+    for (m, n), (u, v, w, sign) in OFF_DIAGONAL.items():
         t = q[:, u] * q[:, v]
         t2 = q[:, w[0]] * q[:, w[1]]
         if sign > 0:
@@ -124,18 +118,6 @@ def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
         else:
             t -= t2
         np.multiply(t, s2, out=R[:, m, n])
-
-
-# R[m, n] = 2 (q_u q_v ± q_w0 q_w1) / |q|²
-_OFF_DIAGONAL = {
-    (0, 1): (1, 2, (0, 3), +1),
-    (1, 0): (1, 2, (0, 3), -1),
-    (0, 2): (1, 3, (0, 2), -1),
-    (2, 0): (1, 3, (0, 2), +1),
-    (1, 2): (2, 3, (0, 1), +1),
-    (2, 1): (2, 3, (0, 1), -1),
-}
-_SAFE_SQUARED = {"d": (1e-290, 1e290), "f": (1e-30, 1e30)}
 
 
 def matrix_from_quaternion(q) -> np.ndarray:
@@ -150,8 +132,8 @@ def matrix_from_quaternion(q) -> np.ndarray:
     n = flat.shape[0]
     R = np.empty((n, 3, 3), dtype=q.dtype)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
-        for lo in range(0, n, _BLOCK):
-            _matrix_block(flat[lo : lo + _BLOCK], R[lo : lo + _BLOCK])
+        for lo in range(0, n, _arrays.BLOCK):
+            _matrix_block(flat[lo : lo + _arrays.BLOCK], R[lo : lo + _arrays.BLOCK])
     return R.reshape(lead + (3, 3))
 
 
@@ -161,7 +143,7 @@ def _normalize_block(q: np.ndarray) -> np.ndarray:
     Rows whose squared norm is outside the range where the squares are exact (including zero and
     non-finite rows) go through :func:`quat_normalize`.
     """
-    lo, hi = _SAFE_SQUARED[q.dtype.char]
+    lo, hi = SAFE_SQUARED[q.dtype.char]
     q0 = q[:, 0]
     n2 = q0 * q0
     for c in (1, 2, 3):
@@ -217,10 +199,10 @@ def quaternion_from_matrix(R) -> np.ndarray:
     n = flat.shape[0]
     q = np.empty((n, 4), dtype=R.dtype)
     with np.errstate(invalid="ignore", over="ignore"):
-        for lo in range(0, n, _BLOCK):
+        for lo in range(0, n, _arrays.BLOCK):
             # every row of the tournament holds each element of R (as t, d or s): a non-finite
             # element makes the chosen row non-finite, which the normalisation turns into NaN
-            q[lo : lo + _BLOCK] = _normalize_block(_shepperd_block(flat[lo : lo + _BLOCK]))
+            q[lo : lo + _arrays.BLOCK] = _normalize_block(_shepperd_block(flat[lo : lo + _arrays.BLOCK]))
     return q.reshape(lead + (4,))
 
 
@@ -231,7 +213,7 @@ def rotvec_from_quaternion(q) -> np.ndarray:
     s = np.sqrt(np.einsum("...i,...i->...", v, v))
     angle = 2.0 * np.arctan2(s, q[..., 0])
     zero = s == 0
-    scale = np.where(zero, 2.0, angle / np.where(zero, 1.0, s)) * _RAD
+    scale = np.where(zero, 2.0, angle / np.where(zero, 1.0, s)) * _arrays.RAD
     return v * scale[..., None].astype(q.dtype)
 
 
@@ -249,7 +231,7 @@ def quaternion_from_rotvec(v, scale: float = 1.0) -> np.ndarray:
     """
     v = _arrays.as_vectors(v, "v", 3)
     with np.errstate(over="ignore", invalid="ignore"):
-        v = v * (np.asarray(scale, dtype=v.dtype) * v.dtype.type(_DEG))
+        v = v * (np.asarray(scale, dtype=v.dtype) * v.dtype.type(_arrays.DEG))
         theta = np.sqrt(np.einsum("...i,...i->...", v, v))
         half = 0.5 * theta
         zero = theta == 0

@@ -1,4 +1,4 @@
-"""Orientation from accelerometer and magnetometer readings, for any frame of the table.
+"""eCompass: orientation from accelerometer and magnetometer readings, for any frame of the table.
 
 What the reference implementation's ``f3DOFTilt*``, ``f3DOFMagnetometerMatrix*`` and
 ``feCompass*`` do (NOTES, "What the reference implementation does beyond the note"), written once
@@ -16,7 +16,9 @@ frame's global axes seen from the sensor):
   ``[N, E, D]``, for the ENU frames ``[E, N, -D]`` (``frames.earth_axes``).
 
 Readings may be in any consistent units; only the free-fall test compares ``|a|`` with ``g``.
-Every function is vectorised over any leading shape and keeps float32 as float32.
+Every function is vectorised over any leading shape and keeps float32 as float32. The batch
+kernel works block by block (``_arrays.BLOCK`` samples: a block's inputs, its 9 output rows and
+about 30 scratch rows stay in the CPU cache).
 
 Degenerate samples give NaN in every output of that sample (never a silent identity matrix, which
 is what the C reference returns): a NaN or infinite element, a zero or free-fall accelerometer
@@ -42,22 +44,14 @@ MIN_HORIZONTAL = 1e-3
 """Default: a field whose horizontal part is below ``MIN_HORIZONTAL * |m|`` (within about 0.06
 degrees of the vertical) gives no heading."""
 
-_RAD = 180.0 / np.pi
-
-
-def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", v, v))
-
-
 def _down(frame: Frame, a: np.ndarray) -> np.ndarray:
     """Unit DOWN direction in sensor coordinates (unnormalised sign fixed by the frame)."""
-    sign = 1.0 if frame.accelerometer == "gravity" else -1.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        return a * (sign / _norm(a))[..., None]
+        return a * (frame.accelerometer_sign / _arrays.norm(a))[..., None]
 
 
 def _accel_bad(a: np.ndarray, g: float, free_fall: float) -> np.ndarray:
-    na = _norm(a)
+    na = _arrays.norm(a)
     return ~np.isfinite(na) | ~(na > 0) | (na < free_fall * g)
 
 
@@ -72,11 +66,6 @@ def _basis_columns(frame: Frame) -> list[tuple[int, float]]:
         c = int(np.flatnonzero(frame.earth[:, k])[0])
         columns.append((c, float(frame.earth[c, k])))
     return columns
-
-
-# Block size of the batch kernel (see ``euler._BLOCK``): a block's inputs, its 9 output rows and
-# the scratch rows (about 30 rows of 4096 samples) stay in the CPU cache.
-_BLOCK = 4096
 
 
 def _sum_rows(t: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -127,7 +116,7 @@ def _ecompass_block(
     # inclination = atan2(m.D, |horizontal|); atan2 is odd in its first argument
     np.multiply(M[:3], down[:3], out=prod)
     np.arctan2(_sum_rows(prod, m_down), norm_c, out=inclination)
-    inclination *= sd * _RAD
+    inclination *= sd * _arrays.RAD
     # E' = sE E = sE sD (D' x m) / |D' x m|
     np.divide(se * sd, norm_c, out=w)
     for row in east[:3]:
@@ -192,16 +181,16 @@ def ecompass(
     n = a.shape[0]
     R = np.empty((n, 3, 3), dtype=dtype)
     inclination = np.empty(n, dtype=dtype)
-    size = min(n, _BLOCK)
+    size = min(n, _arrays.BLOCK)
     W = np.empty((15, size), dtype=dtype)
     M = np.empty((5, size), dtype=dtype)
     t = np.empty((8, size), dtype=dtype)
     columns = _basis_columns(frame)
-    sign = 1.0 if frame.accelerometer == "gravity" else -1.0
+    sign = frame.accelerometer_sign
     threshold = free_fall * g
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
-        for lo in range(0, n, _BLOCK):
-            hi = min(n, lo + _BLOCK)
+        for lo in range(0, n, _arrays.BLOCK):
+            hi = min(n, lo + _arrays.BLOCK)
             k = hi - lo
             Wk, Mk, tk = (W, M, t) if k == size else (W[:, :k], M[:, :k], t[:, :k])
             _ecompass_block(
@@ -230,7 +219,7 @@ def tilt(frame: Frame, accel, *, g: float = 1.0, free_fall: float = FREE_FALL) -
     np.put_along_axis(helper, smallest[..., None], 1.0, axis=-1)
     ycol = np.cross(zcol, helper)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ycol = ycol / _norm(ycol)[..., None]
+        ycol = ycol / _arrays.norm(ycol)[..., None]
     xcol = np.cross(ycol, zcol)
     provisional = np.stack([xcol, ycol, zcol], axis=-1)
     bad = _accel_bad(a, g, free_fall)
@@ -266,75 +255,3 @@ def gravity_reading(frame: Frame, R, g: float = 1.0) -> np.ndarray:
     flat = frame.accelerometer_flat.astype(R.dtype) * R.dtype.type(g)
     return np.einsum("...ij,j->...i", R, flat)
 
-
-def lpf_orientation(q, lpf: float, dt: float, initial=None) -> tuple[np.ndarray, np.ndarray]:
-    """Low-pass filter an orientation quaternion stream: ``(q_filtered, omega)``.
-
-    The behaviour of the reference's ``fLPFOrientationQuaternion``. ``q`` is ``(N, ..., 4)``,
-    scalar first (normalised first); axis 0 is time and any further leading axes are independent
-    streams. ``lpf`` in (0, 1] is the filter coefficient, ``dt`` > 0 the sample interval in
-    seconds. For each sample n >= 1, with ``p = q_filtered[n-1]``:
-
-    1. the step ``d = conj(p) q[n]`` (the rotation from the filtered orientation to the new one),
-       with its sign chosen so that d0 >= 0 (the shorter way round);
-    2. the gain ``k = lpf + (1 - lpf) sqrt(1 - d0²)``: ``lpf`` for small steps, rising towards 1
-       (all pass) as the step approaches 180 degrees;
-    3. the applied step ``d'`` has vector part ``k (d1, d2, d3)`` and scalar part
-       ``sqrt(1 - k² |(d1, d2, d3)|²)`` (as the reference, the quaternion's vector part
-       sin(θ/2)·axis is scaled, which for small steps is the rotation vector scaled by ``k``);
-    4. ``omega[n]`` = rotation vector of ``d'`` (degrees, :func:`rotvec_from_quaternion`) / ``dt``:
-       the "virtual gyro" angular rate in deg/s, in the sensor axes of ``p``;
-    5. ``q_filtered[n] = p d'``, normalised with q0 >= 0.
-
-    ``q_filtered[0]`` is ``q[0]`` normalised and ``omega[0]`` is 0, unless ``initial`` (the last
-    filtered quaternion of an earlier chunk, ``(..., 4)``) is given, in which case sample 0 is
-    filtered from it too. The filter is sequential in time, so it loops over axis 0 (vectorised
-    over the other axes). A sample that is zero or not finite gives NaN in both outputs and leaves
-    the filter state unchanged.
-    """
-    from .quaternion import quat_conj_multiply, quat_multiply, quat_normalize, rotvec_from_quaternion
-
-    q = _arrays.as_vectors(q, "q", 4)
-    if q.ndim < 2:
-        raise ValueError(f"q must have shape (N, ..., 4) with time on axis 0, got shape {q.shape}")
-    if not 0.0 < float(lpf) <= 1.0:
-        raise ValueError(f"lpf must be in (0, 1], got {lpf!r}")
-    if not float(dt) > 0.0:
-        raise ValueError(f"dt must be positive, got {dt!r}")
-    dtype = q.dtype
-    qn = quat_normalize(q.astype(np.float64, copy=False))
-    good = _arrays.finite_rows(qn, 1)
-    out = np.full(qn.shape, np.nan)
-    omega = np.full(qn.shape[:-1] + (3,), np.nan)
-    if initial is None:
-        state = qn[0].copy()
-        out[0] = state
-        omega[0] = np.where(good[0][..., None], 0.0, np.nan)
-        start = 1
-        have = good[0].copy()  # streams whose state is set
-    else:
-        state = np.broadcast_to(quat_normalize(_arrays.as_vectors(initial, "initial", 4)), qn.shape[1:]).copy()
-        have = _arrays.finite_rows(state, 1)
-        start = 0
-    inv_dt = 1.0 / float(dt)
-    lpf = float(lpf)
-    for n in range(start, qn.shape[0]):
-        sample = qn[n]
-        ok = good[n] & have
-        d = quat_conj_multiply(state, sample)
-        d = np.where(d[..., :1] < 0, -d, d)
-        gain = lpf + (1.0 - lpf) * np.sqrt(np.abs(1.0 - d[..., 0] ** 2))
-        step = np.empty_like(d)
-        step[..., 1:] = d[..., 1:] * gain[..., None]
-        step[..., 0] = np.sqrt(np.abs(1.0 - np.einsum("...i,...i->...", step[..., 1:], step[..., 1:])))
-        new = quat_normalize(quat_multiply(state, step))
-        rate = rotvec_from_quaternion(step) * inv_dt
-        out[n] = np.where(ok[..., None], new, np.nan)
-        omega[n] = np.where(ok[..., None], rate, np.nan)
-        # streams that start late take their first good sample as the state
-        first = good[n] & ~have
-        out[n] = np.where(first[..., None], sample, out[n])
-        omega[n] = np.where(first[..., None], 0.0, omega[n])
-        state = np.where(ok[..., None], new, np.where(first[..., None], sample, state))
-        have = have | good[n]
-    return out.astype(dtype, copy=False), omega.astype(dtype, copy=False)

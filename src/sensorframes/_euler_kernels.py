@@ -1,0 +1,329 @@
+"""Block kernels of :mod:`sensorframes.euler`, each behind a short per-sample reference.
+
+The kernels compute the formulas of the :mod:`sensorframes.euler` module docstring for blocks of
+``_arrays.BLOCK`` samples with every operation in place (masked ufuncs are slow, so signs are
+applied by multiplication and rare cases go through ``any()`` checks). Each has a plain
+:mod:`math` version of the same formula for one sample, :func:`matrix_one` and
+:func:`angles_one`; ``angles_one`` is also the fast path for a single float64 matrix, and the
+tests compare the kernels with both.
+
+The functions read the frame's table row only through ``outer_axis``, ``middle_axis``,
+``parity``, ``rotation``, ``restricts_outer`` and ``compass``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _angles, _arrays
+from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
+from .quaternion import quat_normalize
+
+if TYPE_CHECKING:
+    from .frames import Frame
+
+_TINY = {"d": 1e-140, "f": 1e-17}
+"""Below this the squares of the z column may underflow: hypot there."""
+
+
+# -- angles -> matrix --------------------------------------------------------------------------
+def matrix_one(frame: Frame, a: float, b: float, c: float) -> list[list[float]]:
+    """Reference: ``R = P_i(a) P_j(b) P_z(c)`` for one sample, (a, b, c) in radians (s * angles).
+
+    ``P_n(t)`` is the frame rotation "clockwise looking along +n" (Eq 2.2.1-2.2.3); ``(i, j)``
+    the outer and middle axes, ``e`` the parity of the permutation (i, j, z).
+    """
+    i, j, k, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    R = [[0.0] * 3 for _ in range(3)]
+    R[i][i], R[i][j], R[i][k] = cb * cc, e * cb * sc, -e * sb
+    R[j][i], R[j][j], R[j][k] = sa * sb * cc - e * ca * sc, ca * cc + e * sa * sb * sc, e * sa * cb
+    R[k][i], R[k][j], R[k][k] = e * ca * sb * cc + sa * sc, ca * sb * sc - e * sa * cc, ca * cb
+    return R
+
+
+def matrix_block(frame: Frame, R: np.ndarray, t: np.ndarray) -> None:
+    """Kernel of :func:`matrix_one`: ``R = P_i(a) P_j(b) P_z(c)`` for a block.
+
+    ``t[:3]`` holds (a, b, c) in radians, ``t[3:]`` is scratch.
+
+    The elements are computed into contiguous rows of ``t`` and written into ``R`` by one
+    transposing copy (strided writes element by element cost twice as much).
+    """
+    i, j, k, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
+    a, b, c, ca, sa, cb, sb, cc, sc, u, v = t[:11]
+    S = t[11:20]
+    trig = t[3:9]
+    if a.dtype == np.float64:
+        # NumPy's float64 sin and cos are scalar loops (~9 ns each), its tan is vectorised (~2 ns):
+        # with t = tan(x/2), cos x = (1 - t²)/(1 + t²) and sin x = 2t/(1 + t²), within 1 ulp of
+        # np.cos and np.sin (t stays finite: x/2 is never exactly ±π/2 in floating point)
+        for x, cx, sx in ((a, ca, sa), (b, cb, sb), (c, cc, sc)):
+            np.multiply(x, 0.5, out=sx)
+            np.tan(sx, out=sx)  # t
+            np.multiply(sx, sx, out=u)  # t²
+            np.add(u, 1.0, out=v)
+            np.divide(1.0, v, out=v)  # 1/(1 + t²)
+            np.subtract(1.0, u, out=cx)
+            cx *= v
+            sx *= v
+            sx *= 2.0
+    else:  # float32 sin and cos are vectorised
+        np.cos(a, out=ca)
+        np.sin(a, out=sa)
+        np.cos(b, out=cb)
+        np.sin(b, out=sb)
+        np.cos(c, out=cc)
+        np.sin(c, out=sc)
+    bad = None
+    if not np.isfinite(trig.sum()):  # sin and cos are finite exactly for finite angles
+        bad = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))
+    w = a  # the angles are free from here
+    np.multiply(cb, cc, out=S[3 * i + i])
+    np.multiply(cb, sc, out=S[3 * i + j])
+    np.multiply(sb, -e, out=S[3 * i + k])
+    np.multiply(cb, sa, out=S[3 * j + k])
+    if e < 0:
+        np.negative(S[3 * i + j], out=S[3 * i + j])
+        np.negative(S[3 * j + k], out=S[3 * j + k])
+    np.multiply(ca, cb, out=S[3 * k + k])
+    np.multiply(sa, sb, out=u)  # sa sb
+    np.multiply(ca, sb, out=v)  # ca sb
+    # R[j,i] = sa sb cc - e ca sc;  R[j,j] = ca cc + e sa sb sc
+    # R[k,i] = e ca sb cc + sa sc;  R[k,j] = ca sb sc - e sa cc
+    np.multiply(u, cc, out=S[3 * j + i])
+    np.multiply(ca, sc, out=w)
+    (np.subtract if e > 0 else np.add)(S[3 * j + i], w, out=S[3 * j + i])
+    np.multiply(ca, cc, out=S[3 * j + j])
+    np.multiply(u, sc, out=w)
+    (np.add if e > 0 else np.subtract)(S[3 * j + j], w, out=S[3 * j + j])
+    np.multiply(sa, sc, out=S[3 * k + i])
+    np.multiply(v, cc, out=w)
+    (np.add if e > 0 else np.subtract)(S[3 * k + i], w, out=S[3 * k + i])
+    np.multiply(v, sc, out=S[3 * k + j])
+    np.multiply(sa, cc, out=w)
+    (np.subtract if e > 0 else np.add)(S[3 * k + j], w, out=S[3 * k + j])
+    np.copyto(R.reshape(-1, 9), S.T)
+    if bad is not None and bad.any():
+        R[bad] = np.nan
+
+
+# -- matrix -> angles --------------------------------------------------------------------------
+def angles_one(frame: Frame, R: np.ndarray) -> tuple[float, float, float, float, float]:
+    """Reference: (roll, pitch, yaw, compass, tilt) in degrees of one float64 3x3 matrix, with :mod:`math`.
+
+    The extraction of the :mod:`sensorframes.euler` module docstring: the outer angle from the z
+    column (reflected into x > 0 for a restricted outer angle), then middle and yaw from
+    ``P_i(a)^T R``; :func:`natural_block` is the same for a block. NaN for a non-finite matrix.
+    """
+    r = R.tolist()
+    if not all(math.isfinite(v) for v in r[0] + r[1] + r[2]):
+        return (math.nan,) * 5
+    i, j, k, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
+    x = r[k][k] + 0.0
+    y = r[j][k] * e + 0.0
+    flip = frame.restricts_outer and (x < 0.0 or (x == 0.0 and y > 0.0))
+    if flip:
+        x, y = -x, -y
+    a = math.atan2(y, x)
+    h = math.hypot(x, y)
+    ca, sa = (1.0, 0.0) if h == 0.0 else (x / h, y / h)
+    b = math.atan2(-e * r[i][k], -h if flip else h)
+    esa = e * sa
+    c = math.atan2(-e * (ca * r[j][i] - esa * r[k][i]), ca * r[j][j] - esa * r[k][j])
+    tilt = math.atan2(math.hypot(r[0][2], r[1][2]), r[2][2]) * _arrays.RAD
+    s = frame.rotation * _arrays.RAD
+    outer, middle, yaw = a * s, b * s, _angles.wrap360_one(c * s)
+    if frame.restricts_outer:
+        middle = _angles.wrap180_one(middle)
+        if outer >= 90.0:  # degree conversion can round a value just under 90 up to 90
+            outer, middle, yaw = _angles.other_solution_below_90(outer, middle, yaw)
+    else:
+        outer = _angles.wrap180_one(outer)
+    roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
+    return roll, pitch, yaw, _angles.compass(frame, yaw), tilt
+
+
+def natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, tb: np.ndarray) -> None:
+    """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block of matrices.
+
+    ``E[row, col]`` is element (row, col) of the block's matrices, an array of length n.
+
+    The same steps as the module docstring describes, written into the 1-d arrays ``outer``,
+    ``middle``, ``yaw``, ``tilt`` (length n) with every operation in place; ``t`` is scratch
+    (5, n) of the block's dtype, ``tb`` boolean scratch (n,). Masked (``where=``) ufuncs are slow,
+    so signs are applied by multiplication and rare cases go through ``any()`` checks.
+    """
+    i, j, k, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
+    x, y, h, w, sg = t
+    # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b); +0.0 (0 - v for e = -1) turns -0
+    # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock
+    np.add(E[k, k], 0.0, out=x)
+    if e > 0:
+        np.add(E[j, k], 0.0, out=y)
+    else:
+        np.subtract(0.0, E[j, k], out=y)
+    restrict = frame.restricts_outer
+    if restrict:
+        # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
+        np.copysign(1.0, x, out=sg)  # x is never -0 here
+        np.equal(x, 0.0, out=tb)
+        if tb.any():
+            sg[tb & (y > 0.0)] = -1.0
+        x *= sg
+        y *= sg
+    np.arctan2(y, x, out=outer)
+    # h = hypot(x, y); the squares underflow only for a column within ~1e-150 of zero: hypot there
+    np.multiply(x, x, out=h)
+    np.multiply(y, y, out=w)
+    h += w
+    np.sqrt(h, out=h)
+    np.less(h, _TINY[h.dtype.char], out=tb)
+    tiny = tb.any()
+    if tiny:
+        h[tb] = np.hypot(x[tb], y[tb])
+    # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
+    np.divide(x, h, out=x)
+    np.divide(y, h, out=y)
+    if tiny:  # h == 0 only among the tiny ones
+        np.equal(h, 0.0, out=tb)
+        x[tb] = 1.0
+        y[tb] = 0.0
+    ca, esa = x, y
+    if e < 0:
+        np.negative(esa, out=esa)
+    # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
+    if restrict:
+        h *= sg
+    np.multiply(E[i, k], -e, out=w)
+    np.arctan2(w, h, out=middle)
+    # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
+    np.multiply(ca, E[j, i], out=h)
+    np.multiply(esa, E[k, i], out=w)
+    if e > 0:
+        np.subtract(w, h, out=h)  # -mji
+    else:
+        np.subtract(h, w, out=h)  # mji
+    np.multiply(esa, E[k, j], out=w)
+    np.multiply(ca, E[j, j], out=x)
+    np.subtract(x, w, out=x)  # mjj
+    np.arctan2(h, x, out=yaw)
+    # tilt (Eq 2.6.7, 3.6.7, 4.6.9) = atan2(hypot(R[0,2], R[1,2]), R[2,2])
+    np.multiply(E[0, 2], E[0, 2], out=x)
+    np.multiply(E[1, 2], E[1, 2], out=w)
+    x += w
+    np.sqrt(x, out=x)
+    np.arctan2(x, E[2, 2], out=tilt)
+
+    srad = outer.dtype.type(frame.rotation * _arrays.RAD)
+    outer *= srad
+    middle *= srad
+    yaw *= srad
+    tilt *= outer.dtype.type(_arrays.RAD)
+    _angles.wrap360_in_place(yaw, tb, w)
+    if restrict:
+        _angles.wrap180_in_place(middle, tb)
+        # degree conversion can round a value just under 90 up to 90: take the other solution
+        np.greater_equal(outer, 90.0, out=tb)
+        if tb.any():
+            outer[tb], middle[tb], yaw[tb] = _angles.other_solution_below_90(outer[tb], middle[tb], yaw[tb])
+    else:
+        _angles.wrap180_in_place(outer, tb)
+
+
+def angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements):
+    """Natural angles and tilt, block by block: ``(outer, middle, yaw, compass, tilt)`` of shape ``lead``.
+
+    ``elements(lo, hi)`` gives block ``[lo:hi]`` as ``(E, Rb)``: ``E`` (3, 3, m) indexable as
+    ``E[row, col]`` (a positive multiple of the matrices is enough: the angles do not change), and
+    ``Rb``, the block's matrices to test for non-finite elements, or None when non-finite samples
+    already reach the outputs as NaN. Non-finite samples give NaN in all five outputs.
+    """
+    n = int(np.prod(lead, dtype=np.int64))
+    outs = np.empty((5, n), dtype=dtype)
+    outer, middle, yaw, compass, tilt = outs
+    size = min(n, _arrays.BLOCK)
+    t = np.empty((5, size), dtype=dtype)
+    tb = np.empty(size, dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
+        for lo in range(0, n, _arrays.BLOCK):
+            hi = min(n, lo + _arrays.BLOCK)
+            m = hi - lo
+            E, Rb = elements(lo, hi)
+            tm, bm = (t, tb) if m == size else (t[:, :m], tb[:m])
+            natural_block(frame, E, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, bm)
+            compass[lo:hi] = _angles.compass(frame, yaw[lo:hi])
+            # two cheap reductions (NaN propagates through max), exact per sample only if they fail;
+            # not a BLAS dot product, whose threads fight over busy cores
+            if Rb is not None and not (math.isfinite(Rb.max()) and math.isfinite(Rb.min())):
+                bad = ~np.isfinite(Rb).all(axis=(1, 2))
+                outs[:, lo:hi][:, bad] = np.nan
+    return tuple(v.reshape(lead) for v in outs)
+
+
+def matrix_elements(R: np.ndarray):
+    """``elements`` for :func:`angles_batch` reading matrices ``R`` (..., 3, 3) in place."""
+    flat = R.reshape(-1, 3, 3)
+
+    def elements(lo: int, hi: int):
+        Rb = flat[lo:hi]
+        return Rb.transpose(1, 2, 0), Rb
+
+    return elements
+
+
+def quaternion_elements(frame: Frame, q: np.ndarray):
+    """``elements`` for :func:`angles_batch` from quaternions ``q`` (..., 4), block by block.
+
+    Each block gets ``|q|² R`` (the module docstring of :mod:`sensorframes.quaternion`), only the
+    seven elements the angles read, with no normalisation: the angles are the same for any
+    positive multiple of R. Rows whose |q|² is outside the range where the squares are exact
+    (zero, tiny, huge, non-finite) are normalised first, which makes zero and non-finite rows NaN;
+    NaN then reaches every output.
+    """
+    flat = q.reshape(-1, 4)
+    small, big = SAFE_SQUARED[q.dtype.char]
+    size = min(flat.shape[0], _arrays.BLOCK)
+    E = np.empty((3, 3, size), dtype=q.dtype)
+    s = np.empty((14, size), dtype=q.dtype)
+    i, j, k = frame.outer_axis, frame.middle_axis, 2
+    needed = [(j, k), (i, k), (j, i), (k, i), (k, j)]
+
+    def elements(lo: int, hi: int):
+        m = hi - lo
+        qb = flat[lo:hi]
+        Eb, sb = (E, s) if m == size else (E[:, :, :m], s[:, :m])
+        Q, sq, D = sb[0:4], sb[4:8], sb[8:12]
+        u, v = sb[12], sb[13]
+        np.copyto(Q, qb.T)
+        np.multiply(Q, Q, out=sq)
+        np.add(sq[0], sq[1], out=u)
+        u += sq[2]
+        u += sq[3]
+        ok = (u > small) & (u < big)
+        if not ok.all():
+            odd = ~ok
+            Q[:, odd] = quat_normalize(qb[odd]).T
+            np.multiply(Q, Q, out=sq)
+        np.multiply(Q, 2.0, out=D)
+        # diagonal: R00 = q00+q11-q22-q33, R11 = q00-q11+q22-q33, R22 = q00-q11-q22+q33
+        np.subtract(sq[0], sq[1], out=u)
+        np.subtract(sq[2], sq[3], out=v)
+        np.subtract(u, v, out=Eb[2, 2])
+        if j == 1:
+            np.add(u, v, out=Eb[1, 1])
+        else:
+            np.add(sq[0], sq[1], out=u)
+            np.add(sq[2], sq[3], out=v)
+            np.subtract(u, v, out=Eb[0, 0])
+        for r, c in needed:
+            a, b, (w0, w1), sign = OFF_DIAGONAL[(r, c)]
+            np.multiply(Q[a], D[b], out=Eb[r, c])
+            np.multiply(Q[w0], D[w1], out=u)
+            (np.add if sign > 0 else np.subtract)(Eb[r, c], u, out=Eb[r, c])
+        return Eb, None
+
+    return elements
