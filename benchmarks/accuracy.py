@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 
 import sensorframes as sf
-from sensorframes.scipy_interop import euler_sequence
+from sensorframes.conventions.scipy import euler_sequence
 
 
 def near_lock(frame: sf.Frame, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -51,3 +51,39 @@ def test_a_fourth_system_is_one_row():
     a = ned_roll_restricted.angles(R)
     assert (np.abs(a.roll) <= 90).all()
     assert np.abs(ned_roll_restricted.matrix(*a[:3]) - R).max() < 1e-12
+
+
+# -- derived properties, labels, a user's row ----------------------------------------------------
+@pytest.mark.parametrize(
+    ("frame", "outer_axis", "middle_axis", "parity", "middle", "restricts_outer", "sign", "title", "section"),
+    [
+        (sf.NED, 0, 1, 1, "pitch", False, 1.0, "Aerospace (NED)", 2),
+        (sf.ANDROID, 0, 1, 1, "roll", False, -1.0, "Android (ENU)", 3),
+        (sf.WIN8, 1, 0, -1, "pitch", True, 1.0, "Windows 8 (ENU)", 4),
+    ],
+    ids=["ned", "android", "win8"],
+)
+def test_public_derived_properties_follow_the_notes_table(
+    frame, outer_axis, middle_axis, parity, middle, restricts_outer, sign, title, section
+):
+    assert (frame.outer_axis, frame.middle_axis, frame.parity) == (outer_axis, middle_axis, parity)
+    assert (frame.middle, frame.restricts_outer, frame.accelerometer_sign) == (middle, restricts_outer, sign)
+    assert (frame.title, frame.section) == (title, section)
+    # a still device flat: accelerometer_sign * down, with down = +z (NED) or -z (ENU)
+    np.testing.assert_array_equal(frame.accelerometer_flat, sign * frame.earth[:, 2])
+
+
+def test_a_user_row_with_defaults():
+    nwu = sf.Frame("nwu", axes="NWU", accelerometer="acceleration")
+    full = sf.Frame("nwu", axes="NWU", accelerometer="acceleration", rotation=+1, sequence="xy", outer="roll",
+                    restricted="pitch", compass=+1)
+    assert nwu == full and nwu.title == "nwu (NWU)" and nwu.section is None
+    assert dataclasses.replace(sf.NED, title="x") == sf.NED  # labels do not take part in equality
+    # the NWU frame reads x-io's (acceleration-positive) still reading as the NED frame reads its own
+    R = sf.NED.matrix(10.0, 20.0, 30.0)
+    R_nwu = sf.convert_matrix(R, sf.NED, nwu)
+    np.testing.assert_allclose(nwu.gravity_reading(R_nwu),
+                               sf.convert_vector(sf.NED.gravity_reading(R), sf.NED, nwu, "accelerometer"), atol=1e-15)
+    for bad in ({"rotation": 2}, {"compass": 0}, {"outer": "yaw"}, {"restricted": "yaw"}):
+        with pytest.raises(ValueError):
+            sf.Frame("bad", axes="NED", **bad)

@@ -6,7 +6,8 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import android, windows
+from .conventions import android, windows
+from .conventions.scipy import from_scipy, to_scipy
 from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
 from .filters import lpf_orientation
@@ -22,7 +23,6 @@ from .quaternion import (
     rotvec_from_quaternion,
 )
 from .rotation import is_rotation, orthonormalize
-from .scipy_interop import from_scipy, to_scipy
 
 __version__ = "0.1.0"
 

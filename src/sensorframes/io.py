@@ -864,7 +864,7 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
     if spec.src_repr == "quaternion":
         q = src if spec.src_order == "wxyz" else src[:, [3, 0, 1, 2]]
         if spec.src_convention == "windows":
-            from .windows import from_orientation_sensor
+            from .conventions.windows import from_orientation_sensor
 
             R = from_orientation_sensor(q)
         else:
@@ -896,7 +896,7 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
             out[name] = flat[:, k]
     else:
         if spec.dst_convention == "windows":
-            from .windows import orientation_sensor
+            from .conventions.windows import orientation_sensor
 
             q = orientation_sensor(R)[0]
         else:

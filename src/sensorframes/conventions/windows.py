@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _arrays
-from .frames import WIN8
-from .quaternion import quaternion_from_matrix
+from .. import _arrays
+from ..frames import WIN8
+from ..quaternion import matrix_from_quaternion, quaternion_from_matrix
 
 
 def orientation_sensor(R) -> tuple[np.ndarray, np.ndarray]:
@@ -37,8 +37,6 @@ def orientation_sensor(R) -> tuple[np.ndarray, np.ndarray]:
 
 def from_orientation_sensor(quaternion_wxyz) -> np.ndarray:
     """WIN8 global->sensor matrices from Windows ``SensorQuaternion`` values ``(..., 4)`` (W, X, Y, Z)."""
-    from .quaternion import matrix_from_quaternion
-
     q = _arrays.as_vectors(quaternion_wxyz, "quaternion_wxyz", 4).copy()
     q[..., 1:] *= -1
     return matrix_from_quaternion(q)

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _arrays
-from .frames import ANDROID
+from .. import _arrays
+from ..frames import ANDROID
 
 FREE_FALL_GRAVITY = 9.81
 """Android's nominal gravity (m/s²) in ``getRotationMatrix``; free fall is ``|gravity| < 0.1 * 9.81``."""
@@ -29,10 +29,6 @@ MIN_FIELD_CROSS = 0.1
 """Android's threshold on ``|geomagnetic x gravity|`` (µT·m/s²) below which it returns false."""
 
 _AXES = {"x": (0, 1.0), "-x": (0, -1.0), "y": (1, 1.0), "-y": (1, -1.0), "z": (2, 1.0), "-z": (2, -1.0)}
-
-
-def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", v, v))
 
 
 def get_rotation_matrix(gravity, geomagnetic) -> tuple[np.ndarray, np.ndarray]:
@@ -51,7 +47,7 @@ def get_rotation_matrix(gravity, geomagnetic) -> tuple[np.ndarray, np.ndarray]:
     shape = _arrays.broadcast_shape(gravity=A.shape[:-1], geomagnetic=E.shape[:-1])
     A, E = np.broadcast_to(A, shape + (3,)), np.broadcast_to(E, shape + (3,))
     H = np.cross(E, A)
-    nh, na, ne = _norm(H), _norm(A), _norm(E)
+    nh, na, ne = _arrays.norm(H), _arrays.norm(A), _arrays.norm(E)
     bad = ~(na * na >= 0.01 * FREE_FALL_GRAVITY**2) | ~(nh >= MIN_FIELD_CROSS) | ~np.isfinite(ne)
     with np.errstate(divide="ignore", invalid="ignore"):
         H = H / nh[..., None]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import sensorframes as sf
-from sensorframes import scipy_interop
+from sensorframes.conventions import scipy as scipy_interop
 
 Rotation = pytest.importorskip("scipy.spatial.transform").Rotation
 

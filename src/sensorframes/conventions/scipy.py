@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from . import _arrays
-from .frames import Frame
+from .. import _arrays
+from ..frames import Frame
 
 if TYPE_CHECKING:
     from scipy.spatial.transform import Rotation
