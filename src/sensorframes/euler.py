@@ -10,13 +10,17 @@ where ``P_n(t)`` is the frame rotation ("clockwise looking along +n") of the not
 ``s = -1`` for a frame whose positive rotations are anticlockwise (Android, Eq 3.2.1-3.2.3). With
 the parity ``e`` of the axis permutation ``(i, j, z)`` (+1 for x,y,z; -1 for y,x,z) the note's three
 matrices Eq 2.2.5, 3.2.5 and 4.2.5 are one formula, and so are its quaternions Eq 2.3.6-9, 3.3.6-9
-and 4.3.6-9. The frame table (``frames.py``) supplies ``i``, ``j``, ``s``, ``e``, which angle is
-the outer one and which angle is range-restricted; nothing here names a particular system.
+and 4.3.6-9. The frame table (``frames.py``) supplies ``i``, ``j``, ``s``, ``e`` (``outer_axis``,
+``middle_axis``, ``rotation``, ``parity``), which angle is the outer one and which angle is
+range-restricted; nothing here names a particular system.
 
 Extraction (sections 2.6, 3.6, 4.6) is done in two steps so that it stays exact at gimbal lock:
 the outer angle comes from the matrix's z column, then the middle and yaw angles from the rotation
 left once the outer rotation is undone (``P_i(a)^T R = P_j(b) P_z(c)``). At exact gimbal lock the
 outer angle is 0 and yaw carries the whole free rotation.
+
+The batch work is done by the block kernels of ``_euler_kernels`` (each with a per-sample
+``math`` reference there); the range, other-solution and compass rules are those of ``_angles``.
 """
 
 from __future__ import annotations
