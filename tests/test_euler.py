@@ -265,6 +265,13 @@ def test_alternate_is_the_other_solution(roll, pitch, yaw):
         np.testing.assert_allclose(f.matrix(*back[:3]), f.matrix(roll, pitch, yaw), atol=1e-12)
 
 
+def random_rotations_for_alternate(rng, n=200):
+    """Rotations away from gimbal lock (the two solutions are distinct there)."""
+    q = rng.normal(size=(n, 4))
+    R = sf.matrix_from_quaternion(q)
+    return R[np.abs(R[:, 0, 2]) < 0.99][np.abs(R[np.abs(R[:, 0, 2]) < 0.99][:, 1, 2]) < 0.99]
+
+
 def test_alternate_by_the_note():
     """In words (section 2.5): 180 + ψ in yaw, 180 - θ in pitch, 180 + φ in roll; Android 180 - φ, 180 + θ."""
     a = NED.alternate((10.0, 20.0, 30.0))
@@ -273,6 +280,16 @@ def test_alternate_by_the_note():
     assert np.allclose([a.roll, a.pitch, a.yaw], [170.0, -160.0, 210.0])
     a = WIN8.alternate((10.0, 20.0, 30.0))
     assert np.allclose([a.roll, a.pitch, a.yaw], [-170.0, 160.0, 210.0])
+    # the other solution even where it leaves the frame's ranges (Windows 8 roll -60 -> 120)
+    a = WIN8.alternate((-60.0, 20.0, 10.0))
+    assert np.allclose([a.roll, a.pitch, a.yaw, a.compass], [120.0, 160.0, 190.0, 170.0])
+    rng = np.random.default_rng(3)
+    for f in FRAMES:
+        natural = f.angles(random_rotations_for_alternate(rng))
+        alt = f.alternate(natural)
+        moved = np.abs(np.stack(alt[:3]) - np.stack(natural[:3])).max(axis=0)
+        assert (moved > 1.0).all(), f.name  # never the given solution back
+        np.testing.assert_allclose(f.matrix(*alt[:3]), f.matrix(*natural[:3]), atol=1e-12)
 
 
 # -- compass and tilt ----------------------------------------------------------------------------

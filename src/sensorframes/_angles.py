@@ -87,22 +87,33 @@ def other_solution_below_90(outer, middle, yaw):
     return outer - 180.0, np.where(middle >= 180.0, middle - 360.0, middle), np.where(yaw >= 360.0, yaw - 360.0, yaw)
 
 
-def in_ranges(frame: Frame, outer, middle, yaw, dtype):
-    """One Euler solution (degrees, any values) moved into the frame's ranges, after rounding to ``dtype``.
+def ranges_in_place(frame: Frame, outer: np.ndarray, middle: np.ndarray, yaw: np.ndarray, tb, w) -> None:
+    """The range rule in place, for the natural solution of an extraction (degrees).
 
-    Wrapping comes after the cast because float32 rounding can carry 179.99999 to 180.
+    On entry ``outer`` and ``middle`` are in [-180, 180] (in [-90, 90] for a restricted outer
+    angle) and ``yaw`` in [-180, 180]; on exit yaw is in [0, 360), the restricted angle in
+    [-90, 90) and the other in [-180, 180). Degree conversion can round a restricted value just
+    under 90 up to 90: the other solution is taken there. ``tb`` (bool) and ``w`` are scratch.
     """
-    outer, middle, yaw = (np.asarray(v, dtype=dtype) for v in (outer, middle, yaw))
-    yaw = wrap360(yaw)
+    wrap360_in_place(yaw, tb, w)
     if frame.restricts_outer:
-        middle = wrap180(middle)
-        # rounding can carry a value just under 90 up to 90: take the other solution there
-        top = outer >= 90.0
-        if top.any():
-            other = other_solution_below_90(outer, middle, yaw)
-            outer, middle, yaw = (np.where(top, o, v) for o, v in zip(other, (outer, middle, yaw)))
+        wrap180_in_place(middle, tb)
+        np.greater_equal(outer, 90.0, out=tb)
+        if tb.any():
+            outer[tb], middle[tb], yaw[tb] = other_solution_below_90(outer[tb], middle[tb], yaw[tb])
     else:
-        outer = wrap180(outer)
+        wrap180_in_place(outer, tb)
+
+
+def ranges_one(frame: Frame, outer: float, middle: float, yaw: float) -> tuple[float, float, float]:
+    """:func:`ranges_in_place` for one sample of Python floats."""
+    yaw = wrap360_one(yaw)
+    if frame.restricts_outer:
+        middle = wrap180_one(middle)
+        if outer >= 90.0:
+            outer, middle, yaw = other_solution_below_90(outer, middle, yaw)
+    else:
+        outer = wrap180_one(outer)
     return outer, middle, yaw
 
 

@@ -136,13 +136,7 @@ def angles_one(frame: Frame, R: np.ndarray) -> tuple[float, float, float, float,
     c = math.atan2(-e * (ca * r[j][i] - esa * r[k][i]), ca * r[j][j] - esa * r[k][j])
     tilt = math.atan2(math.hypot(r[0][2], r[1][2]), r[2][2]) * _arrays.RAD
     s = frame.rotation * _arrays.RAD
-    outer, middle, yaw = a * s, b * s, _angles.wrap360_one(c * s)
-    if frame.restricts_outer:
-        middle = _angles.wrap180_one(middle)
-        if outer >= 90.0:  # degree conversion can round a value just under 90 up to 90
-            outer, middle, yaw = _angles.other_solution_below_90(outer, middle, yaw)
-    else:
-        outer = _angles.wrap180_one(outer)
+    outer, middle, yaw = _angles.ranges_one(frame, a * s, b * s, c * s)
     roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
     return roll, pitch, yaw, _angles.compass(frame, yaw), tilt
 
@@ -223,15 +217,7 @@ def natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.n
     middle *= srad
     yaw *= srad
     tilt *= outer.dtype.type(_arrays.RAD)
-    _angles.wrap360_in_place(yaw, tb, w)
-    if restrict:
-        _angles.wrap180_in_place(middle, tb)
-        # degree conversion can round a value just under 90 up to 90: take the other solution
-        np.greater_equal(outer, 90.0, out=tb)
-        if tb.any():
-            outer[tb], middle[tb], yaw[tb] = _angles.other_solution_below_90(outer[tb], middle[tb], yaw[tb])
-    else:
-        _angles.wrap180_in_place(outer, tb)
+    _angles.ranges_in_place(frame, outer, middle, yaw, tb, w)
 
 
 def angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements):

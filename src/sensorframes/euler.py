@@ -130,16 +130,6 @@ def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
 # matrix -> angles
 
 
-def _as_angles(frame: Frame, outer, middle, yaw, tilt, dtype, bad) -> Angles:
-    outer, middle, yaw = _angles.in_ranges(frame, outer, middle, yaw, dtype)
-    roll, pitch = (outer, middle) if frame.outer == "roll" else (middle, outer)
-    out = [np.asarray(v, dtype=dtype) for v in (roll, pitch, yaw, _angles.compass(frame, yaw), tilt)]
-    if bad is not None:
-        for v in out:
-            v[bad] = np.nan
-    return Angles(*out)
-
-
 def _finish(frame: Frame, outs, dtype, continuous: bool, previous) -> Angles:
     outer, middle, yaw, compass, tilt = outs
     if continuous:
@@ -198,8 +188,9 @@ def alternate(frame: Frame, angles) -> Angles:
 
     In the frame's own terms: outer + 180, 180 - middle, yaw + 180, i.e. NED and Windows 8
     (roll + 180, 180 - pitch, yaw + 180), Android (180 - roll, pitch + 180, yaw + 180). Roll and
-    pitch are returned in [-180, 180), yaw and compass in [0, 360); tilt is unchanged. ``angles``
-    is an :class:`Angles` or any (roll, pitch, yaw[, ...]) sequence, in degrees.
+    pitch are returned in [-180, 180), yaw and compass in [0, 360) (the other solution is outside
+    the frame's ranges where the given one is inside them); tilt is unchanged. ``angles`` is an
+    :class:`Angles` or any (roll, pitch, yaw[, ...]) sequence, in degrees.
     """
     roll, pitch, yaw = (np.asarray(v) for v in tuple(angles)[:3])
     dtype = _arrays.result_dtype(roll, pitch, yaw)
@@ -211,7 +202,9 @@ def alternate(frame: Frame, angles) -> Angles:
         tilt = np.asarray(tuple(angles)[4], dtype=dtype)
     else:
         tilt = np.degrees(np.arccos(np.clip(matrix_from_angles(frame, roll, pitch, yaw)[..., 2, 2], -1, 1)))
-    return _as_angles(frame, outer2, middle2, yaw2, tilt, dtype, None)
+    roll2, pitch2 = (outer2, middle2) if frame.outer == "roll" else (middle2, outer2)
+    out = (roll2, pitch2, yaw2, _angles.compass(frame, yaw2), tilt)
+    return Angles(*(np.asarray(v, dtype=dtype) for v in out))
 
 
 def _continuous(frame: Frame, outer, middle, yaw, previous, bad):
