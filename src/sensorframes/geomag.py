@@ -1,0 +1,251 @@
+"""Magnetic declination and the geomagnetic field from the World Magnetic Model 2025.
+
+The model is evaluated by NOAA/NCEI's own Python package ``wmm-calculator`` (module ``wmm``, built on
+``geomaglib``), which bundles the WMM2025 coefficients and evaluates whole arrays at once. It is an
+optional dependency, imported only when a function here is called: ``pip install "sensorframes[geomag]"``.
+
+Conventions
+-----------
+- latitude: geodetic degrees in [-90, 90]; longitude: degrees east, any value (wrapped to [-180, 180));
+- altitude: kilometres above the WGS-84 ellipsoid (GPS height, not height above mean sea level);
+- date: a decimal year (float), ``datetime.date``/``datetime.datetime`` (aware datetimes are taken in UTC,
+  naive ones as UTC) or ``numpy.datetime64``, scalar or array. Decimal year = year + (elapsed time since
+  1 January 00:00) / (length of that year), the WMM convention;
+- declination D: degrees, east positive (magnetic north east of true north); inclination I: degrees,
+  positive down; intensities in nT; field components north/east/down in the geodetic NED frame.
+
+Never a silent number
+---------------------
+- dates outside WMM2025's validity [2025.0, 2030.0) raise ``ValueError``;
+- where the horizontal field H < 2000 nT (the WMM "blackout zone" around the magnetic poles) the declination
+  is unreliable: it is returned as NaN and a ``BlackoutZoneWarning`` names how many points were affected;
+- where 2000 <= H < 6000 nT (the "caution zone") the value is returned with a ``CautionZoneWarning``;
+- altitudes outside the WMM's specified range -1 km to 850 km give a ``GeomagWarning``.
+NaN is used in the blackout zone rather than an exception so that one polar sample does not abort a
+whole vectorised batch; the warning makes it explicit.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import warnings
+from typing import Any, NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "BLACKOUT_H_NT",
+    "CAUTION_H_NT",
+    "WMM_VALID_FROM",
+    "WMM_VALID_TO",
+    "BlackoutZoneWarning",
+    "CautionZoneWarning",
+    "GeomagField",
+    "GeomagWarning",
+    "decimal_year",
+    "declination",
+    "field",
+]
+
+WMM_VALID_FROM = 2025.0  # WMM2025 epoch
+WMM_VALID_TO = 2030.0  # exclusive: the next model takes over
+BLACKOUT_H_NT = 2000.0  # WMM military specification (MIL-PRF-89500B) blackout threshold
+CAUTION_H_NT = 6000.0  # caution threshold of the same specification
+_ALT_RANGE_KM = (-1.0, 850.0)  # altitude range over which the WMM is specified
+_CHUNK = 50_000  # points per model evaluation: keeps the per-degree temporaries in cache-friendly sizes
+
+
+class GeomagWarning(UserWarning):
+    """A geomagnetic value was computed outside the conditions the model guarantees."""
+
+
+class BlackoutZoneWarning(GeomagWarning):
+    """Horizontal field below 2000 nT: declination unreliable, returned as NaN."""
+
+
+class CautionZoneWarning(GeomagWarning):
+    """Horizontal field between 2000 and 6000 nT: compass accuracy degraded."""
+
+
+class GeomagField(NamedTuple):
+    """WMM2025 field elements (arrays of the broadcast input shape).
+
+    declination (deg, east positive; NaN in the blackout zone), inclination (deg, down positive),
+    total and horizontal intensity (nT), north, east, down components (nT, geodetic NED).
+    """
+
+    declination: np.ndarray
+    inclination: np.ndarray
+    total: np.ndarray
+    horizontal: np.ndarray
+    north: np.ndarray
+    east: np.ndarray
+    down: np.ndarray
+
+
+def _wmm_module() -> Any:
+    try:
+        import wmm  # optional dependency, imported lazily
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            'sensorframes.geomag needs NOAA\'s WMM package: pip install "sensorframes[geomag]" '
+            "(installs wmm-calculator)"
+        ) from exc
+    return wmm
+
+
+def _datetime_to_datetime64(value: _dt.date) -> np.datetime64:
+    if isinstance(value, _dt.datetime):
+        if value.tzinfo is not None:
+            value = value.astimezone(_dt.timezone.utc).replace(tzinfo=None)
+        return np.datetime64(value, "us")
+    return np.datetime64(value, "D")
+
+
+def _decimal_year_from_datetime64(t: np.ndarray) -> np.ndarray:
+    t = t.astype("datetime64[us]")
+    year = t.astype("datetime64[Y]")
+    start = year.astype("datetime64[us]")
+    length = (year + 1).astype("datetime64[us]") - start
+    elapsed = t - start
+    return year.astype(np.int64) + 1970 + elapsed / length
+
+
+def decimal_year(date: Any) -> np.ndarray:
+    """Convert dates to decimal years (WMM convention).
+
+    Parameters
+    ----------
+    date : float, datetime.date, datetime.datetime, numpy.datetime64, or an array/sequence of them
+        Floats are taken as decimal years already. Aware datetimes are converted to UTC.
+
+    Returns
+    -------
+    numpy.ndarray
+        Decimal years, float64, the shape of ``date``.
+    """
+    if date is None:
+        raise ValueError("date is required: the field drifts by up to ~0.2 deg/year; pass the recording's date")
+    if isinstance(date, _dt.date):
+        return _decimal_year_from_datetime64(np.asarray(_datetime_to_datetime64(date)))
+    arr = np.asarray(date)
+    if np.issubdtype(arr.dtype, np.datetime64):
+        if np.any(np.isnat(arr)):
+            raise ValueError("date contains NaT")
+        return _decimal_year_from_datetime64(arr)
+    if arr.dtype == object:
+        flat = [_datetime_to_datetime64(v) if isinstance(v, _dt.date) else v for v in arr.ravel()]
+        if all(isinstance(v, np.datetime64) for v in flat):
+            return _decimal_year_from_datetime64(np.array(flat, dtype="datetime64[us]").reshape(arr.shape))
+        arr = np.array(flat, dtype=float).reshape(arr.shape)
+    if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+        raise ValueError(f"date of dtype {arr.dtype} is not a decimal year, date, datetime or datetime64")
+    return arr.astype(np.float64)
+
+
+def _prepare(lat: Any, lon: Any, alt_km: Any, date: Any, stacklevel: int) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    years = decimal_year(date)
+    lat, lon, alt = (np.asarray(v, dtype=np.float64) for v in (lat, lon, alt_km))
+    lat, lon, alt, years = np.broadcast_arrays(lat, lon, alt, years)
+    for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt), ("date", years)):
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} contains non-finite values")
+    if np.any(np.abs(lat) > 90.0):
+        raise ValueError("latitude must be in [-90, 90] degrees (geodetic)")
+    if np.any(years < WMM_VALID_FROM) or np.any(years >= WMM_VALID_TO):
+        bad = years[(years < WMM_VALID_FROM) | (years >= WMM_VALID_TO)]
+        raise ValueError(
+            f"date {bad.ravel()[0]:.4f} is outside WMM2025's validity [{WMM_VALID_FROM}, {WMM_VALID_TO}); "
+            "the model is not extrapolated"
+        )
+    if np.any(alt < _ALT_RANGE_KM[0]) or np.any(alt > _ALT_RANGE_KM[1]):
+        warnings.warn(
+            f"altitude outside the WMM's specified range {_ALT_RANGE_KM} km above the WGS-84 ellipsoid",
+            GeomagWarning,
+            stacklevel=stacklevel,
+        )
+    lon = (lon + 180.0) % 360.0 - 180.0  # the package accepts [-180, 360]; wrap any longitude
+    return lat.shape, [np.ravel(v) for v in (lat, lon, alt, years)]
+
+
+def _components(lat: np.ndarray, lon: np.ndarray, alt: np.ndarray, years: np.ndarray) -> np.ndarray:
+    """North, east, down (nT), shape (3, n), evaluated chunk by chunk by the wmm package."""
+    wmm = _wmm_module()
+    out = np.empty((3, lat.size))
+    with warnings.catch_warnings():
+        # The package warns by itself about blackout zones and altitude; this module issues its own.
+        warnings.simplefilter("ignore")
+        for i in range(0, lat.size, _CHUNK):
+            s = slice(i, i + _CHUNK)
+            model = wmm.wmm_calc()
+            model.setup_time(dyear=years[s])
+            model.setup_env(lat[s], lon[s], alt[s], unit="km", msl=False)
+            bx, by, bz = model.forward_base()
+            out[0, s], out[1, s], out[2, s] = bx, by, bz
+    return out
+
+
+def _evaluate(lat: Any, lon: Any, alt_km: Any, date: Any, stacklevel: int) -> GeomagField:
+    # stacklevel points the zone warnings at the caller of the public function
+    shape, (la, lo, al, yr) = _prepare(lat, lon, alt_km, date, stacklevel + 1)
+    north, east, down = _components(la, lo, al, yr)
+    horizontal = np.hypot(north, east)
+    total = np.hypot(horizontal, down)
+    decl = np.degrees(np.arctan2(east, north))
+    incl = np.degrees(np.arctan2(down, horizontal))
+    blackout = horizontal < BLACKOUT_H_NT
+    caution = ~blackout & (horizontal < CAUTION_H_NT)
+    if np.any(blackout):
+        warnings.warn(
+            f"{int(blackout.sum())} point(s) in the WMM blackout zone (horizontal field < {BLACKOUT_H_NT:.0f} nT, "
+            "near a magnetic pole): declination unreliable, returned as NaN",
+            BlackoutZoneWarning,
+            stacklevel=stacklevel,
+        )
+        decl = np.where(blackout, np.nan, decl)
+    if np.any(caution):
+        warnings.warn(
+            f"{int(caution.sum())} point(s) in the WMM caution zone ({BLACKOUT_H_NT:.0f} <= horizontal field < "
+            f"{CAUTION_H_NT:.0f} nT, approaching a magnetic pole): compass accuracy degraded",
+            CautionZoneWarning,
+            stacklevel=stacklevel,
+        )
+    values = (decl, incl, total, horizontal, north, east, down)
+    return GeomagField(*(np.reshape(v, shape) for v in values))
+
+
+def field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> GeomagField:
+    """WMM2025 geomagnetic field at geodetic positions and dates (broadcast together).
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, degrees, [-90, 90].
+    lon : array_like
+        Longitude, degrees east, any value (wrapped).
+    alt_km : array_like, optional
+        Height above the WGS-84 ellipsoid, km (default 0).
+    date : array_like
+        Decimal year, ``datetime.date``/``datetime.datetime`` or ``numpy.datetime64``; required,
+        in [2025.0, 2030.0).
+
+    Returns
+    -------
+    GeomagField
+        Arrays of the broadcast shape (0-d for scalar inputs). Declination is NaN where H < 2000 nT.
+
+    Raises
+    ------
+    ValueError
+        Date outside WMM2025's validity, latitude outside [-90, 90], non-finite input, missing date.
+    """
+    return _evaluate(lat, lon, alt_km, date, stacklevel=3)
+
+
+def declination(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> np.ndarray:
+    """WMM2025 magnetic declination, degrees, east positive (true heading = magnetic heading + D).
+
+    Parameters and refusals are those of :func:`field`; the result has the broadcast shape of the
+    inputs and is NaN (with a ``BlackoutZoneWarning``) where the horizontal field is below 2000 nT.
+    """
+    return _evaluate(lat, lon, alt_km, date, stacklevel=3).declination

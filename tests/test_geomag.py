@@ -1,0 +1,148 @@
+"""WMM2025 declination: NOAA's published test values, an independent implementation, refusals."""
+
+import datetime as dt
+import warnings
+
+import numpy as np
+import pytest
+
+geomag = pytest.importorskip("sensorframes.geomag")
+pytest.importorskip("wmm")
+
+# NOAA/NCEI WMM2025_TEST_VALUES.txt (published with the WMM2025 release): decimal year, height above the
+# WGS-84 ellipsoid (km), geodetic latitude, longitude (deg E; 240 E written as -120), declination (deg,
+# published to 0.01 deg).
+NOAA_TEST_VALUES = [
+    (2025.0, 0, 80, 0, 1.28),
+    (2025.0, 0, 0, 120, -0.16),
+    (2025.0, 0, -80, 240, 68.78),
+    (2025.0, 100, 80, 0, 0.85),
+    (2025.0, 100, 0, 120, -0.15),
+    (2025.0, 100, -80, 240, 68.21),
+    (2027.5, 0, 80, 0, 2.59),
+    (2027.5, 0, 0, 120, -0.24),
+    (2027.5, 0, -80, 240, 68.49),
+    (2027.5, 100, 80, 0, 2.16),
+    (2027.5, 100, 0, 120, -0.23),
+    (2027.5, 100, -80, 240, 67.93),
+]
+
+
+def test_noaa_published_test_values():
+    year, alt, lat, lon, expected = np.array(NOAA_TEST_VALUES).T
+    got = geomag.declination(lat, lon, alt, year)
+    # half a unit of the published last digit, plus float slack
+    np.testing.assert_allclose(got, expected, atol=0.005 + 1e-9)
+
+
+PLACES = [  # (lat, lon, alt_km, decimal year): mid latitudes, both hemispheres, high altitude, dateline
+    (48.1, 11.6, 0.5, 2025.3),
+    (-33.9, 151.2, 0.0, 2026.7),
+    (40.0, -105.3, 1.6, 2027.9),
+    (64.1, -21.9, 0.0, 2029.2),
+    (-54.8, -68.3, 10.0, 2025.01),
+    (0.0, 179.9, 300.0, 2028.5),
+    (35.7, 139.7, 0.0, 2029.99),
+]
+
+
+def test_matches_pygeomag_independent_implementation():
+    pygeomag = pytest.importorskip("pygeomag")
+    model = pygeomag.GeoMag(coefficients_file="wmm/WMM_2025.COF")
+    lat, lon, alt, year = np.array(PLACES).T
+    got = geomag.field(lat, lon, alt, year)
+    for i, (la, lo, al, yr) in enumerate(PLACES):
+        ref = model.calculate(glat=la, glon=lo, alt=al, time=yr)
+        assert abs(got.declination[i] - ref.d) < 1e-6
+        assert abs(got.inclination[i] - ref.i) < 1e-6
+        assert abs(got.total[i] - ref.f) < 1e-4
+        assert abs(got.horizontal[i] - ref.h) < 1e-4
+
+
+def test_field_identities():
+    lat, lon, alt, year = np.array(PLACES).T
+    f = geomag.field(lat, lon, alt, year)
+    np.testing.assert_allclose(np.hypot(f.north, f.east), f.horizontal, rtol=1e-12)
+    np.testing.assert_allclose(np.sqrt(f.north**2 + f.east**2 + f.down**2), f.total, rtol=1e-12)
+    np.testing.assert_allclose(np.tan(np.radians(f.declination)), f.east / f.north, rtol=1e-9)
+    assert np.all((f.total > 20_000) & (f.total < 70_000))
+
+
+def test_date_formats_equivalent():
+    # 2026-07-02 12:00 UTC: day 183 of a 365-day year, half elapsed -> 2026 + 182.5/365
+    expected = 2026 + 182.5 / 365
+    forms = [
+        expected,
+        dt.datetime(2026, 7, 2, 12, 0),
+        dt.datetime(2026, 7, 2, 14, 0, tzinfo=dt.timezone(dt.timedelta(hours=2))),
+        np.datetime64("2026-07-02T12:00"),
+    ]
+    for form in forms:
+        assert geomag.decimal_year(form) == pytest.approx(expected, abs=1e-12)
+    values = [geomag.declination(47.0, 8.0, 0.4, form) for form in forms]
+    np.testing.assert_allclose(values, values[0], atol=1e-10)
+    assert geomag.decimal_year(dt.date(2028, 3, 1)) == pytest.approx(2028 + 60 / 366, abs=1e-12)  # leap year
+    arr = np.array(["2025-01-01", "2029-12-31T23:59"], dtype="datetime64[m]")
+    np.testing.assert_allclose(geomag.decimal_year(arr), [2025.0, 2030 - 1 / (365 * 1440)], atol=1e-12)
+    np.testing.assert_allclose(geomag.decimal_year([dt.date(2025, 1, 1), dt.date(2026, 1, 1)]), [2025.0, 2026.0])
+
+
+def test_vectorised_equals_loop_and_broadcasts():
+    rng = np.random.default_rng(3)
+    lat = rng.uniform(-60, 60, (4, 3))
+    lon = rng.uniform(-400, 400, (4, 3))  # any longitude: wrapped
+    alt = np.array([0.0, 5.0, 50.0])  # broadcasts along the last axis
+    years = np.array([[2025.5], [2026.5], [2027.5], [2028.5]])  # along the first
+    got = geomag.declination(lat, lon, alt, years)
+    assert got.shape == (4, 3)
+    for i in range(4):
+        for j in range(3):
+            one = geomag.declination(lat[i, j], lon[i, j] % 360.0, alt[j], years[i, 0])
+            assert np.ndim(one) == 0
+            assert got[i, j] == pytest.approx(float(one), abs=1e-10)
+
+
+@pytest.mark.parametrize("year", [2024.99, 2030.0, 2031.5])
+def test_refuses_dates_outside_validity(year):
+    with pytest.raises(ValueError, match="outside WMM2025's validity"):
+        geomag.declination(45.0, 0.0, 0.0, year)
+    with pytest.raises(ValueError, match="validity"):
+        geomag.declination([45.0, 46.0], 0.0, 0.0, [2026.0, year])
+
+
+def test_refuses_bad_inputs():
+    with pytest.raises(ValueError, match="date is required"):
+        geomag.declination(45.0, 0.0)
+    with pytest.raises(ValueError, match="latitude"):
+        geomag.declination(91.0, 0.0, 0.0, 2026.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        geomag.declination(np.nan, 0.0, 0.0, 2026.0)
+    with pytest.raises(ValueError, match="NaT"):
+        geomag.declination(45.0, 0.0, 0.0, np.datetime64("NaT"))
+    with pytest.warns(geomag.GeomagWarning, match="altitude"):
+        geomag.declination(45.0, 0.0, 2000.0, 2026.0)
+
+
+def test_blackout_zone_nan_with_warning():
+    # near the north magnetic pole in 2025 the horizontal field is ~100 nT, far below 2000 nT
+    with pytest.warns(geomag.BlackoutZoneWarning, match="blackout"):
+        f = geomag.field([86.0, 45.0], [140.0, 0.0], 0.0, 2025.5)
+    assert f.horizontal[0] < geomag.BLACKOUT_H_NT
+    assert np.isnan(f.declination[0])
+    assert np.isfinite(f.declination[1])  # the other point is untouched
+    assert np.isfinite(f.inclination[0]) and f.inclination[0] > 89.0
+
+
+def test_caution_zone_warns_but_returns_value():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        f = geomag.field(80.5, -70.0, 0.0, 2025.5)
+    assert geomag.BLACKOUT_H_NT <= f.horizontal < geomag.CAUTION_H_NT
+    assert np.isfinite(f.declination)
+    assert [type(w.message) for w in caught] == [geomag.CautionZoneWarning]
+
+
+def test_no_warning_at_mid_latitudes():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        geomag.declination(48.0, 11.0, 0.0, 2026.0)
