@@ -1,0 +1,239 @@
+"""Ellipsoid fitting internals of :mod:`sensorframes.calibration` (NumPy only).
+
+Readings are first normalised (centred, unit RMS spread). An algebraic quadric fit (sphere: linear least
+squares; ellipsoid: the smallest eigenvector of the design matrix's normal matrix, with a rotation-invariant
+coefficient norm) gives a start, refined by Levenberg-Marquardt on the residual |W (x - V)| - B (det W = 1),
+with Huber weights re-estimated at every iteration (IRLS).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_RECORD_HINT = (
+    "record the magnetometer while turning the sensor slowly through all orientations "
+    "(slow figure-eights, rolling and pitching through every heading), away from iron and magnets"
+)
+
+_HUBER_K = 1.345  # Huber tuning constant (95% efficiency for Gaussian noise)
+_SQRT2 = np.sqrt(2.0)
+# Determinability: the normal matrix (scaled to unit diagonal) must have reciprocal condition >= 1e-3, and
+# every parameter a standard error <= 1% (normalised units: the samples' RMS spread is 1). Synthetic caps:
+# a full sphere gives ~0.4 (model 10), a hemisphere ~3e-3, a 60-degree cap (25% of directions) ~5e-5.
+MIN_NORMAL_CONDITION = 1e-3
+MAX_STANDARD_ERROR = 0.01
+
+
+def _design(x: np.ndarray, model: int) -> np.ndarray:
+    """Columns of the algebraic quadric x'Ax + g'x + h = 0; cross terms scaled by sqrt(2) so that the
+    coefficient norm is the Frobenius norm of A (a rotation-invariant normalisation)."""
+    one = np.ones((x.shape[0], 1))
+    if model == 7:
+        quad = x * x
+    else:
+        xy, xz, yz = (x[:, [0]] * x[:, [1]], x[:, [0]] * x[:, [2]], x[:, [1]] * x[:, [2]])
+        quad = np.hstack([x * x, _SQRT2 * xy, _SQRT2 * xz, _SQRT2 * yz])
+    return np.hstack([quad, x, one])
+
+
+def _quadric_matrix(q: np.ndarray, model: int) -> np.ndarray:
+    if model == 7:
+        return np.diag(q[:3])
+    a = np.diag(q[:3])
+    a[0, 1] = a[1, 0] = q[3] / _SQRT2
+    a[0, 2] = a[2, 0] = q[4] / _SQRT2
+    a[1, 2] = a[2, 1] = q[5] / _SQRT2
+    return a
+
+
+def _sphere_fit(x: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Linear least squares |x|^2 = 2 x.c + k: centre c, radius^2 = k + |c|^2."""
+    a = np.hstack([2.0 * x, np.ones((x.shape[0], 1))])
+    y = (x * x).sum(axis=1)
+    if weights is not None:
+        sw = np.sqrt(weights)
+        a, y = a * sw[:, None], y * sw
+    sol, _, rank, _ = np.linalg.lstsq(a, y, rcond=None)
+    if rank < 4:
+        raise ValueError(f"the samples do not determine a sphere (they lie on a line or a plane); {_RECORD_HINT}")
+    centre = sol[:3]
+    r2 = sol[3] + centre @ centre
+    if not r2 > 0:
+        raise ValueError(f"the sphere fit failed (negative radius squared); {_RECORD_HINT}")
+    return centre, np.eye(3) / r2
+
+
+def _algebraic_fit(x: np.ndarray, model: int, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Centre V and matrix M with (x - V)' M (x - V) = 1 from the smallest eigenvector of D'D."""
+    if model == 4:
+        return _sphere_fit(x, weights)
+    d = _design(x, model)
+    if weights is not None:
+        d = d * np.sqrt(weights)[:, None]
+    evals, evecs = np.linalg.eigh(d.T @ d)
+    # A second near-zero eigenvalue: a family of quadrics fits equally well (e.g. a ring of directions).
+    if evals[1] <= 1e-10 * evals[-1]:
+        raise ValueError(f"the samples do not determine an ellipsoid (degenerate fit); {_RECORD_HINT}")
+    p = evecs[:, 0]
+    nq = {7: 3, 10: 6}[model]
+    a, g, h = _quadric_matrix(p[:nq], model), p[nq : nq + 3], p[nq + 3]
+    try:
+        centre = -0.5 * np.linalg.solve(a, g)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"the fitted surface is not an ellipsoid (singular quadric); {_RECORD_HINT}") from None
+    k = centre @ a @ centre - h
+    m = a / k
+    if not np.all(np.linalg.eigvalsh(m) > 0):
+        raise ValueError(
+            "the fitted surface is not an ellipsoid (the quadric is not positive definite): the readings "
+            f"are too disturbed or cover too few orientations; {_RECORD_HINT}"
+        )
+    return centre, m
+
+
+def _sym_sqrt(m: np.ndarray) -> np.ndarray:
+    w, v = np.linalg.eigh(m)
+    return (v * np.sqrt(w)) @ v.T
+
+
+def _pack(centre: np.ndarray, wp: np.ndarray, model: int) -> np.ndarray:
+    if model == 4:
+        return np.concatenate([centre, [np.cbrt(np.linalg.det(wp))]])
+    if model == 7:
+        return np.concatenate([centre, np.diag(wp)])
+    return np.concatenate([centre, np.diag(wp), [wp[0, 1], wp[0, 2], wp[1, 2]]])
+
+
+def _unpack(theta: np.ndarray, model: int) -> tuple[np.ndarray, np.ndarray]:
+    centre = theta[:3]
+    if model == 4:
+        return centre, np.eye(3) * theta[3]
+    if model == 7:
+        return centre, np.diag(theta[3:6])
+    wp = np.diag(theta[3:6])
+    wp[0, 1] = wp[1, 0] = theta[6]
+    wp[0, 2] = wp[2, 0] = theta[7]
+    wp[1, 2] = wp[2, 1] = theta[8]
+    return centre, wp
+
+
+def _residual_jacobian(x: np.ndarray, theta: np.ndarray, model: int) -> tuple[np.ndarray, np.ndarray]:
+    """r = B (|W'(x - V)| - 1) with B = det(W')^(-1/3), and dr/dtheta for the packed parameters.
+
+    With W = B W' (det W = 1) this is |W (x - V)| - B: a distance in calibrated units. (The relative
+    residual |W'(x - V)| - 1 alone would favour ever larger ellipsoids on partial coverage.)
+    """
+    centre, wp = _unpack(theta, model)
+    det = np.linalg.det(wp)
+    if not det > 0:
+        return np.full(x.shape[0], np.nan), np.full((x.shape[0], theta.size), np.nan)
+    b = det ** (-1.0 / 3.0)
+    inv = np.linalg.inv(wp)
+    y = x - centre
+    z = y @ wp  # W' symmetric: rows are W' y
+    n = np.linalg.norm(z, axis=1)
+    e = z / n[:, None]
+    cols = [-(e @ wp)]
+    if model == 4:
+        cols.append((e * y).sum(axis=1, keepdims=True))
+        dlogdet = [3.0 / wp[0, 0]]
+    else:
+        cols.append(e * y)
+        dlogdet = list(np.diag(inv))
+    if model == 10:
+        pairs = ((0, 1), (0, 2), (1, 2))
+        cols.append(np.stack([e[:, j] * y[:, k] + e[:, k] * y[:, j] for j, k in pairs], axis=1))
+        dlogdet += [2.0 * inv[j, k] for j, k in pairs]
+    rel = n - 1.0
+    jac = b * np.hstack(cols)
+    jac[:, 3:] -= (b / 3.0) * rel[:, None] * np.asarray(dlogdet)[None, :]
+    return b * rel, jac
+
+
+def _robust_weights(r: np.ndarray, robust: bool) -> tuple[np.ndarray, float]:
+    sigma = max(1.4826 * float(np.median(np.abs(r))), 1e-12)
+    if not robust:
+        return np.ones_like(r), sigma
+    c = _HUBER_K * sigma
+    a = np.abs(r)
+    return np.where(a <= c, 1.0, c / np.maximum(a, c)), sigma
+
+
+def _not_determined(model: int, why: str) -> ValueError:
+    return ValueError(
+        f"the orientations do not determine the {model}-parameter calibration ({why}): too little of the "
+        f"sphere of directions was covered (e.g. rotation about one axis only, or a small patch of tilts); "
+        f"use a smaller model (4 or 7) or {_RECORD_HINT}"
+    )
+
+
+def _refine(x: np.ndarray, theta: np.ndarray, model: int, max_iterations: int, robust: bool) -> tuple:
+    """Levenberg-Marquardt with iteratively reweighted (Huber) least squares on r = |W'(x - V)| - 1."""
+    r, jac = _residual_jacobian(x, theta, model)
+    lam = 1e-3
+    for _ in range(max_iterations):
+        w, sigma = _robust_weights(r, robust)
+        jw = jac * w[:, None]
+        hess, grad = jw.T @ jac, jw.T @ r
+        cost = float(w @ (r * r))
+        while True:  # damping grows until the weighted cost does not grow
+            step = np.linalg.solve(hess + lam * np.diag(np.diag(hess)), -grad)
+            r_new, jac_new = _residual_jacobian(x, theta + step, model)
+            if np.all(np.isfinite(r_new)) and float(w @ (r_new * r_new)) <= cost * (1 + 1e-12):
+                lam = max(lam * 0.1, 1e-15)
+                break
+            lam *= 10.0
+            if lam > 1e10:
+                raise _not_determined(model, "the refinement found no descent direction")
+        theta, r, jac = theta + step, r_new, jac_new
+        centre, wp = _unpack(theta, model)
+        # the data have unit RMS spread: a centre 10 spreads away means an ellipsoid fitted to a small cap
+        ev = np.linalg.eigvalsh(wp)
+        if np.linalg.norm(centre) > 10.0 or ev[0] < 1e-2 or ev[-1] / ev[0] > 100.0:
+            raise _not_determined(model, "the fit runs away towards a degenerate ellipsoid")
+        if np.max(np.abs(step)) < 1e-12:
+            w, sigma = _robust_weights(r, robust)
+            jw = jac * w[:, None]
+            return theta, jw.T @ jac, sigma, w
+    raise _not_determined(
+        model, f"no convergence in {max_iterations} iterations; strong disturbances can also cause this"
+    )
+
+
+def _check_determined(hess: np.ndarray, sigma: float, weights: np.ndarray, model: int) -> None:
+    """Refuse when the normal matrix is ill-conditioned: some parameter is not determined by the data."""
+    d = 1.0 / np.sqrt(np.diag(hess))
+    evals = np.linalg.eigvalsh(hess * d[:, None] * d[None, :])
+    if evals[0] <= MIN_NORMAL_CONDITION * evals[-1]:
+        raise _not_determined(
+            model,
+            f"ill-conditioned normal equations: reciprocal condition {evals[0] / evals[-1]:.1e} "
+            f"< {MIN_NORMAL_CONDITION:g}",
+        )
+    # standard errors of the parameters (normalised units: the data's RMS spread is 1)
+    cov = np.linalg.inv(hess) * sigma**2 * weights.sum() / max(weights.size - hess.shape[0], 1)
+    se = float(np.sqrt(np.max(np.diag(cov))))
+    if se > MAX_STANDARD_ERROR:
+        raise _not_determined(
+            model,
+            f"a parameter's standard error is {se:.1%} of the readings' spread, from too few samples, too "
+            "few orientations, or readings the model does not fit (disturbances; a larger model?)",
+        )
+
+
+def _trim_weights(x: np.ndarray, centre: np.ndarray, m: np.ndarray) -> np.ndarray:
+    r = np.linalg.norm((x - centre) @ _sym_sqrt(m), axis=1) - 1.0
+    sigma = max(1.4826 * float(np.median(np.abs(r))), 1e-12)
+    return (np.abs(r) <= 3.0 * sigma).astype(np.float64)
+
+
+def _initial(x: np.ndarray, model: int, robust: bool) -> np.ndarray:
+    """Starting point: a sphere fit, then the model's algebraic fit; with ``robust``, each refitted on the
+    samples within 3 robust sigmas of the previous fit, so that disturbances do not set the starting point."""
+    weights = None
+    for stage in (4, model) if model != 4 else (4,):
+        centre, m = _algebraic_fit(x, stage, weights)
+        for _ in range(3 if robust else 0):
+            weights = _trim_weights(x, centre, m)
+            centre, m = _algebraic_fit(x, stage, weights)
+    return _pack(centre, _sym_sqrt(m), model)
