@@ -10,7 +10,18 @@ from __future__ import annotations
 
 import numpy as np
 
-_RECORD_HINT = (
+__all__ = [
+    "MAX_STANDARD_ERROR",
+    "MIN_NORMAL_CONDITION",
+    "RECORD_HINT",
+    "check_determined",
+    "initial_parameters",
+    "not_determined",
+    "refine",
+    "unpack",
+]
+
+RECORD_HINT = (
     "record the magnetometer while turning the sensor slowly through all orientations "
     "(slow figure-eights, rolling and pitching through every heading), away from iron and magnets"
 )
@@ -55,11 +66,11 @@ def _sphere_fit(x: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray, 
         a, y = a * sw[:, None], y * sw
     sol, _, rank, _ = np.linalg.lstsq(a, y, rcond=None)
     if rank < 4:
-        raise ValueError(f"the samples do not determine a sphere (they lie on a line or a plane); {_RECORD_HINT}")
+        raise ValueError(f"the samples do not determine a sphere (they lie on a line or a plane); {RECORD_HINT}")
     centre = sol[:3]
     r2 = sol[3] + centre @ centre
     if not r2 > 0:
-        raise ValueError(f"the sphere fit failed (negative radius squared); {_RECORD_HINT}")
+        raise ValueError(f"the sphere fit failed (negative radius squared); {RECORD_HINT}")
     return centre, np.eye(3) / r2
 
 
@@ -73,20 +84,20 @@ def _algebraic_fit(x: np.ndarray, model: int, weights: np.ndarray | None) -> tup
     evals, evecs = np.linalg.eigh(d.T @ d)
     # A second near-zero eigenvalue: a family of quadrics fits equally well (e.g. a ring of directions).
     if evals[1] <= 1e-10 * evals[-1]:
-        raise ValueError(f"the samples do not determine an ellipsoid (degenerate fit); {_RECORD_HINT}")
+        raise ValueError(f"the samples do not determine an ellipsoid (degenerate fit); {RECORD_HINT}")
     p = evecs[:, 0]
     nq = {7: 3, 10: 6}[model]
     a, g, h = _quadric_matrix(p[:nq], model), p[nq : nq + 3], p[nq + 3]
     try:
         centre = -0.5 * np.linalg.solve(a, g)
     except np.linalg.LinAlgError:
-        raise ValueError(f"the fitted surface is not an ellipsoid (singular quadric); {_RECORD_HINT}") from None
+        raise ValueError(f"the fitted surface is not an ellipsoid (singular quadric); {RECORD_HINT}") from None
     k = centre @ a @ centre - h
     m = a / k
     if not np.all(np.linalg.eigvalsh(m) > 0):
         raise ValueError(
             "the fitted surface is not an ellipsoid (the quadric is not positive definite): the readings "
-            f"are too disturbed or cover too few orientations; {_RECORD_HINT}"
+            f"are too disturbed or cover too few orientations; {RECORD_HINT}"
         )
     return centre, m
 
@@ -104,7 +115,7 @@ def _pack(centre: np.ndarray, wp: np.ndarray, model: int) -> np.ndarray:
     return np.concatenate([centre, np.diag(wp), [wp[0, 1], wp[0, 2], wp[1, 2]]])
 
 
-def _unpack(theta: np.ndarray, model: int) -> tuple[np.ndarray, np.ndarray]:
+def unpack(theta: np.ndarray, model: int) -> tuple[np.ndarray, np.ndarray]:
     centre = theta[:3]
     if model == 4:
         return centre, np.eye(3) * theta[3]
@@ -123,7 +134,7 @@ def _residual_jacobian(x: np.ndarray, theta: np.ndarray, model: int) -> tuple[np
     With W = B W' (det W = 1) this is |W (x - V)| - B: a distance in calibrated units. (The relative
     residual |W'(x - V)| - 1 alone would favour ever larger ellipsoids on partial coverage.)
     """
-    centre, wp = _unpack(theta, model)
+    centre, wp = unpack(theta, model)
     det = np.linalg.det(wp)
     if not det > 0:
         return np.full(x.shape[0], np.nan), np.full((x.shape[0], theta.size), np.nan)
@@ -159,15 +170,15 @@ def _robust_weights(r: np.ndarray, robust: bool) -> tuple[np.ndarray, float]:
     return np.where(a <= c, 1.0, c / np.maximum(a, c)), sigma
 
 
-def _not_determined(model: int, why: str) -> ValueError:
+def not_determined(model: int, why: str) -> ValueError:
     return ValueError(
         f"the orientations do not determine the {model}-parameter calibration ({why}): too little of the "
         f"sphere of directions was covered (e.g. rotation about one axis only, or a small patch of tilts); "
-        f"use a smaller model (4 or 7) or {_RECORD_HINT}"
+        f"use a smaller model (4 or 7) or {RECORD_HINT}"
     )
 
 
-def _refine(x: np.ndarray, theta: np.ndarray, model: int, max_iterations: int, robust: bool) -> tuple:
+def refine(x: np.ndarray, theta: np.ndarray, model: int, max_iterations: int, robust: bool) -> tuple:
     """Levenberg-Marquardt with iteratively reweighted (Huber) least squares on r = |W'(x - V)| - 1."""
     r, jac = _residual_jacobian(x, theta, model)
     lam = 1e-3
@@ -184,28 +195,28 @@ def _refine(x: np.ndarray, theta: np.ndarray, model: int, max_iterations: int, r
                 break
             lam *= 10.0
             if lam > 1e10:
-                raise _not_determined(model, "the refinement found no descent direction")
+                raise not_determined(model, "the refinement found no descent direction")
         theta, r, jac = theta + step, r_new, jac_new
-        centre, wp = _unpack(theta, model)
+        centre, wp = unpack(theta, model)
         # the data have unit RMS spread: a centre 10 spreads away means an ellipsoid fitted to a small cap
         ev = np.linalg.eigvalsh(wp)
         if np.linalg.norm(centre) > 10.0 or ev[0] < 1e-2 or ev[-1] / ev[0] > 100.0:
-            raise _not_determined(model, "the fit runs away towards a degenerate ellipsoid")
+            raise not_determined(model, "the fit runs away towards a degenerate ellipsoid")
         if np.max(np.abs(step)) < 1e-12:
             w, sigma = _robust_weights(r, robust)
             jw = jac * w[:, None]
             return theta, jw.T @ jac, sigma, w
-    raise _not_determined(
+    raise not_determined(
         model, f"no convergence in {max_iterations} iterations; strong disturbances can also cause this"
     )
 
 
-def _check_determined(hess: np.ndarray, sigma: float, weights: np.ndarray, model: int) -> None:
+def check_determined(hess: np.ndarray, sigma: float, weights: np.ndarray, model: int) -> None:
     """Refuse when the normal matrix is ill-conditioned: some parameter is not determined by the data."""
     d = 1.0 / np.sqrt(np.diag(hess))
     evals = np.linalg.eigvalsh(hess * d[:, None] * d[None, :])
     if evals[0] <= MIN_NORMAL_CONDITION * evals[-1]:
-        raise _not_determined(
+        raise not_determined(
             model,
             f"ill-conditioned normal equations: reciprocal condition {evals[0] / evals[-1]:.1e} "
             f"< {MIN_NORMAL_CONDITION:g}",
@@ -214,7 +225,7 @@ def _check_determined(hess: np.ndarray, sigma: float, weights: np.ndarray, model
     cov = np.linalg.inv(hess) * sigma**2 * weights.sum() / max(weights.size - hess.shape[0], 1)
     se = float(np.sqrt(np.max(np.diag(cov))))
     if se > MAX_STANDARD_ERROR:
-        raise _not_determined(
+        raise not_determined(
             model,
             f"a parameter's standard error is {se:.1%} of the readings' spread, from too few samples, too "
             "few orientations, or readings the model does not fit (disturbances; a larger model?)",
@@ -227,7 +238,7 @@ def _trim_weights(x: np.ndarray, centre: np.ndarray, m: np.ndarray) -> np.ndarra
     return (np.abs(r) <= 3.0 * sigma).astype(np.float64)
 
 
-def _initial(x: np.ndarray, model: int, robust: bool) -> np.ndarray:
+def initial_parameters(x: np.ndarray, model: int, robust: bool) -> np.ndarray:
     """Starting point: a sphere fit, then the model's algebraic fit; with ``robust``, each refitted on the
     samples within 3 robust sigmas of the previous fit, so that disturbances do not set the starting point."""
     weights = None

@@ -40,14 +40,14 @@ from typing import Any
 import numpy as np
 
 from ._magfit import (
-    _RECORD_HINT,
     MAX_STANDARD_ERROR,
     MIN_NORMAL_CONDITION,
-    _check_determined,
-    _initial,
-    _not_determined,
-    _refine,
-    _unpack,
+    RECORD_HINT,
+    check_determined,
+    initial_parameters,
+    not_determined,
+    refine,
+    unpack,
 )
 
 __all__ = [
@@ -195,7 +195,7 @@ def _clean(mag: Any, model: int) -> tuple[np.ndarray, int]:
     if m.shape[0] < need:
         raise ValueError(
             f"too few samples for the {model}-parameter calibration: {m.shape[0]} finite "
-            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}; {_RECORD_HINT}"
+            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}; {RECORD_HINT}"
         )
     return m, int((~finite).sum())
 
@@ -222,11 +222,11 @@ def _canonical_subset(m: np.ndarray) -> np.ndarray:
 def _check_physical(w: np.ndarray, b: float, scale: float, field_range: tuple[float, float], units: str) -> None:
     evals = np.linalg.eigvalsh(w)
     if not np.all(evals > 0):
-        raise ValueError(f"the fitted soft iron is not positive definite (not an ellipsoid); {_RECORD_HINT}")
+        raise ValueError(f"the fitted soft iron is not positive definite (not an ellipsoid); {RECORD_HINT}")
     if evals[-1] / evals[0] > MAX_SOFT_IRON_CONDITION:
         raise ValueError(
             f"implausible soft iron: condition number {evals[-1] / evals[0]:.1f} > {MAX_SOFT_IRON_CONDITION:g} "
-            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data, or {_RECORD_HINT}"
+            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data, or {RECORD_HINT}"
         )
     b_ut = b * scale
     if not field_range[0] <= b_ut <= field_range[1]:
@@ -294,19 +294,19 @@ def calibrate_magnetometer(
     c0 = sub.mean(axis=0)
     s = float(np.sqrt(np.mean(np.sum((sub - c0) ** 2, axis=1))))
     if not s > 0:
-        raise ValueError(f"all readings are identical: the sensor was not turned; {_RECORD_HINT}")
+        raise ValueError(f"all readings are identical: the sensor was not turned; {RECORD_HINT}")
     sub = (sub - c0) / s
     spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov(sub.T)), 0.0))
     if spread[0] < 0.05 * spread[-1]:
-        raise _not_determined(
+        raise not_determined(
             model,
             f"the readings lie close to a plane (thickness {spread[0] / spread[-1]:.1%} "
             "of their extent): a ring of directions, as from rotation about one axis only",
         )
-    theta = _initial(sub, model, robust)
-    theta, hess, sigma, weights = _refine(sub, theta, model, max_iterations, robust)
-    _check_determined(hess, sigma, weights, model)
-    centre, wp = _unpack(theta, model)
+    theta = initial_parameters(sub, model, robust)
+    theta, hess, sigma, weights = refine(sub, theta, model, max_iterations, robust)
+    check_determined(hess, sigma, weights, model)
+    centre, wp = unpack(theta, model)
     offset = c0 + s * centre
     w_raw = wp / s  # |w_raw (m - offset)| = 1 on the ellipsoid
     b = float(np.linalg.det(w_raw)) ** (-1.0 / 3.0) if np.linalg.det(w_raw) > 0 else float("nan")
@@ -320,6 +320,6 @@ def calibrate_magnetometer(
     coverage = field_directions_coverage(cal[~outlier])
     if coverage < min_coverage:
         raise ValueError(
-            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}; {_RECORD_HINT}"
+            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}; {RECORD_HINT}"
         )
     return MagCalibration(offset, w, b, fit_error, coverage, model, m.shape[0], dropped, int(outlier.sum()), units)
