@@ -6,12 +6,16 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
+from . import geomag
+from .calibration import MagCalibration, calibrate_magnetometer
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
 from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
 from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
+from .fusion import FusionResult, FusionStream, fuse
+from .geomag import declination
 from .quaternion import (
     matrix_from_quaternion,
     quat_conj_multiply,
@@ -27,6 +31,13 @@ from .rotation import is_rotation, orthonormalize
 __version__ = "0.1.0"
 
 __all__ = [
+    "FusionResult",
+    "FusionStream",
+    "MagCalibration",
+    "calibrate_magnetometer",
+    "declination",
+    "fuse",
+    "geomag",
     "ANDROID",
     "FRAMES",
     "NED",

@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 
 from . import ecompass as _ecompass
-from . import euler
+from . import euler, fusion
 
 AccelerometerSign = Literal["gravity", "acceleration"]
 _DIRECTIONS = {"N": (0, 1), "S": (0, -1), "E": (1, 1), "W": (1, -1), "D": (2, 1), "U": (2, -1)}
@@ -179,6 +179,15 @@ class Frame:
     def gravity_reading(self, R, g: float = 1.0) -> np.ndarray:
         """What a still accelerometer reads at orientation R; see :func:`ecompass.gravity_reading`."""
         return _ecompass.gravity_reading(self, R, g)
+
+    # -- gyro-aided fusion (fusion.py) -----------------------------------------------------------
+    def fuse(self, gyro, accel, mag=None, **options) -> fusion.FusionResult:
+        """Gyro-aided orientation (VQF or imufusion) in this frame's conventions; see :func:`fusion.fuse`.
+
+        Readings ``(N, 3)`` are in this frame's sensor axes and accelerometer sign; the result's
+        quaternions are global->sensor, scalar first, q0 >= 0, as :meth:`quaternion` means.
+        """
+        return fusion.fuse(self, gyro, accel, mag, **options)
 
 
 NED = Frame("ned", axes="NED", accelerometer="gravity", rotation=+1, sequence="xy",
