@@ -143,37 +143,58 @@ def infer_gyroscope(gyro, accel, dt_or_t, mag=None) -> GyroFinding:
     if centres is None:
         return GyroFinding(0.0, {"reason": "too few rows to difference"})
     worlds = {"gravity": a} if mag is None else {"gravity": a, "field": vectors(mag, "mag")}
+    worlds = {name: _smooth(vec, w) for name, vec in worlds.items()}
+    found, p = _fit(g, worlds, t, w, h, centres, block)
+    if p is None or np.array_equal(p, np.eye(3)):
+        return found
+    # the gyro axes are not the accelerometer's: fit again with them remapped, and say so
+    again, _ = _fit(g @ p.T, worlds, t, w, h, centres, block)
+    axes = remap_string(p) + (" (left-handed)" if round(np.linalg.det(p)) < 0 else "")
+    if found.units is not None and again.evidence.get("r2", 0.0) <= found.evidence["r2"]:
+        found.evidence["axes_note"] = f"the 3x3 fit suggests {axes}, but remapping so explains no more of the motion"
+        return found
+    again.evidence["axes"] = axes
+    again.evidence["axes_note"] = (f"the gyroscope axes differ from the accelerometer's: (x', y', z') = ({axes}) "
+                                   "of the gyro columns match; remap them before use")
+    again.evidence["before_remap"] = found.evidence
+    again.confidence = min(again.confidence, 0.6)  # units right, but the columns cannot be used as they are
+    return again
+
+
+def _fit(g: np.ndarray, worlds: dict, t: np.ndarray, w: int, h: int, centres: np.ndarray,
+         block: int) -> tuple[GyroFinding, np.ndarray | None]:
+    """Scalar fit over the explained blocks, and the signed axes map of the 3x3 fit (None if unobservable)."""
     gs = _smooth(g, w)
     ev: dict = {"smoothing_rows": w, "difference_rows": h, "block_rows": block}
-    kept = []
+    kept, every = [], []
     for name, vec in worlds.items():
-        y, x, gc, vc = _pairs(_smooth(vec, w), gs, t, h, centres)
+        y, x, gc, vc = _pairs(vec, gs, t, h, centres)
         good = _good_blocks(y, x, block)
         ev[name] = {"direction_spread_deg": direction_spread_deg(vc), "blocks": int(len(good)),
                     "blocks_explained": int(good.sum())}
         rows = np.repeat(good, block)[: len(y)]
         kept.append((y[rows], x[rows], gc[rows], vc[rows]))
+        every.append((y, gc, vc))
     y, x, gc, vc = (np.concatenate(z) for z in zip(*kept))
     if len(y) == 0:
         moved = max(ev[name]["direction_spread_deg"] for name in worlds)
-        ev["reason"] = ("no motion: neither gravity nor the field turns in the sensor frame" if moved < MIN_SPREAD_DEG
-                        else "no stretch of the log where the gyro explains how gravity/the field turn "
+        if moved < MIN_SPREAD_DEG:
+            ev["reason"] = "no motion: neither gravity nor the field turns in the sensor frame"
+            return GyroFinding(0.0, ev), None
+        ev["reason"] = ("no stretch of the log where the gyro explains how gravity/the field turn "
                         "(axes, sign or time column wrong?)")
-        m = _matrix_fit(*_all_pairs(worlds, gs, t, h, centres)) if moved >= MIN_SPREAD_DEG else None
-        if m is not None:
-            p, km = nearest_signed_permutation(m)
-            ev["axes"], ev["axes_scale"] = remap_string(p), km
-        return GyroFinding(0.0, ev)
+        m = _matrix_fit(*(np.concatenate(z) for z in zip(*every)))
+        return GyroFinding(0.0, ev), None if m is None else nearest_signed_permutation(m)[0]
     k, r2 = _scalar_fit(y, x)
     ev["r2"] = r2
     units, conf, ev["units"] = _units_from_scale(k)
     m = _matrix_fit(y, gc, vc)
-    if m is not None:
-        p, _ = nearest_signed_permutation(m)
+    p = None if m is None else nearest_signed_permutation(m)[0]
+    if p is not None:
         ev["axes"] = remap_string(p) + (" (left-handed)" if round(np.linalg.det(p)) < 0 else "")
     n_blocks = sum(ev[name]["blocks_explained"] for name in worlds)
-    return GyroFinding(clip01(conf * min(1.0, r2 / 0.6) * min(1.0, n_blocks / 5)), ev, units=units,
-                       scale=k if units else None)
+    conf = clip01(conf * min(1.0, r2 / 0.6) * min(1.0, n_blocks / 5))
+    return GyroFinding(conf, ev, units=units, scale=k if units else None), p
 
 
 def _block_centres(n: int, margin: int, block: int) -> tuple[np.ndarray | None, int]:
@@ -204,9 +225,3 @@ def _good_blocks(y: np.ndarray, x: np.ndarray, block: int) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         r2 = sxy**2 / (sxx * syy)
     return np.nan_to_num(r2) >= BLOCK_R2
-
-
-def _all_pairs(worlds: dict, gs: np.ndarray, t: np.ndarray, h: int, centres: np.ndarray):
-    parts = [_pairs(_smooth(vec, 1), gs, t, h, centres) for vec in worlds.values()]
-    y, _, gc, vc = (np.concatenate(z) for z in zip(*parts))
-    return y, gc, vc
