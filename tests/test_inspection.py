@@ -127,6 +127,12 @@ def test_int64_epoch_nanoseconds_keep_their_precision():
     assert found.jitter == 0.0
 
 
+def test_datetime_columns_are_nanoseconds():
+    t = np.datetime64("2024-03-01T12:00:00") + np.arange(300) * np.timedelta64(5, "ms")
+    found = si.infer_time(t)
+    assert (found.unit, found.base) == ("ns", "epoch") and found.rate_hz == pytest.approx(200.0, rel=1e-12)
+
+
 def test_time_gaps_jitter_and_order():
     rng = np.random.default_rng(3)
     t = np.arange(1000) * 0.01 + rng.normal(0, 0.0002, 1000)
@@ -246,6 +252,16 @@ def test_magnetometer_axes_with_a_hard_iron_offset(remap):
     assert found.evidence["sphere_fit"]["offset"] == pytest.approx([25.0, -18.0, 12.0], abs=1.0)
 
 
+def test_inspect_arrays_sign_through_a_remap_and_a_hard_iron_offset():
+    s = simulate(seed=6)
+    raw = _raw_mag(s["mag"], "y,x,-z") + np.array([-60.0, 35.0, 80.0])  # an offset larger than the field
+    for sign in (1, -1):
+        found = si.inspect_arrays(accel=sign * s["accel"], mag=raw, hemisphere="north")
+        assert found.magnetometer.remap == "y,x,-z"
+        assert found.accelerometer.sign == ("acceleration" if sign > 0 else "gravity")
+        assert found.accelerometer.sign_confidence >= si.STRONG
+
+
 def test_magnetometer_axes_need_orientation_change():
     s = simulate(still=True)
     found = si.infer_magnetometer(s["mag"], s["accel"])
@@ -315,6 +331,19 @@ def test_inspect_arrays_finds_every_convention():
     o = out["orientation"]
     assert (o["order"], o["direction"], o["earth"]) == ("xyzw", "sensor->earth", "ENU")
     assert set(out["accelerometer"]) >= {"units", "sign", "confidence", "evidence"}
+
+
+def test_inspect_arrays_skips_missing_values():
+    s = simulate(seed=5)
+    t, a, g, m = s["t"].copy(), s["accel"].copy(), s["gyro"].copy(), s["mag"].copy()
+    q = _quaternions(s["R"], "NED", "earth->sensor", "wxyz")
+    for column in (a, g, m, q):
+        column[::97] = np.nan
+    t[0] = t[500] = np.nan
+    found = si.inspect_arrays(t, a, g, m, q, hemisphere="north")
+    assert found.flags() == ["--accel-units", "g", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
+                             "--mag-units", "uT", "--mag-axes", "x,y,z", "--time-units", "s"]
+    assert found.orientation.earth == "NED"
 
 
 def test_inspect_arrays_static_log_without_magnetometer():

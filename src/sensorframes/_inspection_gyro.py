@@ -39,18 +39,23 @@ class GyroFinding(Finding):
 
 
 def _smooth(x: np.ndarray, w: int) -> np.ndarray:
-    """Centred moving average of width w (odd) along rows; edges keep the raw values."""
+    """Centred moving average of width w (odd) along rows; edges keep the raw values; a window
+    holding a non-finite row is NaN (instead of a NaN spreading through the running sum)."""
     if w <= 1:
         return x
-    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), x]), axis=0)
+    bad = ~np.isfinite(x).all(axis=1)
+    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), np.where(bad[:, None], 0.0, x)]), axis=0)
+    cb = np.concatenate([[0], np.cumsum(bad)])
     out = x.copy()
     h = w // 2
-    out[h:len(x) - h] = (c[w:] - c[:-w]) / w
+    inner = (c[w:] - c[:-w]) / w
+    inner[(cb[w:] - cb[:-w]) > 0] = np.nan
+    out[h:len(x) - h] = inner
     return out
 
 
 def _pairs(v: np.ndarray, g: np.ndarray, t: np.ndarray, h: int, centres: np.ndarray):
-    """(y, x, g_c, v_c): dv/dt by centred difference over +-h rows, -g x v, the gyro and v at the centres."""
+    """(y, x, g_c, v_c, ok): dv/dt by centred difference over +-h rows, -g x v, the gyro and v at the centres."""
     v0, v1 = unit(v[centres - h]), unit(v[centres + h])
     dt = t[centres + h] - t[centres - h]
     y = (v1 - v0) / dt[:, None]
@@ -58,7 +63,8 @@ def _pairs(v: np.ndarray, g: np.ndarray, t: np.ndarray, h: int, centres: np.ndar
     gc = g[centres]
     x = -np.cross(gc, vc)
     ok = np.isfinite(y).all(axis=1) & np.isfinite(x).all(axis=1) & (dt > 0)
-    return y[ok], x[ok], gc[ok], vc[ok]
+    # unusable rows stay (zeroed, contributing nothing) so that the blocks keep their length
+    return tuple(np.where(ok[:, None], z, 0.0) for z in (y, x, gc, vc)) + (ok,)
 
 
 def _scalar_fit(y: np.ndarray, x: np.ndarray) -> tuple[float, float]:
@@ -168,11 +174,11 @@ def _fit(g: np.ndarray, worlds: dict, t: np.ndarray, w: int, h: int, centres: np
     ev: dict = {"smoothing_rows": w, "difference_rows": h, "block_rows": block}
     kept, every = [], []
     for name, vec in worlds.items():
-        y, x, gc, vc = _pairs(vec, gs, t, h, centres)
+        y, x, gc, vc, ok = _pairs(vec, gs, t, h, centres)
         good = _good_blocks(y, x, block)
-        ev[name] = {"direction_spread_deg": direction_spread_deg(vc), "blocks": int(len(good)),
+        ev[name] = {"direction_spread_deg": direction_spread_deg(vc[ok]), "blocks": int(len(good)),
                     "blocks_explained": int(good.sum())}
-        rows = np.repeat(good, block)[: len(y)]
+        rows = np.repeat(good, block)[: len(y)] & ok
         kept.append((y[rows], x[rows], gc[rows], vc[rows]))
         every.append((y, gc, vc))
     y, x, gc, vc = (np.concatenate(z) for z in zip(*kept))

@@ -110,7 +110,7 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
     Parameters
     ----------
     t : (n,) array of timestamps in file order. Integer columns (e.g. int64 nanoseconds) are
-        differenced exactly in int64.
+        differenced exactly in int64; NumPy datetime64/timedelta64 columns are read as int64 ns.
     unit_hint : optional unit the caller believes ("s", "ms", "us", "ns"); it settles an ambiguous
         step and is reported as conflicting when the magnitudes contradict it.
 
@@ -121,7 +121,7 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
     unit in which it is a rate of 1-10000 Hz; steps plausible in two units (e.g. 0.2 = 5 Hz in s or
     5 kHz in ms) leave the unit None.
     """
-    t = np.asarray(t)
+    t = _as_numbers(t)
     if t.ndim != 1 or len(t) < 3:
         raise ValueError(f"time must be a 1-D column of at least 3 values, got shape {t.shape}")
     steps, t0 = _steps(t)
@@ -149,11 +149,21 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
                        monotonic=monotonic)
 
 
+def _as_numbers(t) -> np.ndarray:
+    """NumPy datetime64/timedelta64 columns become their int64 nanoseconds; other columns as given."""
+    t = np.asarray(t)
+    if t.dtype.kind in "mM":
+        return t.astype(f"{t.dtype.kind}8[ns]").view(np.int64)
+    return t
+
+
 def seconds_since_first(t, unit: str) -> np.ndarray:
     """Time column in ``unit`` -> float64 seconds since its first value (exact int64 differences first)."""
-    t = np.asarray(t)
+    t = _as_numbers(t)
     if np.issubdtype(t.dtype, np.integer):
         rel = (t.astype(np.int64) - np.int64(t[0])).astype(np.float64)
     else:
-        rel = t.astype(np.float64) - float(t[0])
+        tf = t.astype(np.float64)
+        finite = tf[np.isfinite(tf)]
+        rel = tf - (finite[0] if len(finite) else 0.0)
     return rel * TIME_UNITS[unit]

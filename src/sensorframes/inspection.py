@@ -114,10 +114,13 @@ def _time_from_gyro(time, finding: TimeFinding, gyro, accel) -> None:
 
 
 def _mag_in_accel_axes(mag, found: MagFinding | None) -> tuple[np.ndarray | None, bool]:
-    """Magnetometer rows in the accelerometer's axes, and whether those axes were established."""
+    """Magnetometer rows in the accelerometer's axes (less the hard-iron offset when the remap used it),
+    and whether those axes were established."""
     if mag is None:
         return None, False
     m = np.asarray(mag, dtype=float)
+    if found is not None and found.evidence["remap"].get("offset_subtracted"):
+        m = m - np.asarray(found.evidence["sphere_fit"]["offset"])  # the hard-iron offset would bend the dip
     if found is not None and found.remap and found.remap_confidence >= STRONG:
         return m @ remap_matrix(found.remap).T, True
     return m, False
