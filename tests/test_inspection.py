@@ -325,7 +325,7 @@ def test_inspect_arrays_finds_every_convention():
                               hemisphere="north")
     assert found.flags() == ["--accel-units", "m/s^2", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
                              "--mag-units", "nT", "--mag-axes", "y,x,-z", "--time-units", "ns"]
-    out = json.loads(json.dumps(found.to_dict()))
+    out = json.loads(json.dumps(found.to_dict(), allow_nan=False))
     assert out["rows"] == len(t) and out["rate_hz"] == pytest.approx(100.0)
     assert (out["time"]["unit"], out["time"]["base"]) == ("ns", "epoch")
     o = out["orientation"]

@@ -46,7 +46,7 @@ def jsonable(value: Any) -> Any:
         return int(value)
     if isinstance(value, (float, np.floating)):
         v = float(value)
-        return None if not np.isfinite(v) else round(v, 6 if abs(v) < 1e6 else 0)
+        return float(f"{v:.7g}") if np.isfinite(v) else None  # 7 significant digits; NaN/inf -> null
     return value
 
 

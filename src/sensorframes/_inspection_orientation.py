@@ -98,6 +98,11 @@ def _earth_from_heading(r: np.ndarray, m: np.ndarray, vertical: str) -> tuple[st
     return frame, conf, off, ev
 
 
+def _hypothesis(fit: tuple[float, str, str, int]) -> dict:
+    """Evidence entry of one tilt hypothesis; accel_along: the frame axis the accelerometer reads along."""
+    return {"order": fit[1], "direction": fit[2], "accel_along": "+z" if fit[3] > 0 else "-z", "rms_deg": fit[0]}
+
+
 def infer_orientation(quat, accel, mag=None, *, accel_sign: str | None = None,
                       sign_confidence: float = 1.0) -> OrientationFinding:
     """Order, direction and earth frame of quaternion columns, from the accelerometer (and magnetometer).
@@ -133,8 +138,7 @@ def infer_orientation(quat, accel, mag=None, *, accel_sign: str | None = None,
         return OrientationFinding(0.0, {"reason": "fewer than 10 usable rows"})
     fits = _tilt_fits(q_s, a_u)
     best, second = fits[0], fits[1]
-    ev: dict = {"best": {"order": best[1], "direction": best[2], "rms_deg": best[0]},
-                "second": {"order": second[1], "direction": second[2], "rms_deg": second[0]},
+    ev: dict = {"best": _hypothesis(best), "second": _hypothesis(second),
                 "quaternion_norm_median": float(np.median(norms(q_s))),
                 "gravity_direction_spread_deg": direction_spread_deg(a_u)}
     ratio = second[0] / max(best[0], 0.5)

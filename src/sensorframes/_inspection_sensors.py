@@ -184,7 +184,8 @@ def _remap(a: np.ndarray, m: np.ndarray) -> tuple[str | None, float, dict]:
     best, second = order[0], order[1]
     ratio = spreads[second] / max(spreads[best], 1e-3)
     ev.update(best_dip_spread_deg=spreads[best], second=remap_string(PROPER_PERMUTATIONS[second]),
-              second_dip_spread_deg=spreads[second], spread_ratio=ratio)
+              second_dip_spread_deg=spreads[second], spread_ratio=ratio,
+              identity_dip_spread_deg=spreads[0])  # PROPER_PERMUTATIONS starts with the identity
     if ratio < 2.0:
         ev["reason"] = "no axes arrangement keeps the dip clearly more constant than the next"
         return None, 0.0, ev

@@ -6,8 +6,8 @@ probability: 1 when the evidence is far from every decision boundary, 0 when it 
 missing. Facts at or above 0.8 (``STRONG``) become command-line flags (`Inspection.flags`); facts
 that rest on an assumption (the magnetic hemisphere, the magnetometer's axes) stay below it.
 
-NumPy only. Large logs are sampled (at most 50,000 rows per statistic), so a million rows take well
-under a second or two.
+NumPy only. Large logs are sampled (at most 50,000 rows per statistic; the time column is read whole),
+so a million rows take about half a second.
 """
 
 from __future__ import annotations
