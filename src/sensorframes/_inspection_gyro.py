@@ -156,7 +156,7 @@ def infer_gyroscope(gyro, accel, dt_or_t, mag=None) -> GyroFinding:
     # the gyro axes are not the accelerometer's: fit again with them remapped, and say so
     again, _ = _fit(g @ p.T, worlds, t, w, h, centres, block)
     axes = remap_string(p) + (" (left-handed)" if round(np.linalg.det(p)) < 0 else "")
-    if found.units is not None and again.evidence.get("r2", 0.0) <= found.evidence["r2"]:
+    if again.units is None or (found.units is not None and again.evidence["r2"] <= found.evidence.get("r2", 0.0)):
         found.evidence["axes_note"] = f"the 3x3 fit suggests {axes}, but remapping so explains no more of the motion"
         return found
     again.evidence["axes"] = axes
@@ -205,7 +205,7 @@ def _fit(g: np.ndarray, worlds: dict, t: np.ndarray, w: int, h: int, centres: np
 
 def _block_centres(n: int, margin: int, block: int) -> tuple[np.ndarray | None, int]:
     """Centre rows in runs of ``block`` consecutive rows, evenly spread, at most MAX_CENTRES in all."""
-    block = max(block, 5)
+    block = max(block, 10)  # short blocks correlate by chance
     usable = n - 2 * margin
     if usable < block:
         return None, block
