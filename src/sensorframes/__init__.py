@@ -6,7 +6,7 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import geomag
+from . import geomag, inspection
 from .calibration import MagCalibration, calibrate_magnetometer
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
@@ -16,6 +16,7 @@ from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
 from .fusion import FusionResult, FusionStream, fuse
 from .geomag import declination
+from .inspection import Inspection, inspect_arrays
 from .quaternion import (
     matrix_from_quaternion,
     quat_conj_multiply,
@@ -31,6 +32,9 @@ from .rotation import is_rotation, orthonormalize
 __version__ = "0.1.0"
 
 __all__ = [
+    "Inspection",
+    "inspect_arrays",
+    "inspection",
     "FusionResult",
     "FusionStream",
     "MagCalibration",
