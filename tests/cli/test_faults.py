@@ -41,7 +41,10 @@ def write(path, lines, gz=False):
 
 
 def run(args, capsys):
-    code = cli.main([str(a) for a in args])
+    args = [str(a) for a in args]
+    if args[:1] == ["orient"] and "--method" not in args:  # these tests check the eCompass path
+        args += ["--method", "ecompass"]
+    code = cli.main(args)
     out, err = capsys.readouterr()
     return code, out, err
 

@@ -63,7 +63,10 @@ def circular_diff(a, b):
 
 
 def run(args, capsys):
-    code = cli.main([str(a) for a in args])
+    args = [str(a) for a in args]
+    if args[:1] == ["orient"] and "--method" not in args:  # these tests check the eCompass path
+        args += ["--method", "ecompass"]
+    code = cli.main(args)
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -325,7 +328,8 @@ def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):
         err = Terminal() if tty else io.StringIO()
         monkeypatch.setattr(sys, "stderr", err)
         out = tmp_path / f"o-{quiet}-{tty}.csv"
-        assert cli.main(["orient", "-o", str(out), "--block-size", "20000"] + (["-q"] if quiet else [])) == 0
+        assert cli.main(["orient", "-o", str(out), "--block-size", "20000", "--method", "ecompass"]
+                        + (["-q"] if quiet else [])) == 0
         text = err.getvalue()
         assert ("B/s" in text) == (tty and not quiet), (quiet, tty, text)
         assert ("rows:" in text) == (not quiet)

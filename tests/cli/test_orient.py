@@ -55,9 +55,21 @@ def test_xio_layout_recognised():
 @pytest.mark.parametrize("name, axes, sign", [("ned", "NED", "gravity"), ("android", "ENU", "acceleration"),
                                               ("win8", "ENU", "gravity")])
 def test_plain_layout_defaults_to_the_output_frame(name, axes, sign):
-    spec = orient_layout(["t", "AX", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"], frame=name)
+    spec = orient_layout(["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"], frame=name, method="ecompass")
     assert (spec.layout, spec.axes, spec.accel_sign, spec.time) == ("plain", axes, sign, "t")
-    assert spec.accel == ("AX", "ay", "az") and spec.gyro == ("gx", "gy", "gz")
+    assert spec.accel == ("ax", "ay", "az") and spec.gyro == ("gx", "gy", "gz")
+
+
+def test_plain_layout_gyroscope_units_are_never_assumed():
+    names = ["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
+    with pytest.raises(UsageError, match="--gyro-units"):
+        orient_layout(names)  # the default method with a gyroscope is VQF, which needs the units
+    assert orient_layout(names, gyro_units="rad/s").method == "vqf"
+
+
+def test_case_variant_duplicate_columns_are_refused():
+    with pytest.raises(UsageError, match="'ax' and 'AX'"):
+        orient_layout(["t", "ax", "ay", "az", "mx", "my", "mz", "AX"])
 
 
 def test_unknown_layout_lists_columns_and_flags():

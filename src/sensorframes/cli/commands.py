@@ -31,7 +31,9 @@ def table_spec(args, names: Sequence[str], label: str):
         return orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
                                   accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
                                   mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
-                                  label=label)
+                                  label=label, method=args.method, gyro_units=args.gyro_units, rate_hz=args.rate,
+                                  lpf=args.lpf, mag_cal=args.mag_cal, declination=args.declination,
+                                  location=args.location, date=args.date)
     return convert_layout(names, src_repr=args.from_repr, columns=args.columns, src_convention=args.from_frame,
                                src_order=args.order, dst_repr=args.to_repr, dst_convention=args.to_frame,
                                dst_order=args.to_order, keep=args.keep, continuous=args.continuous, label=label)
@@ -98,7 +100,7 @@ def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, de
     name = "bundled sample (x-io recording excerpt, MIT licence)" if demo else str(inp)
     print(f"{PROG} {args.command}: {name}", file=err)
     print(f"  {spec.describe()}", file=err)
-    for line in summary.lines():
+    for line in summary.notes + summary.lines():
         print(f"  {line}", file=err)
     rate = summary.rows / elapsed if elapsed > 0 else float("inf")
     print(f"  elapsed:         {elapsed:.2f} s ({rate:,.0f} rows/s)", file=err)
@@ -133,6 +135,16 @@ def run_dask(args) -> int:
     if not args.quiet:
         _print_summary(args, args.input, spec, summary, elapsed, ErrorReport(None), False)
     return 0
+
+
+def run_calibrate(args) -> int:
+    from .calibrate import run_calibrate as calibrate
+
+    def layout(args, names, label):
+        return orient_layout(names, axes=args.axes, accel=args.accel, mag=args.mag, mag_units=args.mag_units,
+                             label=label, method="ecompass")
+
+    return calibrate(args, layout)
 
 
 def run_figures(args) -> int:

@@ -48,6 +48,11 @@ class ConvertSpec:
     def numeric(self) -> tuple[str, ...]:
         return self.src_columns
 
+    @property
+    def stateful(self) -> bool:
+        """Continuous traces carry the last angles from one chunk to the next."""
+        return self.continuous
+
     def describe(self) -> str:
         src = self.src_repr + (f" ({self.src_order})" if self.src_repr == "quaternion" else "")
         dst = self.dst_repr + (f" ({self.dst_order})" if self.dst_repr == "quaternion" else "")

@@ -82,9 +82,9 @@ LAYOUTS: tuple[Layout, ...] = (
                        "'Magnetometer X (uT)'; NWU axes, acceleration-positive"),
     Layout("plain", r"(?i:(?P<sensor>[agm])(?P<axis>[xyz]))", {"a": "accel", "A": "accel", "g": "gyro", "G": "gyro",
                                                                   "m": "mag", "M": "mag"},
-           axes=None, accel_sign=None, units={"accel": "g", "gyro": "deg/s", "mag": "uT"},
+           axes=None, accel_sign=None, units={"accel": "g", "mag": "uT"},
            description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes and accelerometer "
-                       "sign unless --axes/--accel-sign say otherwise; g, uT"),
+                       "sign unless --axes/--accel-sign say otherwise; g, uT; gyroscope units need --gyro-units"),
 )
 """The layouts recognised, in order of preference."""
 

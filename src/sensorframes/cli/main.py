@@ -25,6 +25,7 @@ from . import commands
 from .convert import REPRESENTATIONS, convention_names
 from .errors import DataError, UsageError
 from .layouts import ACCEL_UNITS, MAG_UNITS
+from .methods import METHODS, OFFLINE_MAX_ROWS
 from .run import default_threads
 from .tables.read import BATCH_ROWS, BLOCK_BYTES
 
@@ -121,6 +122,24 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
     o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
     o.add_argument("--time", metavar="NAME", help="time column name (passed through)")
+    o.add_argument("--method", choices=METHODS,
+                   help="ecompass (accelerometer + magnetometer per sample; the default without gyroscope), "
+                        "vqf (gyro-aided fusion, streaming; the default with gyroscope columns) or vqf-offline "
+                        f"(whole file, forward-backward; at most {OFFLINE_MAX_ROWS:,} rows)")
+    o.add_argument("--gyro-units", choices=("deg/s", "rad/s"), help="gyroscope units (the x-io layout: deg/s)")
+    o.add_argument("--rate", type=float, metavar="HZ",
+                   help="sample rate for fusion and --lpf (default: read from the time column)")
+    o.add_argument("--lpf", type=float, metavar="COEF",
+                   help="low-pass filter the eCompass orientation (the reference's filter, coefficient in (0, 1])")
+    o.add_argument("--mag-cal", metavar="FILE|auto",
+                   help="apply a magnetometer calibration saved by `sensorframes calibrate`, or fit one on "
+                        "this log first (auto)")
+    o.add_argument("--declination", type=float, metavar="DEG",
+                   help="magnetic declination, east positive: adds declination and true_heading columns")
+    o.add_argument("--location", metavar="LAT,LON[,ALT_KM]",
+                   help="where the log was recorded: the WMM2025 declination there on --date gives true_heading")
+    o.add_argument("--date", metavar="YYYY-MM-DD", help="when the log was recorded (with --location or "
+                   "latitude/longitude columns)")
     _common(o)
 
     c = sub.add_parser("convert", help="re-express orientation columns in another frame or representation",
@@ -139,6 +158,28 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--to-order", default="wxyz", choices=("wxyz", "xyzw"), help="output quaternion order")
     c.add_argument("--keep", metavar="COLS", help="more columns to pass through (comma-separated)")
     _common(c)
+
+    k = sub.add_parser("calibrate", help="fit the magnetometer's hard and soft iron from a log",
+                       description="Fit hard iron (offset), soft iron (3x3) and field strength to a log's "
+                       "magnetometer (models 4, 7, 10) and save them for `orient --mag-cal FILE`.",
+                       epilog="examples:\n  sensorframes calibrate log.csv -o cal.json\n"
+                              "  sensorframes orient log.csv --mag-cal cal.json -o out.csv\n\n"
+                              "Record slow figure-eights through every orientation: a log turned about one axis "
+                              "only cannot determine the soft iron.",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet)")
+    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
+    k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    k.add_argument("--model", type=int, choices=(4, 7, 10),
+                   help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
+                        "data determine, trying 10, 7, 4)")
+    for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
+                     ("--mag-units", {"choices": tuple(MAG_UNITS)})):
+        k.add_argument(flag, help=f"as for orient ({flag})", **kw)
+    k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
+    k.add_argument("-q", "--quiet", action="store_true", help="no report")
+    k.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    k.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
 
     f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
                        description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "
@@ -210,6 +251,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command in ("orient", "convert"):
             return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
+        if args.command == "calibrate":
+            return commands.run_calibrate(args)
         if args.command == "figures":
             return commands.run_figures(args)
         return commands.run_plot(args)

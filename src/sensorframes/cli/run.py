@@ -12,9 +12,13 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+
 from .convert import ConvertSpec, convert_chunk
+from .errors import DataError
 from .layouts import TIME_NAMES
-from .orient import OrientSpec, orient_chunk
+from .methods import OFFLINE_MAX_ROWS, OrientState
+from .orient import OrientSpec, orient_chunk, prepare
 from .summary import Summary
 from .tables.read import Chunk, Reader
 from .tables.write import AtomicOutput, ErrorReport
@@ -30,17 +34,21 @@ def to_table(out: dict[str, object]):
     return pa.table(dict(out))
 
 
-def computed(fn, spec, chunks: Iterator[Chunk], threads: int, encode: Callable | None = None):
+def computed(fn, spec, chunks: Iterator[Chunk], threads: int, encode: Callable | None = None,
+             box: dict | None = None):
     """(chunk, output columns, table, encoded) in input order, computed on up to ``threads`` threads.
 
     NumPy and Arrow release the GIL in their loops, so chunks overlap with reading and writing.
-    At most ``threads + 1`` chunks are in flight, so memory stays bounded. ``--continuous`` carries
-    state from chunk to chunk and runs in order on one thread.
+    At most ``threads + 1`` chunks are in flight, so memory stays bounded. A spec that carries
+    state from chunk to chunk (``spec.stateful``: continuous traces, a filter) runs in order on one
+    thread, and ``box["state"]`` holds the last state.
     """
-    if threads <= 1 or getattr(spec, "continuous", False):
-        previous = None
+    if threads <= 1 or spec.stateful:
+        state = None
         for chunk in chunks:
-            out, previous = fn(spec, chunk.columns, previous)
+            out, state = fn(spec, chunk.columns, state)
+            if box is not None:
+                box["state"] = state
             yield chunk, out, to_table(out), None
         return
     def work(columns):
@@ -86,13 +94,18 @@ def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink
     """
     fn = COMMANDS[kind]
     summary = Summary(files=1)
+    if kind == "orient":
+        spec, summary.notes = prepare(spec, reader)
     report = report or ErrorReport(None)
     written = 0
     last_pos = 0
     time = getattr(spec, "time", None) or next((p for p in getattr(spec, "passthrough", ()) if p in TIME_NAMES),
                                                None)
     chunks = reader.chunks(spec.numeric, spec.passthrough, on_error=on_error, on_skip=report.add)
-    for _chunk, out, table, encoded in computed(fn, spec, chunks, threads, sink.encoder()):
+    if getattr(spec, "whole_file", False):
+        chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, f"--method {getattr(spec, 'method', '')}")])
+    box: dict = {}
+    for _chunk, out, table, encoded in computed(fn, spec, chunks, threads, sink.encoder(), box):
         summary.update(out, time)
         if limit_rows is None:
             sink.write(table, encoded)
@@ -106,4 +119,33 @@ def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink
         if check is not None:
             check()
     summary.skipped = report.count
+    if kind == "orient":
+        summary.notes += (box.get("state") or OrientState()).summary_lines(spec)
     return summary
+
+
+def whole(chunks: Iterator[Chunk], limit: int, why: str) -> Chunk:
+    """Every chunk as one (for a method that needs the whole file), refusing more than ``limit`` rows."""
+    parts: list[Chunk] = []
+    rows = 0
+    for chunk in chunks:
+        rows += chunk.rows
+        if rows > limit:
+            raise DataError(f"{why} holds the whole file in memory and takes at most {limit:,} rows; this one has "
+                            "more: use --method vqf (streaming) or split the log")
+        parts.append(chunk)
+    if not parts:
+        return Chunk({}, 1, 0)
+    columns = {}
+    for name, first in parts[0].columns.items():
+        if isinstance(first, np.ndarray):
+            columns[name] = np.concatenate([p.columns[name] for p in parts])
+        else:  # Arrow pass-through columns
+            import pyarrow as pa
+
+            columns[name] = pa.concat_arrays([a for p in parts for a in _arrow_chunks(p.columns[name])])
+    return Chunk(columns, parts[0].first_line, rows)
+
+
+def _arrow_chunks(arr) -> list:
+    return list(arr.chunks) if hasattr(arr, "chunks") else [arr]

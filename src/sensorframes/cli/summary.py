@@ -26,6 +26,7 @@ class Summary:
     tilt_max: float = float("-inf")
     time_first: float | None = None
     time_last: float | None = None
+    notes: list = dataclasses.field(default_factory=list)  # what the run decided: method, calibration, north
 
     def update(self, out: dict[str, object], time: str | None = None) -> None:
         n = len(next(iter(out.values()))) if out else 0
@@ -69,6 +70,8 @@ class Summary:
         for f in ("rows", "invalid", "skipped", "files", "heading_cos", "heading_sin", "heading_n", "incl_n",
                   "incl_sum", "incl_sq"):
             setattr(self, f, getattr(self, f) + getattr(other, f))
+        if not self.notes:
+            self.notes = list(other.notes)
         self.incl_min = min(self.incl_min, other.incl_min)
         self.incl_max = max(self.incl_max, other.incl_max)
         self.tilt_max = max(self.tilt_max, other.tilt_max)

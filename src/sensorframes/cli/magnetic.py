@@ -1,0 +1,168 @@
+"""The magnetometer around ``orient`` and ``calibrate``: hard/soft-iron calibration fitted from a log
+(or loaded from a saved file), and true north from a declination.
+
+A calibration is fitted on the raw magnetometer columns, in the log's own axes and units, and
+applied to them before anything else (:meth:`sensorframes.MagCalibration.apply`). The declination
+(east positive, degrees) is given (``--declination``), or comes from WMM2025
+(:func:`sensorframes.declination`) at ``--location`` or at the log's latitude/longitude columns, on
+``--date``; ``true_heading = (compass + declination) mod 360``.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import warnings
+
+import numpy as np
+
+import sensorframes as sf
+
+from .errors import DataError, UsageError
+from .tables.read import Reader
+
+FIT_SAMPLES = 200_000
+"""At most this many magnetometer rows are kept for a fit (every k-th row; k doubles as the log grows)."""
+MODELS = (10, 7, 4)
+"""``--mag-cal auto`` tries these models in turn, and says which one the data could determine."""
+LATITUDE_NAMES = ("latitude", "lat")
+LONGITUDE_NAMES = ("longitude", "lon", "lng", "long")
+
+
+def read_mag(reader: Reader, columns: tuple[str, ...], on_error: str = "fail") -> tuple[np.ndarray, int]:
+    """(a subsample of at most :data:`FIT_SAMPLES` rows of the magnetometer columns, the rows read).
+
+    Bounded memory whatever the log's length: every ``k``-th row is kept, ``k`` doubling (and the
+    kept rows halving) whenever the buffer fills, so the result is an even stride over the whole log.
+    """
+    kept: list[np.ndarray] = []
+    size, stride, seen = 0, 1, 0
+    for chunk in reader.chunks(columns, on_error=on_error):
+        block = np.stack([np.asarray(chunk.columns[c], dtype=np.float64) for c in columns], axis=-1)
+        first = (-seen) % stride  # the next row whose index is a multiple of the stride
+        part = block[first::stride]
+        seen += len(block)
+        kept.append(part)
+        size += len(part)
+        while size > FIT_SAMPLES:
+            stride *= 2
+            merged = np.concatenate(kept)
+            kept, size = [merged[::2]], len(merged[::2])
+    return (np.concatenate(kept) if kept else np.empty((0, 3))), seen
+
+
+def fit(mag: np.ndarray, units: str, models=MODELS) -> tuple[sf.MagCalibration, list[str]]:
+    """The first model of ``models`` the readings determine, and why each larger one was refused."""
+    refused = []
+    for model in models:
+        try:
+            return sf.calibrate_magnetometer(mag, model=model, units=units), refused
+        except ValueError as exc:
+            refused.append(f"model {model}: {exc}")
+    raise DataError("the magnetometer cannot be calibrated from this log:\n  " + "\n  ".join(refused))
+
+
+def spread(mag: np.ndarray) -> float:
+    """Relative spread of the field magnitude, std(|m|) / mean(|m|), over finite rows."""
+    n = np.linalg.norm(mag[np.isfinite(mag).all(axis=1)], axis=1)
+    return float(n.std() / n.mean()) if n.size else float("nan")
+
+
+def describe(cal: sf.MagCalibration, units: str) -> list[str]:
+    """The lines ``calibrate`` and ``orient --mag-cal`` print about a calibration."""
+    w = np.asarray(cal.soft_iron)
+    rows = "; ".join(" ".join(f"{v:.4f}" for v in r) for r in w)
+    return [f"model:           {cal.model} ({cal.samples} samples fitted)",
+            f"hard iron:       ({', '.join(f'{v:.3f}' for v in cal.offset)}) {units}",
+            f"soft iron W:     [{rows}] (calibrated = W (m - hard iron))",
+            f"field:           {cal.field:.3f} {units}",
+            f"fit error:       {cal.fit_error:.2f}%",
+            f"coverage:        {100 * cal.coverage:.0f}% of directions"]
+
+
+def load(path: str) -> sf.MagCalibration:
+    """A calibration saved by ``sensorframes calibrate -o FILE``."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return sf.MagCalibration.from_dict(json.load(fh))
+    except FileNotFoundError:
+        raise UsageError(f"--mag-cal {path}: no such file") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise DataError(f"not a calibration file (from `sensorframes calibrate -o FILE`): {exc}", path) from None
+
+
+def auto(reader: Reader, spec) -> tuple[sf.MagCalibration, list[str]]:
+    """``--mag-cal auto``: a first pass over the log's magnetometer columns, then a fit."""
+    with Reader(reader.path, block_bytes=reader.block_bytes, batch_rows=reader.batch_rows) as first:
+        mag, rows = read_mag(first, spec.mag, on_error="skip")
+    cal, refused = fit(mag, spec.mag_units)
+    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag)} of {rows} rows, model "
+             f"{cal.model}, field {cal.field:.2f} {spec.mag_units}, fit error {cal.fit_error:.2f}%, "
+             f"|m| spread {100 * spread(mag):.1f}% -> {100 * spread(cal.apply(mag)):.1f}%)"]
+    notes += [f"  not determined: {r.splitlines()[0][:140]}" for r in refused]
+    return cal, notes
+
+
+def parse_location(text: str) -> tuple[float, float, float]:
+    """``--location LAT,LON[,ALT_KM]`` as floats."""
+    try:
+        parts = [float(v) for v in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) not in (2, 3) or not all(np.isfinite(parts)):
+        raise UsageError(f"--location takes LAT,LON[,ALT_KM] in degrees (and km), got {text!r}")
+    return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0
+
+
+def parse_date(text: str) -> datetime.date:
+    try:
+        return datetime.date.fromisoformat(text)
+    except ValueError:
+        raise UsageError(f"--date takes YYYY-MM-DD, got {text!r}") from None
+
+
+def position_columns(names) -> tuple[str, str] | None:
+    """Latitude and longitude columns of a header (e.g. from GPS), matched case-insensitively."""
+    lower = {n.lower(): n for n in names}
+    lat = next((lower[n] for n in LATITUDE_NAMES if n in lower), None)
+    lon = next((lower[n] for n in LONGITUDE_NAMES if n in lower), None)
+    return (lat, lon) if lat and lon else None
+
+
+def wmm(lat, lon, alt_km, date) -> np.ndarray:
+    """WMM2025 declination (deg, east positive); NaN where the position is missing or unreliable."""
+    lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+    out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
+    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
+    if ok.any():
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", sf.geomag.GeomagWarning)  # the blackout zone is NaN, counted
+                out[ok] = sf.declination(np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok],
+                                         alt_km, date)
+        except ImportError as exc:
+            raise UsageError(str(exc)) from None
+        except ValueError as exc:
+            raise UsageError(f"WMM2025 cannot give the declination: {exc}") from None
+    return out
+
+
+def true_heading(compass: np.ndarray, declination) -> np.ndarray:
+    """``(compass + declination) mod 360`` in [0, 360), degrees."""
+    h = np.mod(np.asarray(compass, dtype=float) + declination, 360.0)
+    return np.where(h >= 360.0, h - 360.0, h) + 0.0
+
+
+def resolve_declination(spec) -> tuple[float | None, str | None]:
+    """A fixed declination (deg) from ``--declination`` or ``--location`` + ``--date``, and its summary line."""
+    if spec.declination is not None:
+        return spec.declination, f"true_heading:    compass + {spec.declination:g} deg (--declination): true north"
+    if spec.location is not None:
+        lat, lon, alt = spec.location
+        d = float(wmm(lat, lon, alt, parse_date(spec.date)))
+        if not np.isfinite(d):
+            raise UsageError(f"--location {lat:g},{lon:g}: the declination is undefined there (too close to a "
+                             "magnetic pole: WMM2025's blackout zone); give --declination DEG")
+        return d, (f"true_heading:    compass + {d:.2f} deg (WMM2025 at {lat:g}, {lon:g}, {alt:g} km on "
+                   f"{spec.date}): true north")
+    return None, None
