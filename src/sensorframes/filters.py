@@ -55,7 +55,11 @@ def lpf_orientation(q, lpf: float, dt: float, initial=None) -> tuple[np.ndarray,
     qn = quat_normalize(q.astype(np.float64, copy=False))
     state = None
     if initial is not None:
-        state = np.broadcast_to(quat_normalize(_arrays.as_vectors(initial, "initial", 4)), qn.shape[1:])
+        given = _arrays.as_vectors(initial, "initial", 4).astype(np.float64)
+        # an earlier chunk's last output is unit already: renormalising it could move it by an ulp,
+        # and a chunked run must equal the whole one bit for bit
+        unit = np.abs(np.einsum("...i,...i->...", given, given) - 1.0) <= 1e-14
+        state = np.broadcast_to(np.where(unit[..., None], given, quat_normalize(given)), qn.shape[1:])
     if qn.shape[0] == 0:
         out, omega = qn.copy(), np.empty(qn.shape[:-1] + (3,))
     elif qn.ndim == 2:

@@ -27,21 +27,13 @@ RATE_TOLERANCE = 0.5
 IRREGULAR_SHARE = 0.01
 """More irregular steps than this share of the steps, or any step <= 0, and the rate is not assumed."""
 TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+RATE_ROWS = 10_000
+"""The sample rate is read from the first this many time stamps (whatever the chunk sizes)."""
 
 
 def seconds(column, units: str = "s") -> np.ndarray:
     """A time column (NumPy or Arrow array) as float64 seconds since its first sample."""
-    if hasattr(column, "to_numpy"):
-        import pyarrow as pa
-        import pyarrow.compute as pc
-
-        if not (pa.types.is_integer(column.type) or pa.types.is_floating(column.type)):
-            try:
-                column = pc.cast(column, pa.float64())
-            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
-                raise DataError(f"the time column holds {column.type}, not numbers; give --rate HZ") from None
-        column = column.to_numpy(zero_copy_only=False)
-    t = np.asarray(column)
+    t = seconds_raw(column)
     if t.size == 0:
         return t.astype(np.float64)
     if t.dtype.kind in "iu":
@@ -80,8 +72,6 @@ class OrientState:
     previous: tuple | None = None  # last valid (roll, pitch, yaw) of a continuous trace
     stream: object | None = None  # the fusion filter (sensorframes.FusionStream)
     lpf_last: np.ndarray | None = None  # last low-pass filtered quaternion
-    rate_hz: float | None = None
-    rate_note: str = ""
     bias: np.ndarray | None = None  # last gyroscope bias estimate (output frame axes, gyro units)
     disturbed: int = 0
     fused: int = 0
@@ -95,8 +85,6 @@ class OrientState:
                          + (f", low-pass filtered (lpf {spec.lpf:g})" if spec.lpf else ""))
             return lines
         lines.append(f"method:          {spec.method} (VQF gyro-aided fusion, 9-axis; yaw from magnetic north)")
-        if self.rate_note:
-            lines.append(f"sample rate:     {self.rate_note}")
         if self.bias is not None:
             b = ", ".join(f"{v:.4f}" for v in self.bias)
             lines.append(f"gyro bias:       ({b}) {spec.gyro_units}, VQF's estimate at the last sample "
@@ -108,18 +96,44 @@ class OrientState:
         return lines
 
 
-def chunk_rate(spec, columns: dict, state: OrientState) -> float:
-    """The fusion sample rate: ``--rate``, else read once from the first chunk's time column."""
-    if state.rate_hz is None:
-        if spec.rate_hz is not None:
-            state.rate_hz, state.rate_note = float(spec.rate_hz), f"{spec.rate_hz:g} Hz (--rate)"
-        elif spec.time is None:
-            raise UsageError(f"--method {spec.method}{' --lpf' if spec.lpf else ''} needs the sample rate and the "
-                             "log has no time column; give --rate HZ (or --time NAME)")
-        else:
-            t = seconds(columns[spec.time], getattr(spec, "time_units", None) or "s")
-            state.rate_hz, state.rate_note = rate_from_time(t, spec.time)
-    return state.rate_hz
+def needs_rate(spec) -> bool:
+    return spec.method != "ecompass" or bool(spec.lpf)
+
+
+def read_rate(spec, reader) -> tuple[float, str]:
+    """The sample rate of ``--method vqf*`` and ``--lpf``: ``--rate``, else from the first :data:`RATE_ROWS`
+    time stamps of the file (a short first pass, so the rate does not depend on the chunk sizes)."""
+    if spec.rate_hz is not None:
+        return float(spec.rate_hz), f"{spec.rate_hz:g} Hz (--rate)"
+    if spec.time is None:
+        raise UsageError(f"--method {spec.method}{' --lpf' if spec.lpf else ''} needs the sample rate and the "
+                         "log has no time column; give --rate HZ (or --time NAME)")
+    from .tables.read import Reader
+
+    parts, rows = [], 0
+    with Reader(reader.path, block_bytes=reader.block_bytes, batch_rows=reader.batch_rows) as first:
+        for chunk in first.chunks([], [spec.time], on_error="skip"):
+            parts.append(chunk.columns[spec.time])
+            rows += chunk.rows
+            if rows >= RATE_ROWS:
+                break
+    t = np.concatenate([np.asarray(seconds_raw(p)) for p in parts])[:RATE_ROWS]
+    return rate_from_time(seconds(t, getattr(spec, "time_units", None) or "s"), spec.time)
+
+
+def seconds_raw(column) -> np.ndarray:
+    """A time column (NumPy or Arrow) as a NumPy array of its own dtype (numbers only)."""
+    if hasattr(column, "to_numpy"):
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if not (pa.types.is_integer(column.type) or pa.types.is_floating(column.type)):
+            try:
+                column = pc.cast(column, pa.float64())
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                raise DataError(f"the time column holds {column.type}, not numbers; give --rate HZ") from None
+        return column.to_numpy(zero_copy_only=False)
+    return np.asarray(column)
 
 
 def ecompass_quaternions(spec, R: np.ndarray, columns: dict, state: OrientState) -> np.ndarray:
@@ -127,8 +141,7 @@ def ecompass_quaternions(spec, R: np.ndarray, columns: dict, state: OrientState)
     q = sf.quaternion_from_matrix(R)
     if not spec.lpf or len(q) == 0:
         return q
-    rate = chunk_rate(spec, columns, state)
-    filtered, _ = sf.lpf_orientation(q, spec.lpf, 1.0 / rate, initial=state.lpf_last)
+    filtered, _ = sf.lpf_orientation(q, spec.lpf, 1.0 / spec.rate_hz, initial=state.lpf_last)
     good = np.isfinite(filtered[:, 0])
     if good.any():
         state.lpf_last = filtered[np.flatnonzero(good)[-1]]
@@ -138,7 +151,7 @@ def ecompass_quaternions(spec, R: np.ndarray, columns: dict, state: OrientState)
 def fused_quaternions(spec, frame: sf.Frame, gyro: np.ndarray, accel: np.ndarray, mag: np.ndarray,
                       columns: dict, state: OrientState) -> tuple[np.ndarray, np.ndarray]:
     """(quaternions, rows fused) of VQF for one chunk; rows with a non-finite reading are not fed."""
-    rate = chunk_rate(spec, columns, state)
+    rate = spec.rate_hz
     ok = np.isfinite(gyro).all(axis=1) & np.isfinite(accel).all(axis=1) & np.isfinite(mag).all(axis=1)
     q = np.full((len(gyro), 4), np.nan)
     if spec.method == "vqf-offline":

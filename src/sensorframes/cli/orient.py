@@ -19,7 +19,7 @@ import sensorframes as sf
 from . import magnetic
 from .errors import UsageError
 from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column
-from .methods import METHODS, OrientState, ecompass_quaternions, fused_quaternions
+from .methods import METHODS, OrientState, ecompass_quaternions, fused_quaternions, needs_rate, read_rate
 
 ORIENT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "q0", "q1", "q2", "q3", "valid")
 """The columns ``orient`` computes, after the pass-through time and gyroscope columns."""
@@ -72,7 +72,7 @@ class OrientSpec:
     @property
     def stateful(self) -> bool:
         """True when each chunk needs the state the one before left (so chunks run in order)."""
-        return self.continuous or self.method == "vqf" or bool(self.lpf)
+        return self.continuous or self.method != "ecompass" or bool(self.lpf)
 
     @property
     def whole_file(self) -> bool:
@@ -282,6 +282,10 @@ def prepare(spec: OrientSpec, reader) -> tuple[OrientSpec, list[str]]:
         c = spec.mag_cal
         notes.append(f"magnetometer:    calibrated (--mag-cal FILE: model {c.model}, field {c.field:.2f} "
                      f"{c.units}, fit error {c.fit_error:.2f}%)")
+    if needs_rate(spec):
+        rate, line = read_rate(spec, reader)
+        spec = dataclasses.replace(spec, rate_hz=rate)
+        notes.append(f"sample rate:     {line}")
     declination, line = magnetic.resolve_declination(spec)
     if declination is not None:
         spec = dataclasses.replace(spec, declination=declination, location=None)
