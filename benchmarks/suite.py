@@ -370,25 +370,27 @@ def run_cli_once(path: Path, out: Path, extra: list[str]) -> dict:
     return {"wall_s": wall, "peak_rss_bytes": rss}
 
 
-def run_cli(n: int, repeats: int, rng, extra: list[str]) -> list[dict]:
+def run_cli(n: int, repeats: int, rng, extra: list[str], methods=("ecompass", "vqf")) -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="sensorframes-bench-") as tmp:
         folder = Path(tmp)
         t0 = time.perf_counter()
         csv_path, pq_path = write_inputs(folder, n, rng)
         print(f"# generated {n} rows as CSV and Parquet in {time.perf_counter() - t0:.1f} s", flush=True)
-        for kind, path in (("csv", csv_path), ("parquet", pq_path)):
-            if path is None:
-                continue
-            out = folder / ("out.parquet" if kind == "parquet" else "out.csv")
-            runs = [run_cli_once(path, out, extra) for _ in range(repeats)]
-            wall = statistics.median(r["wall_s"] for r in runs)
-            rss = max(r["peak_rss_bytes"] for r in runs)
-            row = {"operation": f"cli orient {kind}", "frame": "", "N": n, "dtype": "", "ours_s": wall,
-                   "rows_per_s": n / wall, "peak_rss_bytes": rss, "file_bytes": path.stat().st_size,
-                   "note": f"median of {repeats} subprocess runs, output {out.suffix[1:]}"}
-            rows.append(row)
-            print(_format_row(row), flush=True)
+        for method in methods:
+            for kind, path in (("csv", csv_path), ("parquet", pq_path)):
+                if path is None:
+                    continue
+                out = folder / ("out.parquet" if kind == "parquet" else "out.csv")
+                runs = [run_cli_once(path, out, [*extra, "--method", method]) for _ in range(repeats)]
+                wall = statistics.median(r["wall_s"] for r in runs)
+                rss = max(r["peak_rss_bytes"] for r in runs)
+                op = f"cli orient {kind}" + ("" if method == "ecompass" else f" {method}")
+                row = {"operation": op, "frame": "", "N": n, "dtype": "", "ours_s": wall,
+                       "rows_per_s": n / wall, "peak_rss_bytes": rss, "file_bytes": path.stat().st_size,
+                       "note": f"--method {method}, median of {repeats} subprocess runs, output {out.suffix[1:]}"}
+                rows.append(row)
+                print(_format_row(row), flush=True)
     return rows
 
 
@@ -496,7 +498,8 @@ def format_targets(targets) -> str:
     lines = ["", "targets (ratios from this run; x = peer time / ours, /copy = ours / np.copy):"]
     for t in targets:
         m = t["measured"]
-        val = "-" if m is None else f"{m:,.0f} {t['unit']}" if t.get("unit") == "rows/s" else f"{m:.2f} {t['unit']}"
+        rate = t.get("unit") in ("rows/s", "samples/s")
+        val = "-" if m is None else f"{m:,.0f} {t['unit']}" if rate else f"{m:.2f} {t['unit']}"
         where = f" ({t['where']})" if t.get("where") else ""
         lines.append(f"  [{t['status']:>13}] {t['target']}: measured {val}{where}")
     return "\n".join(lines)
@@ -549,12 +552,18 @@ def main(argv=None) -> int:
     print(HEAD, flush=True)
     rows = run_batch(sizes, dtypes, max(1, args.repeats), args.loop_cap, rng, with_memory=True)
     rows += run_single(max(1, args.repeats), rng)
+    from . import logs
+
+    log_rows = logs.run_logs(1_000 if args.quick else TARGET_N, max(1, args.repeats), rng)
+    for r in log_rows:
+        print(logs.format_row(r), flush=True)
+    rows += log_rows
     if (args.cli or args.full) and not args.quick:
         if avail["cli"]:
             rows += run_cli(args.cli_rows, max(1, min(args.repeats, 3)), rng, args.cli_args.split())
         else:
             print("# command line not available (sensorframes.cli missing)", flush=True)
-    targets = evaluate_targets(rows)
+    targets = evaluate_targets(rows) + logs.evaluate(rows, _target)
     print(format_targets(targets), flush=True)
     info["loadavg_end"] = os.getloadavg()
     if args.json:

@@ -18,6 +18,9 @@ TARGETS = [
     "one sample angles(R) ned >= 4x", "peak extra memory angles(R) ned <= 4x",
     "cli orient from CSV >= 300,000", "cli orient from CSV peak RSS", "cli orient from PARQUET >= 2,000,000",
     "cli orient from PARQUET peak RSS",
+    # the real-log issues (fusion, filter, calibration, inspection)
+    "fuse vqf <= 1.3x", "fuse vqf offline <= 1.3x", "lpf_orientation >= 200,000", "calibrate_magnetometer of 1e6",
+    "inspect_arrays of 1e6", "cli orient --method vqf from CSV >= 250,000", "cli orient --method vqf from PARQUET",
 ]
 
 

@@ -175,3 +175,26 @@ def test_offline_refuses_more_rows_than_it_holds(tmp_path, capsys, monkeypatch):
     code, _, err = run(["orient", SAMPLE, "-o", tmp_path / "o.csv", "--method", "vqf-offline"], capsys)
     assert code == 1 and "at most 1,000 rows" in err and "--method vqf" in err
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("method", ["vqf", "vqf-offline"])
+def test_a_phone_style_plain_log_fuses_to_the_same_orientation(tmp_path, capsys, method):
+    """The sample rewritten as a plain ENU log (m/s², rad/s, acceleration-positive) gives the same NED
+    orientation as the x-io original: the conventions are the flags', not guessed."""
+    c = columns(SAMPLE)
+    gyr, acc, mag = enu_readings(c)  # ENU sensor axes, rad/s, m/s² specific force, uT
+    cols = {"t": c["Time (s)"]}
+    for k, a in enumerate("xyz"):
+        cols[f"a{a}"], cols[f"g{a}"], cols[f"m{a}"] = acc[:, k], gyr[:, k], mag[:, k]
+    src = tmp_path / "phone.csv"
+    with open(src, "w") as fh:
+        names = list(cols)
+        fh.write(",".join(names) + "\n")
+        for row in zip(*(cols[n] for n in names)):
+            fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    code, _, err = run(["orient", src, "-o", tmp_path / "phone_ned.csv", "--axes", "ENU", "--accel-sign",
+                        "acceleration", "--accel-units", "m/s^2", "--gyro-units", "rad/s", "--method", method], capsys)
+    assert code == 0, err
+    assert run(["orient", SAMPLE, "-o", tmp_path / "xio_ned.csv", "-q", "--method", method], capsys)[0] == 0
+    np.testing.assert_allclose(output_matrices(tmp_path / "phone_ned.csv")[0],
+                               output_matrices(tmp_path / "xio_ned.csv")[0], atol=1e-9)
