@@ -90,7 +90,10 @@ class OrientState:
             lines.append(f"gyro bias:       ({b}) {spec.gyro_units}, VQF's estimate at the last sample "
                          f"(frame {spec.frame} axes)")
         if self.fused:
-            lines.append(f"magnetic disturbance: detected in {100 * self.disturbed / self.fused:.1f}% of the samples")
+            share = 100 * self.disturbed / self.fused
+            lines.append(f"magnetic disturbance: VQF's flag set in {share:.1f}% of the samples "
+                         "(set until VQF accepts a reference field, which takes turning, and while the field departs "
+                         "from it; heading then follows the gyroscope)")
         if self.skipped:
             lines.append(f"not fused:       {self.skipped} rows with a non-finite reading (valid=false)")
         return lines
