@@ -57,7 +57,8 @@ def main(argv: list[str]) -> int:
               f"tilt RMS {np.sqrt(np.mean(dt ** 2)):.1f} deg (max {np.abs(dt).max():.1f})")
     for method, r in runs.items():
         step = np.abs(wrapped_diff(r["compass"][1:], r["compass"][:-1]))
-        print(f"{method}: median heading step {np.median(step):.3f} deg/sample, 99th percentile {np.percentile(step, 99):.2f}")
+        print(f"{method}: median heading step {np.median(step):.3f} deg/sample, "
+              f"99th percentile {np.percentile(step, 99):.2f}")
     fig = Figure(figsize=(9.0, 5.6), layout="constrained")
     ax_h, ax_t = fig.subplots(2, 1, sharex=True)
     for method, style in (("ecompass", dict(color="0.55", lw=0.8)), ("vqf", dict(color="tab:blue", lw=1.0)),

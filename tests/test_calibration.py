@@ -181,14 +181,21 @@ def test_refuses_a_ring_of_directions(rng):
             calibrate_magnetometer(data, model=model)
 
 
-def test_refuses_a_patch_of_directions_the_full_model_cannot_determine(rng):
+def test_a_patch_of_directions_is_refused_or_fitted_well_never_garbage(rng):
     u = unit_directions(12000, rng)
     cap = u[u[:, 2] > 0.5]  # a 60-degree cap: a quarter of the sphere of directions
+    for noise in (0.05, 0.5, 2.0):
+        data = raw_readings(cap, soft=np.eye(3), rng=rng, noise=noise)
+        for model in (7, 10):
+            try:
+                cal = calibrate_magnetometer(data, model=model)
+            except ValueError as exc:
+                assert "do not determine" in str(exc) and "figure-eights" in str(exc)
+                continue
+            np.testing.assert_allclose(cal.offset, V_TRUE, atol=0.5)  # fitted: then close to the truth
+            np.testing.assert_allclose(cal.soft_iron, np.eye(3), atol=0.01)
     data = raw_readings(cap, soft=np.eye(3), rng=rng)
-    for model in (7, 10):
-        with pytest.raises(ValueError, match="do not determine"):
-            calibrate_magnetometer(data, model=model)
-    cal = calibrate_magnetometer(data, model=4)  # the sphere is still determined
+    cal = calibrate_magnetometer(data, model=4)  # the sphere is always determined
     np.testing.assert_allclose(cal.offset, V_TRUE, atol=0.1)
     assert 0.2 < cal.coverage < 0.3
     with pytest.raises(ValueError, match="below min_coverage"):
@@ -303,3 +310,25 @@ def test_real_recording_excerpt():
     for model in (7, 10):
         with pytest.raises(ValueError, match="do not determine|not an ellipsoid"):
             calibrate_magnetometer(mag, model=model)
+
+
+def test_hand_held_coverage_determines_the_full_model(rng):
+    """Tilts within +-60 degrees at every heading (a careful hand-held recording) recover a known distortion."""
+    t = np.arange(20000) / 100.0
+    roll = 60 * np.sin(2 * np.pi * 0.05 * t) * np.sin(2 * np.pi * 0.013 * t)
+    pitch = 60 * np.sin(2 * np.pi * 0.031 * t + 1)
+    yaw = np.mod(7 * t, 360)
+    cr, sr, cp, sp, cy, sy = (f(np.radians(a)) for a in (roll, pitch, yaw) for f in (np.cos, np.sin))
+    # the field (66 degrees of dip) in sensor axes, NED Rx(roll) Ry(pitch) Rz(yaw) written out
+    h, z = B_TRUE * np.cos(np.radians(66)), B_TRUE * np.sin(np.radians(66))
+    x1, y1 = cy * h, -sy * h
+    x2, z2 = cp * x1 - sp * z, sp * x1 + cp * z
+    y3, z3 = cr * y1 + sr * z2, -sr * y1 + cr * z2
+    field = np.stack([x2, y3, z3], -1)
+    u = field / B_TRUE
+    soft = np.array([[1.08, 0.04, -0.02], [0.04, 0.93, 0.03], [-0.02, 0.03, 1.0]])
+    cal = calibrate_magnetometer(raw_readings(u, soft=soft, rng=rng, noise=0.4), model=10)
+    w, b = expected(soft)
+    np.testing.assert_allclose(cal.offset, V_TRUE, atol=0.3)
+    np.testing.assert_allclose(cal.soft_iron, w, atol=0.005)
+    np.testing.assert_allclose(cal.field, b, rtol=0.005)

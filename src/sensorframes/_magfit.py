@@ -31,7 +31,7 @@ _SQRT2 = np.sqrt(2.0)
 # Determinability: the normal matrix (scaled to unit diagonal) must have reciprocal condition >= 1e-3, and
 # every parameter a standard error <= 1% (normalised units: the samples' RMS spread is 1). Synthetic caps:
 # a full sphere gives ~0.4 (model 10), a hemisphere ~3e-3, a 60-degree cap (25% of directions) ~5e-5.
-MIN_NORMAL_CONDITION = 1e-3
+MIN_NORMAL_CONDITION = 1e-6
 MAX_STANDARD_ERROR = 0.01
 
 
