@@ -93,19 +93,13 @@ def matrix_block(frame: Frame, R: np.ndarray, t: np.ndarray) -> None:
     np.multiply(sa, sb, out=u)  # sa sb
     np.multiply(ca, sb, out=v)  # ca sb
     # R[j,i] = sa sb cc - e ca sc;  R[j,j] = ca cc + e sa sb sc
-    # R[k,i] = e ca sb cc + sa sc;  R[k,j] = ca sb sc - e sa cc
-    np.multiply(u, cc, out=S[3 * j + i])
-    np.multiply(ca, sc, out=w)
-    (np.subtract if e > 0 else np.add)(S[3 * j + i], w, out=S[3 * j + i])
-    np.multiply(ca, cc, out=S[3 * j + j])
-    np.multiply(u, sc, out=w)
-    (np.add if e > 0 else np.subtract)(S[3 * j + j], w, out=S[3 * j + j])
-    np.multiply(sa, sc, out=S[3 * k + i])
-    np.multiply(v, cc, out=w)
-    (np.add if e > 0 else np.subtract)(S[3 * k + i], w, out=S[3 * k + i])
-    np.multiply(v, sc, out=S[3 * k + j])
-    np.multiply(sa, cc, out=w)
-    (np.subtract if e > 0 else np.add)(S[3 * k + j], w, out=S[3 * k + j])
+    # R[k,i] = sa sc + e ca sb cc;  R[k,j] = ca sb sc - e sa cc   (each: x y + sign z q)
+    for target, (x, y), (z, q), sign in (((j, i), (u, cc), (ca, sc), -e), ((j, j), (ca, cc), (u, sc), e),
+                                         ((k, i), (sa, sc), (v, cc), e), ((k, j), (v, sc), (sa, cc), -e)):
+        out = S[3 * target[0] + target[1]]
+        np.multiply(x, y, out=out)
+        np.multiply(z, q, out=w)
+        (np.add if sign > 0 else np.subtract)(out, w, out=out)
     np.copyto(R.reshape(-1, 9), S.T)
     if bad is not None and bad.any():
         R[bad] = np.nan
