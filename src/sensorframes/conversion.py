@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 
 from . import _arrays
-from .frames import AccelerometerSign, Frame, earth_axes, frame
+from .frames import FRAMES, AccelerometerSign, Frame, earth_axes, frame
 from .quaternion import matrix_from_quaternion, quaternion_from_matrix
 
 System = Frame | str
@@ -46,6 +46,17 @@ def _resolve(system: System, name: str) -> tuple[np.ndarray, AccelerometerSign |
         f = frame(system)
         return f.earth, f.accelerometer
     raise TypeError(f"{name} must be a Frame or an axis name such as 'NED', got {type(system).__name__}")
+
+
+def _missing_sign(label: str, given: str) -> str:
+    """What to pass instead when an axis name brings no accelerometer sign (a frame name is read as axes)."""
+    text = (f"{label} is required for accelerometer readings in axes given by letters ({label[:3]}={given!r} "
+            f"is read as the axis letters {given.upper()}, which carry no accelerometer sign): pass "
+            f"{label}='gravity' or {label}='acceleration'")
+    if given.lower() in FRAMES:
+        name = given.lower()
+        text += f", or the frame itself, sf.{name.upper()} or sf.frame({name!r}), which brings its own sign"
+    return text + "; there is no default"
 
 
 def conversion_matrix(src: System, dst: System) -> np.ndarray:
@@ -85,12 +96,9 @@ def convert_vector(
     if kind == "accelerometer":
         s_src = src_sign or s_src
         s_dst = dst_sign or s_dst
-        for label, sign in (("src_sign", s_src), ("dst_sign", s_dst)):
+        for label, sign, given in (("src_sign", s_src, src), ("dst_sign", s_dst, dst)):
             if sign is None:
-                raise ValueError(
-                    f"{label} is required for accelerometer readings in axes given by name "
-                    "('gravity' or 'acceleration'); there is no default"
-                )
+                raise ValueError(_missing_sign(label, given))
             if sign not in ("gravity", "acceleration"):
                 raise ValueError(f"{label} must be 'gravity' or 'acceleration', got {sign!r}")
         if s_src != s_dst:

@@ -200,7 +200,7 @@ def ecompass(
 
 
 def tilt(frame: Frame, accel, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
-    """Accelerometer-only orientation ``(..., 3, 3)`` (the reference's ``f3DOFTilt*``).
+    """Accelerometer-only orientation matrix ``R`` ``(..., 3, 3)``, not an angle (the reference's ``f3DOFTilt*``).
 
     The accelerometer fixes the vertical only, so R's z column (the frame's global z axis seen
     from the sensor) comes from it and the undetermined yaw is set to 0 in the frame's own

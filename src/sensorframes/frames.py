@@ -28,17 +28,43 @@ def earth_axes(axes: str) -> np.ndarray:
     """3x3 matrix whose row n is the earth direction of axis n in (North, East, Down) terms.
 
     ``axes`` is three letters from N, S, E, W, U, D naming one horizontal pair each and one
-    vertical, e.g. ``"NED"``, ``"ENU"``, ``"NWU"`` (case-insensitive).
+    vertical, e.g. ``"NED"``, ``"ENU"``, ``"NWU"`` (case-insensitive). The set must be right-handed
+    (x cross y = z, as N x E = D): a left-handed set such as ``"ESU"`` (E x S points down) is no
+    rotation of any frame's axes, so it raises ``ValueError`` listing the right-handed sets one
+    letter or one swap away (the determinant of the result is always +1).
     """
     if not isinstance(axes, str) or len(axes) != 3 or any(c not in _DIRECTIONS for c in axes.upper()):
         raise ValueError(f"axes must be three letters from N, S, E, W, U, D, got {axes!r}")
-    rows = np.zeros((3, 3))
-    for n, letter in enumerate(axes.upper()):
-        col, sign = _DIRECTIONS[letter]
-        rows[n, col] = sign
+    rows = _rows(axes.upper())
     if sorted(np.flatnonzero(rows.any(axis=0))) != [0, 1, 2] or np.count_nonzero(rows) != 3:
         raise ValueError(f"axes {axes!r} must name each of north/south, east/west and up/down once")
+    if np.linalg.det(rows) < 0:
+        raise ValueError(f"axes {axes!r} are left-handed (x cross y = -z), so no rotation relates them to a "
+                         f"frame; right-handed sets: {', '.join(_right_handed_neighbours(axes.upper()))} "
+                         "(one axis reversed, or two axes swapped)")
     return rows
+
+
+_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E", "U": "D", "D": "U"}
+
+
+def _rows(letters: str) -> np.ndarray:
+    rows = np.zeros((3, 3))
+    for n, letter in enumerate(letters):
+        col, sign = _DIRECTIONS[letter]
+        rows[n, col] = sign
+    return rows
+
+
+def _right_handed_neighbours(letters: str) -> list[str]:
+    """The axis sets one change from a left-handed ``letters``: each axis reversed, then each pair swapped."""
+    flipped = [letters[:n] + _OPPOSITE[letters[n]] + letters[n + 1:] for n in range(3)]
+    swapped = []
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        s = list(letters)
+        s[a], s[b] = s[b], s[a]
+        swapped.append("".join(s))
+    return flipped + swapped  # each changes the sign of the determinant once: all right-handed
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,7 +195,10 @@ class Frame:
         return _ecompass.ecompass(self, accel, mag, **options)
 
     def tilt(self, accel, **options) -> np.ndarray:
-        """Accelerometer-only orientation, yaw 0 in this frame; see :func:`ecompass.tilt`."""
+        """Accelerometer-only orientation matrix ``(..., 3, 3)`` (global->sensor, yaw 0), not an angle.
+
+        See :func:`ecompass.tilt`; the tilt angle from the vertical is ``self.angles(R).tilt`` (degrees).
+        """
         return _ecompass.tilt(self, accel, **options)
 
     def mag_compass(self, mag, **options) -> np.ndarray:
@@ -207,4 +236,16 @@ def frame(name: str | Frame) -> Frame:
     try:
         return FRAMES[str(name).lower()]
     except KeyError:
-        raise ValueError(f"unknown frame {name!r}; expected one of {', '.join(FRAMES)}") from None
+        pass
+    frames = ", ".join(f"{n!r} (sf.{n.upper()})" for n in FRAMES)
+    try:
+        earth_axes(str(name))
+    except ValueError:
+        raise ValueError(f"unknown frame {name!r}; the frames are {frames}") from None
+    users = [f.name for f in FRAMES.values() if f.axes.upper() == str(name).upper()]
+    raise ValueError(
+        f"unknown frame {name!r}: {str(name).upper()!r} is axis letters (the earth directions of x, y, z), "
+        f"not a frame; the frames are {frames}"
+        + (f" ({' and '.join(users)} use {str(name).upper()} axes)" if users else "")
+        + "; pass axis letters directly to convert_vector/convert_matrix, with src_sign/dst_sign for an "
+        "accelerometer") from None

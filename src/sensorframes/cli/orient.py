@@ -117,7 +117,10 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
         if name not in names:
             raise UsageError(f"{label}: no column {name!r}; columns found: {', '.join(repr(n) for n in names)}")
     spec_axes = (axes or found.get("axes") or out.axes).upper()
-    sf.earth_axes(spec_axes)
+    try:
+        sf.earth_axes(spec_axes)
+    except ValueError as exc:  # bad --axes is bad usage (exit 2), not bad data
+        raise UsageError(f"--axes: {exc}") from None
     sign = accel_sign or found.get("accel_sign") or out.accelerometer
     if sign not in ("gravity", "acceleration"):
         raise UsageError(f"--accel-sign must be gravity or acceleration, got {sign!r}")

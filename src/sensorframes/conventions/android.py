@@ -91,6 +91,26 @@ def get_orientation(R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return azimuth, pitch, roll
 
 
+def get_angle_change(R, prevR) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``SensorManager.getAngleChange``: ``(azimuth, pitch, roll)`` change in radians from ``prevR`` to ``R``.
+
+    ``R`` and ``prevR`` are Android device->world matrices ``(..., 3, 3)`` (as
+    :func:`get_rotation_matrix` returns) and broadcast. Android forms the rotation difference
+    ``D = prevR.T @ R`` (the current device axes in the previous device frame) and reads it with
+    the formulas of :func:`get_orientation`: ``azimuth = atan2(D[0, 1], D[1, 1])`` in (-π, π],
+    ``pitch = asin(-D[2, 1])`` in [-π/2, π/2], ``roll = atan2(-D[2, 0], D[2, 2])`` in (-π, π]
+    (Android's indexes 0, 1, 2 of ``angleChange``). So ``get_angle_change(R, R)`` is zero and
+    ``get_angle_change(R, I)`` is ``get_orientation(R)``. Float32 stays float32; NaN in, NaN out.
+    """
+    dtype = _arrays.result_dtype(R, prevR)
+    R = _arrays.as_matrices(R, "R", dtype)
+    prevR = _arrays.as_matrices(prevR, "prevR", dtype)
+    _arrays.broadcast_shape(R=R.shape[:-2], prevR=prevR.shape[:-2])
+    # D[i, j] = sum_k prevR[k, i] R[k, j]: prevR transposed times R (Android computes 5 of the 9)
+    D = np.einsum("...ki,...kj->...ij", prevR, R)
+    return get_orientation(D)
+
+
 def quaternion_from_vector(rv) -> np.ndarray:
     """``SensorManager.getQuaternionFromVector``: ``(w, x, y, z)`` from a rotation-vector event.
 
