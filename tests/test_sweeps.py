@@ -94,11 +94,13 @@ def test_measure_turning_points_and_no_change():
     assert flat.unchanged and flat.summary() == "no change (stays 5)"
 
 
-def test_measure_signs_places_as_plus_minus():
+def test_measure_places_jumps_on_the_figures_0_to_360_scale():
+    # issue 13: the figures' x axis runs 0..360, so the table's places do too (not -90 for 270)
     y = np.where((T > 90.2) & (T < 270.2), 180.0, 0.0)
     b = plots.measure(y, T, "roll")
-    assert sorted(j.at for j in b.jumps) == [-90.0, 90.0]
-    assert b.summary() == "jumps 180 at roll ±90"
+    assert sorted(j.at for j in b.jumps) == [90.0, 270.0]
+    assert b.summary() == "jumps 180 at roll 90 and 270"
+    assert "jumps to 0 at roll 270" in b.story
 
 
 def test_measure_rejects_mismatched_shapes():
@@ -133,8 +135,8 @@ def test_ned_pitch_sweep_flips_roll_and_yaw_at_pitch_90(measured):
     m = measured["ned"]["pitch"]
     assert m["pitch"].jumps == () and m["pitch"].turns == (90.0, -90.0)
     for a in ("roll", "yaw", "compass"):
-        assert flips_at(m[a]) == [(-90.0, 180.0), (90.0, 180.0)], a
-    assert "jumps 180 at pitch ±90" in m["yaw"].summary()
+        assert flips_at(m[a]) == [(90.0, 180.0), (270.0, 180.0)], a
+    assert "jumps 180 at pitch 90 and 270" in m["yaw"].summary()
 
 
 def test_android_roll_sweep_flips_pitch_and_yaw_at_roll_90(measured):
@@ -142,7 +144,7 @@ def test_android_roll_sweep_flips_pitch_and_yaw_at_roll_90(measured):
     m = measured["android"]["roll"]
     assert m["roll"].jumps == () and m["roll"].turns == (90.0, -90.0)
     for a in ("pitch", "yaw", "compass"):
-        assert flips_at(m[a]) == [(-90.0, 180.0), (90.0, 180.0)], a
+        assert flips_at(m[a]) == [(90.0, 180.0), (270.0, 180.0)], a
 
 
 def test_android_and_win8_pitch_sweeps_change_nothing_else(measured):
@@ -157,10 +159,10 @@ def test_win8_roll_sweep_roll_jumps_from_90_to_minus_90(measured):
     # section 4.5 / Figure 4-2: roll reaches 90, jumps to -90, increases to 90, jumps to -90 again;
     # pitch and yaw/compass suffer 180-degree discontinuities at ±90 roll
     m = measured["win8"]["roll"]
-    assert [(j.at, j.before, j.after) for j in m["roll"].jumps] == [(90.0, 90.0, -90.0), (-90.0, 90.0, -90.0)]
+    assert [(j.at, j.before, j.after) for j in m["roll"].jumps] == [(90.0, 90.0, -90.0), (270.0, 90.0, -90.0)]
     assert m["roll"].turns == ()
     for a in ("pitch", "yaw", "compass"):
-        assert flips_at(m[a]) == [(-90.0, 180.0), (90.0, 180.0)], a
+        assert flips_at(m[a]) == [(90.0, 180.0), (270.0, 180.0)], a
 
 
 def test_yaw_sweeps_change_only_yaw_and_compass(measured):
@@ -168,8 +170,10 @@ def test_yaw_sweeps_change_only_yaw_and_compass(measured):
     for name in ("ned", "android", "win8"):
         m = measured[name]["yaw"]
         assert m["roll"].unchanged and m["pitch"].unchanged
-        assert m["yaw"].flips == () and [j.at for j in m["yaw"].wraps] == [0.0]
-        assert m["compass"].flips == () and [j.at for j in m["compass"].wraps] == [0.0]
+        # yaw in [0, 360) is 0 again at the sweep's end: the wrap is at 360 on the figures' scale
+        assert m["yaw"].flips == () and [j.at for j in m["yaw"].wraps] == [360.0]
+        # the compass wraps where yaw does, except Windows 8's 360 - yaw, which wraps at the start
+        assert m["compass"].flips == () and [j.at for j in m["compass"].wraps] == [0.0 if name == "win8" else 360.0]
     # Windows 8 compass is 360 - yaw: it decreases while yaw increases (Eq 4.6.8)
     assert "falls to 0" in measured["win8"]["yaw"]["compass"].story
     assert "rises to 360" in measured["ned"]["yaw"]["compass"].story
@@ -203,11 +207,12 @@ def test_behaviour_table_text_states_the_spec_facts():
     roll = "Behaviour during ±180 deg roll rotation"
     pitch = "Behaviour during ±180 deg pitch rotation"
     assert "pitch/yaw/compass:   no change" in block(text, roll, "Aerospace (NED)")
-    assert "yaw/compass:         jumps 180 at roll ±90" in block(text, roll, "Android (ENU)")
+    assert "yaw/compass:         jumps 180 at roll 90 and 270" in block(text, roll, "Android (ENU)")
     win8 = block(text, roll, "Windows 8 (ENU)")
-    assert "jumps to -90 at roll 90" in win8 and "jumps to -90 at roll -90" in win8
+    assert "jumps to -90 at roll 90" in win8 and "jumps to -90 at roll 270" in win8
     ned_pitch = block(text, pitch, "Aerospace (NED)")
-    assert "jumps 180 at pitch ±90" in ned_pitch and "turns back smoothly at 90 and -90" in ned_pitch
+    assert "jumps 180 at pitch 90 and 270" in ned_pitch and "turns back smoothly at 90 and -90" in ned_pitch
+    assert "places are sweep angles from 0 to 360" in text and "(-180, 180]" not in text
     assert "roll/yaw/compass:    no change" in block(text, pitch, "Android (ENU)")
     assert "Figures 2-2, 3-2, 4-2" in text and "Figures 2-4, 3-4, 4-4" in text
     assert len(text.splitlines()) < 80

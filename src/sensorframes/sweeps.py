@@ -69,9 +69,10 @@ def sweeps(frame: Frame | str, continuous: bool = False) -> dict[str, Angles]:
 class Jump:
     """A discontinuity of a sweep trace.
 
-    ``at`` is the sweep angle where it happens, in (-180, 180] degrees, located to within the
-    sampling step and given to the nearest degree; ``before`` and ``after`` are the trace's limits
-    on either side (the neighbouring samples extrapolated to ``at`` with the local slope), so
+    ``at`` is the sweep angle where it happens, on the sweep's own scale (0 to 360 degrees, the
+    x axis of the figures), located to within the sampling step and given to the nearest degree;
+    ``before`` and ``after`` are the trace's limits on either side (the neighbouring samples
+    extrapolated to ``at`` with the local slope), so
     ``size = after - before``. ``wrap`` marks a modulo-360 jump (|size| near 360): the same angle
     written the other way, as opposed to a change of Euler solution (|size| near 180).
     """
@@ -120,7 +121,7 @@ class Behaviour:
         return tuple(j for j in self.jumps if j.wrap)
 
     def summary(self) -> str:
-        """One phrase in the terms of the note's section 1.5 table, e.g. ``"jumps 180 at roll ±90"``."""
+        """One phrase in the terms of the note's section 1.5 table, e.g. ``"jumps 180 at roll 90 and 270"``."""
         if self.unchanged:
             return f"no change (stays {_fmt(self.start)})"
         parts = []
@@ -146,20 +147,8 @@ def _fmt(x: float) -> str:
 
 
 def _places(places: Sequence[float]) -> str:
-    """Sweep angles where jumps happen, ``±90`` where both signs occur."""
-    out = []
-    for p in sorted(set(places), key=lambda v: (abs(v), -v)):
-        if p > 0 and -p in places:
-            out.append(f"±{_fmt(p)}")
-        elif not (p < 0 and -p in places):
-            out.append(_fmt(p))
-    return " and ".join(out)
-
-
-def _wrap_sweep(x: float) -> float:
-    """A sweep angle into (-180, 180]."""
-    x = float(x) % 360.0
-    return x - 360.0 if x > 180.0 else x + 0.0
+    """Sweep angles where jumps happen, in increasing order (the figures' 0-360 scale)."""
+    return " and ".join(_fmt(p) for p in sorted(set(places)))
 
 
 def measure(trace, sweep=None, sweep_name: str = "sweep") -> Behaviour:
@@ -187,7 +176,7 @@ def measure(trace, sweep=None, sweep_name: str = "sweep") -> Behaviour:
         at = float(np.round(0.5 * (t[k] + t[k + 1])))
         before = v[k] + left * (at - t[k])
         after = v[k + 1] - right * (t[k + 1] - at)
-        jumps.append((k, at, Jump(_wrap_sweep(at), round(before, 6) + 0.0, round(after, 6) + 0.0)))
+        jumps.append((k, at, Jump(at + 0.0, round(before, 6) + 0.0, round(after, 6) + 0.0)))
     # direction of each step that moves: +1 / -1; turning points where it changes between jumps
     eps = 1e-9
     sign = np.sign(np.where(np.abs(smooth) > eps, smooth, 0.0))
@@ -270,7 +259,7 @@ def behaviour_table(frames: Iterable[Frame | str] | None = None, continuous: boo
     lines = [
         f"Behaviour during 360-degree sweeps from flat, pointing north, as measured ({kind});",
         f"{_fmt(SWEEP_STEP)}-degree steps, a jump is a step over {_fmt(JUMP_THRESHOLD)} degrees, "
-        "places are sweep angles in (-180, 180]",
+        "places are sweep angles from 0 to 360, as on the figures' x axis",
     ]
     for sweep in SWEEPS:
         figs = ", ".join(n for n in (figure_number(f, sweep) for f in frames) if n)

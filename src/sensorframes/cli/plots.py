@@ -57,11 +57,27 @@ def _degree_ticks(ax, lo: float, hi: float) -> None:
         ax.yaxis.set_major_locator(MultipleLocator(step))
 
 
+def _join_edge_wraps(y: np.ndarray) -> np.ndarray:
+    """``y`` with a modulo-360 wrap at the sweep's first or last step written as the same angle ±360.
+
+    A heading in [0, 360) is 0 at the sweep's end where it is 360 on the way there (NED yaw at
+    360, Windows 8 compass ``360 - yaw`` at 0): drawn as read, that one sample is a lone dot at 0
+    on the far side of the axis. Drawn as 360 (the same direction) the trace reaches the edge.
+    """
+    y = y.copy()
+    d = np.diff(y)
+    if y.size > 2 and abs(d[0]) > 270.0:
+        y[0] += 360.0 * np.sign(d[0])
+    if y.size > 2 and abs(d[-1]) > 270.0:
+        y[-1] -= 360.0 * np.sign(d[-1])
+    return y
+
+
 def _draw_sweep(axes, f: sf.Frame, sweep: str, ang: sf.Angles, t: np.ndarray, continuous: bool,
                 label_x: bool = True) -> None:
     """Four stacked panels (roll, pitch, yaw, compass) of one sweep; jumps drawn as gaps."""
     for ax, a in zip(axes, ANGLES):
-        y = np.asarray(getattr(ang, a), dtype=float)
+        y = _join_edge_wraps(np.asarray(getattr(ang, a), dtype=float))
         xs, ys = _broken(t, y)
         ax.plot(xs, ys, color=COLOURS[a], lw=1.6)
         for k in np.flatnonzero(np.abs(np.diff(y)) > JUMP_THRESHOLD):
