@@ -136,7 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--to-frame", choices=conventions, help="output convention (default: the input's)")
     c.add_argument("--to-repr", default="euler", choices=REPRESENTATIONS,
                    help="output representation (default euler)")
-    c.add_argument("--to-order", default="wxyz", choices=("wxyz", "xyzw"), help="output quaternion order")
+    c.add_argument("--to-order", choices=("wxyz", "xyzw"),
+                   help="output quaternion order (default: the convention's own, xyzw for scipy, else wxyz)")
     c.add_argument("--keep", metavar="COLS", help="more columns to pass through (comma-separated)")
     _common(c)
 
