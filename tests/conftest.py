@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -15,7 +16,38 @@ settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True
 settings.register_profile("long", max_examples=5000, deadline=None)  # random examples, many
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+# The project's shared folder beside the repository (the full x-io recording is in its data/), or
+# wherever SENSORFRAMES_SHARED points; a plain clone has none and the tests use the committed excerpt.
+SHARED = Path(os.environ.get("SENSORFRAMES_SHARED") or Path(__file__).resolve().parents[1].parent / "shared")
+EXCERPT = Path(__file__).resolve().parent / "data" / "xio_sensor_data_excerpt.csv"
+
+
+@dataclasses.dataclass(frozen=True)
+class Recording:
+    """The x-io recording a test runs on: the full one when present, else the committed excerpt."""
+
+    path: Path
+    rows: int
+    step: int  # every step-th row of the full recording (1: the full recording itself)
+    label: str
+
+
+def xio_recording() -> Recording:
+    """The full x-io recording (13,514 rows, 100 Hz) if ``SHARED/data`` has it, else the committed excerpt
+    (every 20th row, 676 rows): the same recording either way, so a plain clone runs every test."""
+    full = SHARED / "data" / "xio_sensor_data.csv"
+    if full.exists():
+        return Recording(full, 13514, 1, "the full x-io recording (SHARED/data/xio_sensor_data.csv, 13514 rows)")
+    return Recording(EXCERPT, 676, 20, "the committed excerpt (tests/data/xio_sensor_data_excerpt.csv, 676 rows)")
+
+
+def pytest_report_header(config):
+    return f"x-io recording for the real-data tests: {xio_recording().label}"
+
+
+def pytest_terminal_summary(terminalreporter):
+    # printed under -q too (the header is not): which data the real-data tests ran on
+    terminalreporter.write_line(f"x-io recording for the real-data tests: {xio_recording().label}")
 
 
 def random_rotations(n: int, seed: int = 0) -> np.ndarray:

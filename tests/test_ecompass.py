@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import xio_recording
 
 import sensorframes as sf
 
@@ -335,7 +336,7 @@ def test_mag_compass_flat_device(frame):
 
 # -- real data: tilt-compensated heading against an independent implementation -------------------
 DATA = Path(__file__).resolve().parent / "data" / "xio_sensor_data_excerpt.csv"
-FULL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xio_sensor_data.csv"
+RECORDING = xio_recording()  # the full recording when present, else the committed excerpt
 
 
 def _circular(x, y):
@@ -398,6 +399,8 @@ def test_real_data_heading_matches_imufusion_excerpt():
     assert set(worst) == {"ned", "android", "win8"}
 
 
-@pytest.mark.skipif(not FULL.exists(), reason="needs ../shared/data/xio_sensor_data.csv")
-def test_real_data_heading_matches_imufusion_full_recording():
-    _check_recording(FULL)
+def test_real_data_heading_matches_imufusion_full_recording(record_property):
+    """On the full recording when present; in a plain clone on the committed excerpt (the same check again)."""
+    record_property("data", RECORDING.label)
+    worst = _check_recording(RECORDING.path)
+    assert max(worst.values()) < 0.01, (RECORDING.label, worst)

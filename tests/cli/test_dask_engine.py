@@ -11,7 +11,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
-from conftest import SHARED
+from conftest import xio_recording
 
 import sensorframes as sf
 from sensorframes import cli
@@ -19,7 +19,7 @@ from sensorframes.cli import commands
 
 distributed = pytest.importorskip("distributed")
 
-XIO = SHARED / "data" / "xio_sensor_data.csv"
+RECORDING = xio_recording()  # the full recording when present, else the committed excerpt
 
 
 @pytest.fixture(scope="module")
@@ -97,13 +97,13 @@ def test_convert_dask_glob_is_bit_identical_to_local(cluster, dataset, tmp_path,
         assert_tables_identical(pq.read_table(out / f.name), pq.read_table(local))
 
 
-def test_xio_recording_through_dask_matches_library_ecompass(cluster, tmp_path, capsys):
-    if not XIO.exists():
-        pytest.skip("shared data not available")
-    t = pacsv.read_csv(str(XIO))
+def test_xio_recording_through_dask_matches_library_ecompass(cluster, tmp_path, capsys, record_property):
+    """On the full recording when present, else on the committed excerpt (every 20th row)."""
+    record_property("data", RECORDING.label)
+    t = pacsv.read_csv(str(RECORDING.path))
     folder = tmp_path / "xio"
     folder.mkdir()
-    pq.write_table(t, folder / "xio.parquet", row_group_size=4000)
+    pq.write_table(t, folder / "xio.parquet", row_group_size=4000 // RECORDING.step)  # several row groups
     out = tmp_path / "out"
     code, _, err = run(["orient", folder, "--engine", "dask", "--scheduler", cluster.scheduler_address, "-o", out],
                        capsys)
@@ -119,7 +119,7 @@ def test_xio_recording_through_dask_matches_library_ecompass(cluster, tmp_path, 
     R, incl = sf.NED.ecompass(a, m)
     expect = sf.NED.angles(R).compass
     got = o.column("compass").to_numpy()
-    assert got.shape == expect.shape == (13514,)
+    assert got.shape == expect.shape == (RECORDING.rows,), RECORDING.label
     assert np.abs((got - expect + 180.0) % 360.0 - 180.0).max() < 1e-9
     np.testing.assert_allclose(o.column("inclination").to_numpy(), incl, atol=1e-9)
 

@@ -16,14 +16,14 @@ import numpy as np
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
-from conftest import SHARED
+from conftest import xio_recording
 
 import sensorframes as sf
 from sensorframes import cli
 from sensorframes.cli import commands
 from sensorframes.cli.orient import ORIENT_COLUMNS
 
-XIO = SHARED / "data" / "xio_sensor_data.csv"
+RECORDING = xio_recording()  # the full recording when present, else the committed excerpt
 SAMPLE = commands.sample_path()
 
 
@@ -82,12 +82,15 @@ def test_bundled_sample_prints_summary_and_first_rows(capsys):
     assert (SAMPLE.parent / "LICENSE-xio_sample.md").read_text().count("MIT License") == 1
 
 
-def test_bundled_sample_is_an_excerpt_of_the_recording():
-    if not XIO.exists():
-        pytest.skip("shared data not available")
+def test_bundled_sample_is_an_excerpt_of_the_recording(record_property):
+    """Against the full recording when present (its first 3000 rows), else against the committed
+    excerpt (every 20th row of the same recording: its first 150 rows are every 20th sample row)."""
+    record_property("data", RECORDING.label)
     sample = SAMPLE.read_text().splitlines()
     assert len(sample) == 3001
-    assert XIO.read_text().splitlines()[:3001] == sample
+    rows = RECORDING.path.read_text().splitlines()
+    assert rows[0] == sample[0], RECORDING.label
+    assert rows[1 : 1 + 3000 // RECORDING.step] == sample[1::RECORDING.step], RECORDING.label
 
 
 def test_sample_to_file_has_every_row(tmp_path, capsys):
@@ -103,11 +106,12 @@ def test_sample_to_file_has_every_row(tmp_path, capsys):
 # -- the real recording ------------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def xio():
-    if not XIO.exists():
-        pytest.skip("shared data not available")
-    return XIO
+@pytest.fixture
+def xio(record_property):
+    """The x-io recording: the full one when present, else the committed excerpt (every 20th row);
+    each test records which (``record_property("data", ...)``, the JUnit report) and names it on failure."""
+    record_property("data", RECORDING.label)
+    return RECORDING.path
 
 
 def test_xio_recording_compass_equals_library_ecompass_on_every_row(xio, tmp_path, capsys):
@@ -115,7 +119,7 @@ def test_xio_recording_compass_equals_library_ecompass_on_every_row(xio, tmp_pat
     assert code == 0, err
     t = read_table(tmp_path / "o.parquet")
     angles, incl = xio_expected(xio)
-    assert t.num_rows == len(incl) == 13514
+    assert t.num_rows == len(incl) == RECORDING.rows, RECORDING.label
     assert col(t, "valid").all()
     assert circular_diff(col(t, "compass"), angles.compass).max() < 1e-9
     for name in ("roll", "pitch", "tilt"):
@@ -143,7 +147,7 @@ def test_other_frames_equal_library_ecompass_on_hand_converted_readings(xio, tmp
     np.testing.assert_allclose(col(t, "tilt"), ned.tilt, atol=1e-9)
     np.testing.assert_allclose(col(t, "inclination"), ned_incl, atol=1e-9)
     level = ned.tilt < 2.0
-    assert level.sum() > 1000
+    assert level.sum() > 1000 // RECORDING.step, RECORDING.label
     assert circular_diff(col(t, "compass")[level], ned.compass[level]).max() < 0.1
 
 
@@ -151,12 +155,13 @@ def test_formats_and_chunk_sizes_give_identical_values(xio, tmp_path, capsys):
     gz = tmp_path / "in.csv.gz"
     with open(xio, "rb") as src, gzip.open(gz, "wb") as dst:
         shutil.copyfileobj(src, dst)
-    pq.write_table(pacsv.read_csv(str(xio)), tmp_path / "in.parquet", row_group_size=1000)
+    # row groups and batches scaled with the data, so that the excerpt is cut into pieces too
+    pq.write_table(pacsv.read_csv(str(xio)), tmp_path / "in.parquet", row_group_size=1000 // RECORDING.step)
     runs = {
         "whole.csv": [xio],
         "small.csv": [xio, "--block-size", "3000"],
         "gz.csv.gz": [gz, "--block-size", "5000"],
-        "pq.parquet": [tmp_path / "in.parquet", "--batch-rows", "777"],
+        "pq.parquet": [tmp_path / "in.parquet", "--batch-rows", str(777 // RECORDING.step)],
     }
     tables = {}
     for out, args in runs.items():
@@ -167,7 +172,7 @@ def test_formats_and_chunk_sizes_give_identical_values(xio, tmp_path, capsys):
     for name, t in tables.items():
         assert t.column_names == ref.column_names, name
         for c in ref.column_names:
-            np.testing.assert_array_equal(col(t, c), col(ref, c), err_msg=f"{name} {c}")
+            np.testing.assert_array_equal(col(t, c), col(ref, c), err_msg=f"{name} {c} on {RECORDING.label}")
 
 
 def test_continuous_traces_are_independent_of_chunking(xio, tmp_path, capsys):
