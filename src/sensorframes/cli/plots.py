@@ -115,7 +115,8 @@ def draw_figures(out_dir: str | os.PathLike = "figures", continuous: bool = True
     One file per system and sweep (roll, pitch, yaw, compass in degrees against the sweep angle,
     :func:`sweeps`), named ``fig2-2_ned_roll.png`` etc.; with ``continuous=True`` also the same
     nine with continuous traces (``..._continuous.png``), 18 files. Jumps (steps over
-    :data:`JUMP_THRESHOLD` degrees) are drawn as gaps marked by a dotted vertical line. Returns
+    :data:`JUMP_THRESHOLD` degrees) are drawn as gaps marked by a dotted vertical line; a modulo-360
+    wrap at the sweep's first or last sample is drawn as the same angle ±360 instead. Returns
     the paths written and the behaviour table (:func:`behaviour_table`, plus, with
     ``continuous=True``, the same measured on the continuous traces).
     """
