@@ -143,6 +143,9 @@ def run_command(command: str, capsys) -> tuple[int, list[str]]:
 
 
 def test_every_console_command_runs_and_prints_what_the_readme_shows(tmp_path, monkeypatch, capsys):
+    # the README's commands run from the repository's root: its files are linked, its outputs land here
+    for name in ("src", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
     monkeypatch.chdir(tmp_path)
     commands = console_commands()
     assert sum(c.startswith("sensorframes ") for c, _ in commands) >= 4

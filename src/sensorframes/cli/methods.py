@@ -91,9 +91,8 @@ class OrientState:
                          f"(frame {spec.frame} axes)")
         if self.fused:
             share = 100 * self.disturbed / self.fused
-            lines.append(f"magnetic disturbance: VQF's flag set in {share:.1f}% of the samples "
-                         "(set until VQF accepts a reference field, which takes turning, and while the field departs "
-                         "from it; heading then follows the gyroscope)")
+            lines.append(f"magnetic disturbance: VQF's flag set in {share:.1f}% of the samples (until it has a "
+                         "reference field, and where the field departs from it; heading follows the gyroscope there)")
         if self.skipped:
             lines.append(f"not fused:       {self.skipped} rows with a non-finite reading (valid=false)")
         return lines
