@@ -198,3 +198,24 @@ def test_a_phone_style_plain_log_fuses_to_the_same_orientation(tmp_path, capsys,
     assert run(["orient", SAMPLE, "-o", tmp_path / "xio_ned.csv", "-q", "--method", method], capsys)[0] == 0
     np.testing.assert_allclose(output_matrices(tmp_path / "phone_ned.csv")[0],
                                output_matrices(tmp_path / "xio_ned.csv")[0], atol=1e-9)
+
+
+def test_the_x_io_recording_fuses_like_vqf_called_directly(tmp_path, capsys, record_property):
+    """The whole recording (or, in a plain clone, its committed excerpt), NED, streaming."""
+    from conftest import xio_recording
+
+    rec = xio_recording()
+    record_property("data", rec.label)
+    out = tmp_path / "o.parquet"
+    code, _, err = run(["orient", rec.path, "-o", out, "--method", "vqf"], capsys)
+    assert code == 0, (rec.label, err)
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(out)
+    q_cli = np.stack([t.column(f"q{k}").to_numpy() for k in range(4)], -1)
+    c = columns(rec.path)
+    gyr, acc, mag = enu_readings(c)
+    steps = np.diff(c["Time (s)"][: methods.RATE_ROWS])  # the rate as the command line reads it
+    q = vqf.VQF(float(np.median(steps))).updateBatch(gyr, acc, mag)["quat9D"]
+    np.testing.assert_allclose(sf.matrix_from_quaternion(q_cli), expected_matrices(q, "ned"), atol=1e-9,
+                               err_msg=rec.label)
