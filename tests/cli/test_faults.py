@@ -52,7 +52,7 @@ def leftovers(folder):
 
 MALFORMED = {
     "text": ("0.5,0.1,0.2,0.3,0.01,abc,0.99,15.3,0.4,-41.0", 6, "not a number"),
-    "empty field": ("0.5,0.1,0.2,0.3,0.01,-0.02,0.99,,0.4,-41.0", 8, "empty field"),
+    "two numbers": ("0.5,0.1,0.2,0.3,0.01,1 2,0.99,15.3,0.4,-41.0", 6, "not a number"),
     "missing field": ("0.5,0.1,0.2,0.3,0.01,-0.02,0.99,15.3,0.4", 10, "missing field"),
     "extra field": (GOOD + ",7", 11, "extra field"),
 }
@@ -77,7 +77,7 @@ def test_malformed_row_fails_with_file_line_column(tmp_path, capsys, kind, block
 
 def test_skip_lists_bad_rows_and_writes_every_other_row(tmp_path, capsys):
     lines = good_lines(400)
-    bad_at = {10: "text", 200: "missing field", 399: "extra field", 250: "empty field"}
+    bad_at = {10: "text", 200: "missing field", 399: "extra field", 250: "two numbers"}
     for k, kind in bad_at.items():
         lines[k] = MALFORMED[kind][0]
     inp = write(tmp_path / "in.csv", lines)

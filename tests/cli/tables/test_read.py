@@ -88,8 +88,8 @@ def test_parquet_nulls_become_nan(tmp_path):
 
 @pytest.mark.parametrize(
     "cell, ok",
-    [("1.5", True), (" 2 ", True), ("nan", True), ("-inf", True), ("1e-3", True), (".5", True),
-     ("abc", False), ("", False), ("1_0", False), ("0x10", False), ("__import__('os')", False)],
+    [("1.5", True), (" 2 ", True), ("", True), ("  ", True), ("nan", True), ("-inf", True), ("1e-3", True), (".5", True),
+     ("abc", False), ("1_0", False), ("0x10", False), ("__import__('os')", False)],
 )
 def test_number_grammar_same_in_both_parsers(tmp_path, cell, ok):
     # the same cell in a big block (pyarrow path) and in a block that fails elsewhere (csv path)
@@ -100,7 +100,7 @@ def test_number_grammar_same_in_both_parsers(tmp_path, cell, ok):
     with Reader(path) as r:
         if ok:
             got, _ = read_all(r, ["ax", "ay"])
-            expect = float(cell)
+            expect = float(cell) if cell.strip() else float("nan")  # an empty cell is a missing value
             assert got["ay"][0] == expect or (np.isnan(expect) and np.isnan(got["ay"][0]))
         else:
             with pytest.raises(DataError) as exc:

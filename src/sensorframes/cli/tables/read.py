@@ -9,6 +9,14 @@ standard library ``csv`` module to find the exact line and column of each bad ro
 
 Line numbers are 1-based file lines (the header is line 1); for Parquet they are 1-based row
 numbers. Column numbers are 1-based.
+
+CSV details: the delimiter (``,``, ``;`` or tab) is sniffed from the header unless given; an empty
+numeric cell is a missing value (NaN: the row is kept, and ``orient`` marks it ``valid=false``); a
+line longer than :data:`MAX_LINE_BYTES` is bad data at that line (read in linear time, bounded
+memory). Pass-through columns keep their values exactly: a column whose first block holds only
+integers is int64, only numbers float64, anything else text (e.g. ISO-8601 times), as Arrow arrays.
+Folders and zip files of Sensor Logger exports (:mod:`.merge`) and PX4 ULog files (:mod:`.ulog`)
+are merged in memory into one table and served in batches like Parquet.
 """
 
 from __future__ import annotations
@@ -26,18 +34,21 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, RowError, UsageError
+from .cells import as_passthrough, delimiter_of, passthrough_type
 from .write import file_format
 
 BLOCK_BYTES = 2 << 20
 """Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
 BATCH_ROWS = 32_768
 """Default Parquet batch size in rows."""
+MAX_LINE_BYTES = 1 << 20
+"""The longest CSV line read (1 MiB); a longer one is bad data at its line."""
 
 _FLAG = re.compile(r"[ \t]*(?:true|false|1|0)[ \t]*", re.IGNORECASE)
 _NUMBER = re.compile(
-    r"[ \t]*[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity)[ \t]*", re.IGNORECASE
-)
-
+    r"[ \t]*(?:[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity))?[ \t]*", re.IGNORECASE
+)  # an empty cell is a missing value
+_INTEGER = re.compile(r"[ \t]*[+-]?\d+[ \t]*")
 
 
 @dataclasses.dataclass
@@ -51,14 +62,16 @@ class Chunk:
 
 def sniff_format(path: str | os.PathLike) -> str:
     """The input's format: by extension (.parquet/.pq, .gz, .csv/.txt), checked against the first
-    bytes (gzip magic, Parquet ``PAR1``); by those bytes alone for any other name, else ``"csv"``.
+    bytes (gzip magic, Parquet ``PAR1``); by those bytes alone for any other name (also ``"zip"``
+    and ``"ulog"``), else ``"csv"``.
 
     A file whose content contradicts its extension is bad data (:class:`DataError`), never read as
     something else.
     """
     with open(path, "rb") as fh:
-        head = fh.read(4)
-    found = "csv.gz" if head[:2] == b"\x1f\x8b" else "parquet" if head == b"PAR1" else "csv"
+        head = fh.read(8)
+    found = ("csv.gz" if head[:2] == b"\x1f\x8b" else "parquet" if head[:4] == b"PAR1"
+             else "zip" if head[:4] == b"PK\x03\x04" else "ulog" if head[:4] == b"ULog" else "csv")
     try:
         named = file_format(path)
     except UsageError:
@@ -75,32 +88,60 @@ def sniff_format(path: str | os.PathLike) -> str:
 
 
 class Reader:
-    """Streams a CSV, gzip CSV or Parquet file in chunks of selected columns.
+    """Streams a CSV, gzip CSV, Parquet file (or a merged multi-file log) in chunks of selected columns.
 
     ``names`` is the header. :meth:`chunks` yields :class:`Chunk` objects holding the ``numeric``
-    columns as float64 NumPy arrays (Parquet nulls become NaN) and the ``passthrough`` columns as
-    Arrow arrays (Parquet) or float64 arrays (CSV). With ``on_error="skip"`` malformed rows are
-    dropped and handed to ``on_skip``; otherwise the first one raises :class:`DataError`.
-    ``position``/``size`` give progress in bytes (CSV) or rows (Parquet).
+    columns as float64 NumPy arrays (empty cells and Parquet nulls become NaN) and the
+    ``passthrough`` columns as Arrow arrays, their values exact (see the module notes). With
+    ``on_error="skip"`` malformed rows are dropped and handed to ``on_skip``; otherwise the first
+    one raises :class:`DataError`. ``position``/``size`` give progress in bytes (CSV) or rows.
+    ``delimiter`` (CSV) overrides the sniffed one. ``notes`` says how a multi-file log was merged.
     """
 
-    def __init__(self, path: str | os.PathLike, block_bytes: int = BLOCK_BYTES, batch_rows: int = BATCH_ROWS):
+    def __init__(self, path: str | os.PathLike, block_bytes: int = BLOCK_BYTES, batch_rows: int = BATCH_ROWS,
+                 delimiter: str | None = None):
         self.path = Path(path)
         self.label = str(path)
         self.block_bytes = max(int(block_bytes), 64)
         self.batch_rows = max(int(batch_rows), 1)
+        self.delimiter = delimiter
+        self.notes: tuple[str, ...] = ()
         if not self.path.exists():
             raise UsageError(f"{self.label}: no such file")
-        if self.path.is_dir():
-            raise UsageError(f"{self.label}: is a folder, not a file (folders need --engine dask)")
-        self.format = sniff_format(self.path)
         self.position = 0
         self.rows_read = 0
         self._flags: tuple[str, ...] = ()
+        self._pass_types: dict[str, object] = {}
+        if self.path.is_dir():
+            from .merge import read_sensor_logger
+
+            self.format = "table"
+            self._open_table(*read_sensor_logger(self.path))
+            return
+        self.format = sniff_format(self.path)
         if self.format == "parquet":
             self._open_parquet()
+        elif self.format == "zip":
+            from .merge import read_sensor_logger
+
+            self.format = "table"
+            self._open_table(*read_sensor_logger(self.path))
+        elif self.format == "ulog":
+            from .ulog import read_ulog
+
+            self.format = "table"
+            self._open_table(*read_ulog(self.path))
         else:
             self._open_csv()
+
+    # -- in-memory tables (merged logs) ------------------------------------------------------
+    def _open_table(self, table, notes: Sequence[str]) -> None:
+        self._table = table
+        self.notes = tuple(notes)
+        self.names = list(table.column_names)
+        self.size = table.num_rows
+        if self.size == 0:
+            raise DataError("no data rows", self.label)
 
     # -- Parquet ---------------------------------------------------------------------------
     def _open_parquet(self) -> None:
@@ -116,43 +157,66 @@ class Reader:
         if self.size == 0:
             raise DataError("no data rows", self.label)
 
-    def _parquet_chunks(self, numeric, passthrough, on_error, on_skip):
+    def _check_arrow_types(self, schema, numeric, passthrough) -> None:
         import pyarrow as pa
-        import pyarrow.compute as pc
 
-        schema = self._pq.schema_arrow
         for name in numeric:
             t = schema.field(name).type
             if not (pa.types.is_floating(t) or pa.types.is_integer(t) or pa.types.is_decimal(t)
                     or (name in self._flags and pa.types.is_boolean(t))):
                 raise DataError(f"holds {t}, not numbers", self.label, None, self.names.index(name) + 1, name)
+        for name in passthrough:
+            t = schema.field(name).type
+            if pa.types.is_nested(t) or pa.types.is_binary(t) or pa.types.is_large_binary(t) \
+                    or pa.types.is_fixed_size_binary(t) or pa.types.is_dictionary(t):
+                raise DataError(f"holds {t}: a column passed through must hold numbers, text, booleans or times "
+                                "(a CSV output cannot hold it)", self.label, None, self.names.index(name) + 1, name)
+
+    def _arrow_chunks(self, batches, numeric, passthrough):
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
         wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
         start = 1
+        for batch in batches:
+            cols: dict[str, object] = {}
+            for name in wanted:
+                arr = batch.column(name)
+                if name in self._flags:
+                    if not pa.types.is_boolean(arr.type):
+                        arr = pc.not_equal(pc.cast(arr, pa.float64()), 0.0)
+                    cols[name] = np.asarray(pc.fill_null(arr, False).to_numpy(zero_copy_only=False), dtype=bool)
+                elif name in numeric:
+                    if arr.type != pa.float64():
+                        arr = pc.cast(arr, pa.float64())
+                    if arr.null_count:
+                        arr = pc.fill_null(arr, float("nan"))
+                    cols[name] = arr.to_numpy(zero_copy_only=False)
+                else:
+                    cols[name] = arr
+            n = batch.num_rows
+            self.position += n
+            self.rows_read += n
+            yield Chunk(cols, start, n)
+            start += n
+
+    def _parquet_chunks(self, numeric, passthrough, on_error, on_skip):
+        self._check_arrow_types(self._pq.schema_arrow, numeric, passthrough)
+        wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
+        batches = self._pq.iter_batches(batch_size=self.batch_rows, columns=wanted, use_threads=True)
+        gen = self._arrow_chunks(batches, numeric, passthrough)
         try:
-            for batch in self._pq.iter_batches(batch_size=self.batch_rows, columns=wanted, use_threads=True):
-                cols: dict[str, object] = {}
-                for name in wanted:
-                    arr = batch.column(name)
-                    if name in self._flags:
-                        if not pa.types.is_boolean(arr.type):
-                            arr = pc.not_equal(pc.cast(arr, pa.float64()), 0.0)
-                        cols[name] = np.asarray(pc.fill_null(arr, False).to_numpy(zero_copy_only=False), dtype=bool)
-                    elif name in numeric:
-                        if arr.type != pa.float64():
-                            arr = pc.cast(arr, pa.float64())
-                        if arr.null_count:
-                            arr = pc.fill_null(arr, float("nan"))
-                        cols[name] = arr.to_numpy(zero_copy_only=False)
-                    else:
-                        cols[name] = arr
-                n = batch.num_rows
-                self.position += n
-                self.rows_read += n
-                yield Chunk(cols, start, n)
-                start += n
+            yield from gen
         except (OSError, ValueError, EOFError) as exc:  # ArrowInvalid is a ValueError
+            start = self.rows_read + 1
             raise DataError(f"cannot read Parquet data near row {start} (truncated or damaged?): {exc}",
                             self.label, start) from None
+
+    def _table_chunks(self, numeric, passthrough, on_error, on_skip):
+        self._check_arrow_types(self._table.schema, numeric, passthrough)
+        wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
+        yield from self._arrow_chunks(self._table.select(wanted).to_batches(max_chunksize=self.batch_rows),
+                                      numeric, passthrough)
 
     # -- CSV -------------------------------------------------------------------------------
     def _open_csv(self) -> None:
@@ -160,28 +224,45 @@ class Reader:
         self.size = os.fstat(self._raw.fileno()).st_size
         self._stream = gzip.GzipFile(fileobj=self._raw, mode="rb") if self.format == "csv.gz" else self._raw
         try:
-            head = self._read_header_line()
+            self._parse_header(self._read_header_line())
         except BaseException:
             self.close()
             raise
-        if not head.strip():
-            self.close()
-            raise DataError("empty file: no header line", self.label, 1)
-        try:
-            text = head.decode("utf-8-sig")
-        except UnicodeDecodeError:
-            text = head.decode("latin-1")
-        self.names = [n.strip() for n in next(csv.reader([text.rstrip("\r\n")]))]
         self._line = 2
+
+    def _parse_header(self, head: bytes) -> None:
+        if not head.strip():
+            raise DataError("empty file: no header line", self.label, 1)
+        if head[:2] == b"\x1f\x8b":
+            raise DataError("a gzip file inside the gzip file (compressed twice?); decompress it once", self.label, 1)
+        if len(head) > MAX_LINE_BYTES:
+            raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes (no line end)", self.label, 1)
+        line = head[:-1] if head.endswith(b"\n") else head
+        line = line[:-1] if line.endswith(b"\r") else line
+        if b"\r" in line:
+            raise DataError("carriage return inside the header line: CR-only line ends (old Mac) or a stray \\r; "
+                            "rewrite the file with LF or CRLF line ends", self.label, 1)
+        if b"\0" in line:
+            raise DataError("NUL byte in the header line: not a text CSV file", self.label, 1)
+        try:
+            text = line.decode("utf-8-sig")
+        except UnicodeDecodeError:
+            text = line.decode("latin-1")
+        self.delimiter = delimiter_of(text, self.delimiter)
+        try:
+            self.names = [n.strip() for n in next(csv.reader([text], delimiter=self.delimiter, strict=True))]
+        except csv.Error as exc:
+            raise DataError(f"malformed header line: {exc}", self.label, 1) from None
 
     def _read_header_line(self) -> bytes:
         try:
-            return self._stream.readline(1 << 20)
+            return self._stream.readline(MAX_LINE_BYTES + 1)
         except (OSError, EOFError, zlib.error) as exc:
             raise DataError(f"cannot decompress (truncated or damaged gzip?): {exc}", self.label, 1) from None
 
     def _blocks(self) -> Iterator[tuple[bytes, int]]:
-        """(block, line number of its first line): blocks of whole lines."""
+        """(block, line number of its first line): blocks of whole lines, each line at most
+        :data:`MAX_LINE_BYTES` (a longer one is a :class:`DataError` at its line)."""
         rest = b""
         while True:
             try:
@@ -194,55 +275,111 @@ class Reader:
                 if rest:
                     yield rest, self._line
                 return
-            buf = rest + data
+            buf = rest + data  # rest is at most one partial line (bounded), so this stays linear
             cut = buf.rfind(b"\n")
             if cut < 0:
                 rest = buf
-                continue
-            block, rest = buf[: cut + 1], buf[cut + 1 :]
-            first = self._line
-            self._line += block.count(b"\n")
-            yield block, first
+            else:
+                block, rest = buf[: cut + 1], buf[cut + 1 :]
+                first = self._line
+                self._line += block.count(b"\n")
+                yield block, first
+            if len(rest) > MAX_LINE_BYTES:
+                raise DataError(f"line longer than {MAX_LINE_BYTES} bytes (no line end within it)",
+                                self.label, self._line)
+
+    def _csv_options(self, wanted, text_cols):
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        # unique placeholder names for the columns not read, so duplicates elsewhere do not matter
+        index = {name: self.names.index(name) for name in wanted}
+        names = [n if n in index and self.names.index(n) == i else f"\0{i}" for i, n in enumerate(self.names)]
+        types = {}
+        for n in wanted:
+            types[n] = (pa.bool_() if n in self._flags else
+                        self._pass_types.get(n, pa.string()) if n in text_cols else pa.float64())
+        return (pacsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 22),
+                pacsv.ParseOptions(newlines_in_values=False, delimiter=self.delimiter),
+                pacsv.ConvertOptions(include_columns=wanted, column_types=types, null_values=[""],
+                                     strings_can_be_null=False, quoted_strings_can_be_null=False))
 
     def _csv_chunks(self, numeric, passthrough, on_error, on_skip):
         import pyarrow as pa
         import pyarrow.csv as pacsv
 
         wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
+        text_cols = [p for p in dict.fromkeys(passthrough) if p not in numeric]
         index = {name: self.names.index(name) for name in wanted}
-        # unique placeholder names for the columns not read, so duplicates elsewhere do not matter
-        names = [n if n in index and self.names.index(n) == i else f"\0{i}" for i, n in enumerate(self.names)]
-        read_options = pacsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 22)
-        parse_options = pacsv.ParseOptions(newlines_in_values=False)
-        convert_options = pacsv.ConvertOptions(
-            include_columns=wanted, column_types={n: pa.bool_() if n in self._flags else pa.float64() for n in wanted},
-            null_values=[], strings_can_be_null=False, quoted_strings_can_be_null=False,
-        )
+        options = self._csv_options(wanted, text_cols)
         for block, first in self._blocks():
             try:
-                table = pacsv.read_csv(io.BytesIO(block), read_options=read_options,
-                                       parse_options=parse_options, convert_options=convert_options)
-                cols = {n: table.column(n).to_numpy() for n in wanted}
-            except pa.ArrowInvalid as exc:
+                table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
+                                       convert_options=options[2])
+                cols = self._table_columns(table, wanted, text_cols)
+            except pa.ArrowInvalid:
                 if not block.strip(b"\r\n"):
                     continue
-                cols, errors = self._scan_block(block, first, wanted, index)
-                if not errors:
-                    last = first + block.count(b"\n") - 1
-                    raise DataError(f"cannot parse lines {first}-{last}: {exc}", self.label, first) from None
-                if on_error != "skip":
+                cols, errors = self._scan_block(block, first, wanted, index, text_cols)
+                if errors and on_error != "skip":
                     raise errors[0].as_error() from None
                 for err in errors:
                     on_skip(err)
+            untyped = [p for p in text_cols if p not in self._pass_types]
+            cols = self._type_passthrough(cols, text_cols)
+            if untyped:  # the first block fixed the pass-through types: parse them directly from now on
+                options = self._csv_options(wanted, text_cols)
             n = len(cols[wanted[0]]) if wanted else 0
             self.rows_read += n
             if n:
                 yield Chunk(cols, first, n)
 
-    def _scan_block(self, block: bytes, first: int, wanted: Sequence[str], index: dict[str, int]):
+    def _table_columns(self, table, wanted, text_cols) -> dict[str, object]:
+        import pyarrow.compute as pc
+
+        cols: dict[str, object] = {}
+        for n in wanted:
+            col = table.column(n)
+            if n in text_cols:
+                cols[n] = col
+            elif n in self._flags:
+                cols[n] = np.asarray(pc.fill_null(col, False).to_numpy(), dtype=bool)
+            else:
+                cols[n] = pc.fill_null(col, float("nan")).to_numpy()
+        return cols
+
+    def _type_passthrough(self, cols: dict[str, object], text_cols) -> dict[str, object]:
+        import pyarrow as pa
+
+        for name in text_cols:
+            col = cols[name]
+            if name not in self._pass_types:
+                self._pass_types[name] = passthrough_type(col)
+            if col.type == pa.string() and self._pass_types[name] != pa.string():
+                cols[name] = as_passthrough(col, self._pass_types[name])
+        return cols
+
+    def _cell_error(self, name: str, cell: str, text_cols) -> str | None:
+        """Why ``cell`` cannot be read in column ``name`` (None when it can)."""
+        import pyarrow as pa
+
+        if name in self._flags:
+            return None if _FLAG.fullmatch(cell) or not cell.strip() else f"not true/false: {cell[:40]!r}"
+        if name in text_cols:
+            typ = self._pass_types.get(name, pa.string())
+            if typ == pa.int64() and cell.strip() and not _INTEGER.fullmatch(cell):
+                return f"not an integer like the rows before: {cell[:40]!r}"
+            if typ == pa.float64() and not _NUMBER.fullmatch(cell):
+                return f"not a number like the rows before: {cell[:40]!r}"
+            return None
+        return None if _NUMBER.fullmatch(cell) else f"not a number: {cell[:40]!r}"
+
+    def _scan_block(self, block: bytes, first: int, wanted: Sequence[str], index: dict[str, int], text_cols=()):
         """Parse one block row by row with the ``csv`` module: good values and the bad rows."""
+        import pyarrow as pa
+
         width = len(self.names)
-        values: dict[str, list[float]] = {n: [] for n in wanted}
+        values: dict[str, list] = {n: [] for n in wanted}
         errors: list[RowError] = []
         for k, raw in enumerate(block.split(b"\n")):
             line = raw[:-1] if raw.endswith(b"\r") else raw
@@ -251,7 +388,7 @@ class Reader:
             lineno = first + k
             text = line.decode("utf-8", errors="replace")
             try:
-                fields = next(csv.reader([text], strict=True))
+                fields = next(csv.reader([text], delimiter=self.delimiter, strict=True))
             except csv.Error as exc:
                 errors.append(RowError(self.label, lineno, None, None, f"malformed CSV row: {exc}", text[:200]))
                 continue
@@ -264,21 +401,27 @@ class Reader:
                     msg = f"extra field: expected {width} fields, found {len(fields)}"
                     errors.append(RowError(self.label, lineno, width + 1, None, msg, text[:200]))
                 continue
-            bad = None
-            for name in wanted:
-                cell = fields[index[name]]
-                if not (_FLAG if name in self._flags else _NUMBER).fullmatch(cell):
-                    bad = name
-                    break
+            bad = next(((name, why) for name in wanted
+                        if (why := self._cell_error(name, fields[index[name]], text_cols))), None)
             if bad is not None:
-                cell = fields[index[bad]]
-                msg = "empty field, expected a number" if not cell.strip() else f"not a number: {cell[:40]!r}"
-                errors.append(RowError(self.label, lineno, index[bad] + 1, bad, msg, text[:200]))
+                errors.append(RowError(self.label, lineno, index[bad[0]] + 1, bad[0], bad[1], text[:200]))
                 continue
             for name in wanted:
                 cell = fields[index[name]]
-                values[name].append(cell.strip().lower() in ("true", "1") if name in self._flags else float(cell))
-        return {n: np.asarray(v, dtype=bool if n in self._flags else np.float64) for n, v in values.items()}, errors
+                if name in text_cols:
+                    values[name].append(cell)
+                elif name in self._flags:
+                    values[name].append(cell.strip().lower() in ("true", "1"))
+                else:
+                    values[name].append(float(cell) if cell.strip() else float("nan"))
+        out: dict[str, object] = {}
+        for n, v in values.items():
+            if n in text_cols:
+                arr = pa.array(v, pa.string())
+                out[n] = as_passthrough(arr, self._pass_types[n]) if n in self._pass_types else arr
+            else:
+                out[n] = np.asarray(v, dtype=bool if n in self._flags else np.float64)
+        return out, errors
 
     # -- common ----------------------------------------------------------------------------
     def chunks(self, numeric: Sequence[str], passthrough: Sequence[str] = (), on_error: str = "fail",
@@ -293,14 +436,18 @@ class Reader:
         for name in list(numeric) + list(passthrough):
             if name not in self.names:
                 raise UsageError(f"{self.label}: no column {name!r}; columns found: {', '.join(self.names)}")
+            if self.names.count(name) > 1:
+                where = ", ".join(str(k + 1) for k, n in enumerate(self.names) if n == name)
+                raise DataError(f"columns {where} are all named {name!r}: which one is meant cannot be told; "
+                                "rename them", self.label)
         on_skip = on_skip or (lambda err: None)
-        gen = (self._parquet_chunks if self.format == "parquet" else self._csv_chunks)
+        gen = {"parquet": self._parquet_chunks, "table": self._table_chunks}.get(self.format, self._csv_chunks)
         yield from gen(numeric, passthrough, on_error, on_skip)
         if self.rows_read == 0:
             raise DataError("no data rows" + (" (header only)" if self.format != "parquet" else ""), self.label)
 
     def close(self) -> None:
-        if self.format != "parquet":
+        if self.format not in ("parquet", "table"):
             if self._stream is not self._raw:
                 self._stream.close()
             self._raw.close()
