@@ -88,7 +88,8 @@ def test_parquet_nulls_become_nan(tmp_path):
 
 @pytest.mark.parametrize(
     "cell, ok",
-    [("1.5", True), (" 2 ", True), ("", True), ("  ", True), ("nan", True), ("-inf", True), ("1e-3", True), (".5", True),
+    [("1.5", True), (" 2 ", True), ("", True), ("  ", True),
+     ("nan", True), ("-inf", True), ("1e-3", True), (".5", True),
      ("abc", False), ("1_0", False), ("0x10", False), ("__import__('os')", False)],
 )
 def test_number_grammar_same_in_both_parsers(tmp_path, cell, ok):
