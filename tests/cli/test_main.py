@@ -198,7 +198,7 @@ def test_plain_layout_with_flags_and_degenerate_rows(tmp_path, capsys):
         w.writerow(["time", "ax", "ay", "az", "mx", "my", "mz"])
         w.writerows(rows)
     code, _, err = run(["orient", path, "--axes", "ENU", "--accel-sign", "acceleration", "--accel-units", "m/s^2",
-                        "-o", tmp_path / "o.csv"], capsys)
+                        "--mag-axes", "x,y,z", "-o", tmp_path / "o.csv"], capsys)
     assert code == 0, err
     t = read_table(tmp_path / "o.csv")
     assert col(t, "valid").tolist() == [True, False, False, True]

@@ -11,7 +11,7 @@ import csv
 import numpy as np
 import pytest
 
-from sensorframes.cli.errors import UsageError
+from sensorframes.cli.errors import DataError, UsageError
 from sensorframes.cli.layouts import STANDARD_GRAVITY
 from sensorframes.cli.orient import ORIENT_COLUMNS, orient_chunk, orient_layout
 
@@ -55,7 +55,14 @@ def test_xio_layout_recognised():
 @pytest.mark.parametrize("name, axes, sign", [("ned", "NED", "gravity"), ("android", "ENU", "acceleration"),
                                               ("win8", "ENU", "gravity")])
 def test_plain_layout_defaults_to_the_output_frame(name, axes, sign):
-    spec = orient_layout(["t", "AX", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"], frame=name)
+    # the axes are a labelling (the output frame's own); the sign, units and magnetometer axes are not
+    # implied by the plain layout: without data to tell them they are refused, naming the flags
+    header = ["t", "AX", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
+    with pytest.raises(DataError) as exc:
+        orient_layout(header, frame=name)
+    for flag in ("--accel-sign", "--accel-units", "--mag-units", "--mag-axes"):
+        assert flag in str(exc.value)
+    spec = orient_layout(header, frame=name, accel_sign=sign, accel_units="g", mag_units="uT", mag_axes="x,y,z")
     assert (spec.layout, spec.axes, spec.accel_sign, spec.time) == ("plain", axes, sign, "t")
     assert spec.accel == ("AX", "ay", "az") and spec.gyro == ("gx", "gy", "gz")
 
@@ -67,7 +74,7 @@ def test_unknown_layout_lists_columns_and_flags():
     for word in ("'a', 'b', 'c'", "--accel", "--mag", "--axes", "--accel-sign"):
         assert word in text
     spec = orient_layout(["a", "b", "c", "d", "e", "f"], accel="a,b,c", mag="d,e,f", axes="NWU",
-                              accel_sign="acceleration")
+                         accel_sign="acceleration", accel_units="g", mag_units="uT", mag_axes="x,y,z")
     assert spec.accel == ("a", "b", "c") and spec.layout == "columns"
     with pytest.raises(UsageError, match="3 comma-separated"):
         orient_layout(["a", "b"], accel="a,b", mag="a,b,c")
@@ -77,7 +84,8 @@ def test_unknown_layout_lists_columns_and_flags():
 
 
 def test_orient_chunk_units_and_degenerate_rows():
-    spec = orient_layout(["ax", "ay", "az", "mx", "my", "mz"], accel_units="m/s^2", mag_units="nT")
+    spec = orient_layout(["ax", "ay", "az", "mx", "my", "mz"], accel_units="m/s^2", mag_units="nT",
+                         accel_sign="gravity", mag_axes="x,y,z")
     g = STANDARD_GRAVITY
     # flat, pointing north (NED gravity-positive: z = +1 g; field north and down), then free fall
     cols = {"ax": np.array([0.0, 0.0]), "ay": np.array([0.0, 0.0]), "az": np.array([g, 0.0]),

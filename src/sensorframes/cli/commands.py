@@ -26,12 +26,19 @@ def sample_path() -> Path:
     return Path(__file__).resolve().parents[1] / "data" / SAMPLE
 
 
-def table_spec(args, names: Sequence[str], label: str):
+def table_spec(args, names: Sequence[str], label: str, path=None, notes: Sequence[str] = ()):
     if args.command == "orient":
+        evidence = None
+        if path is not None:  # the data settle what neither the flags nor the layout say (issue 12)
+            from .inspect import orient_evidence, parse_location
+
+            evidence = orient_evidence(path, location=parse_location(getattr(args, "location", None)),
+                                       delimiter=getattr(args, "delimiter", None))
         return orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
                                   accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
                                   mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
-                                  label=label)
+                                  label=label, mag_axes=getattr(args, "mag_axes", None),
+                                  time_units=getattr(args, "time_units", None), evidence=evidence, notes=notes)
     return convert_layout(names, src_repr=args.from_repr, columns=args.columns, src_convention=args.from_frame,
                                src_order=args.order, dst_repr=args.to_repr, dst_convention=args.to_frame,
                                dst_order=args.to_order, keep=args.keep, continuous=args.continuous, label=label)
@@ -70,8 +77,10 @@ def run_local(args, check_stop: Callable[[], None]) -> int:
         check_output(report_path, [inp], args.overwrite)
     report = ErrorReport(report_path if args.on_error == "skip" else None)
     started = time.perf_counter()
-    with Reader(inp, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
-        spec = table_spec(args, reader.names, str(inp))
+    with Reader(inp, block_bytes=args.block_size, batch_rows=args.batch_rows,
+                delimiter=getattr(args, "delimiter", None)) as reader:
+        spec = table_spec(args, reader.names, str(inp), inp, reader.notes)
+        _print_warnings(args, spec)
         bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
         try:
             summary = process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
@@ -98,6 +107,9 @@ def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, de
     name = "bundled sample (x-io recording excerpt, MIT licence)" if demo else str(inp)
     print(f"{PROG} {args.command}: {name}", file=err)
     print(f"  {spec.describe()}", file=err)
+    for note in getattr(spec, "notes", ()):
+        if not note.startswith("warning: "):
+            print(f"  {note}", file=err)
     for line in summary.lines():
         print(f"  {line}", file=err)
     rate = summary.rows / elapsed if elapsed > 0 else float("inf")
@@ -125,13 +137,34 @@ def run_dask(args) -> int:
         raise UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
     files = dask_engine.dataset_files(args.input)
     with Reader(files[0], batch_rows=args.batch_rows) as first:
-        spec = table_spec(args, first.names, str(files[0]))
+        spec = table_spec(args, first.names, str(files[0]), files[0])
+        _print_warnings(args, spec)
     started = time.perf_counter()
     summary = dask_engine.run(args.command, spec, files, args.output, overwrite=args.overwrite,
                               scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows)
     elapsed = time.perf_counter() - started
     if not args.quiet:
         _print_summary(args, args.input, spec, summary, elapsed, ErrorReport(None), False)
+    return 0
+
+
+def _print_warnings(args, spec) -> None:
+    """Flags or layouts the data contradict (issue 12): printed at once, even with -q."""
+    for note in getattr(spec, "notes", ()):
+        if note.startswith("warning: "):
+            print(f"{PROG} {args.command}: {note}", file=sys.stderr)
+
+
+def run_inspect(args) -> int:
+    from .inspect import find_columns, inspect_reader, parse_location
+    from .inspect_report import to_json, to_text
+
+    location = parse_location(args.location)
+    with Reader(args.input, delimiter=args.delimiter) as reader:
+        cols = find_columns(reader.names, accel=args.accel, gyro=args.gyro, mag=args.mag, quat=args.quat,
+                            time=args.time, label=args.input)
+        found = inspect_reader(reader, cols, location, limit=max(args.rows, 10))
+    print(to_json(found, args.input) if args.json else to_text(found, args.input))
     return 0
 
 

@@ -18,7 +18,8 @@ ACCEL_UNITS = {"g": 1.0, "m/s^2": 1.0 / STANDARD_GRAVITY}
 """Accelerometer units: the factor to g."""
 MAG_UNITS = {"uT": 1.0, "nT": 1e-3, "mG": 0.1, "G": 100.0}
 """Magnetometer units: the factor to uT."""
-TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s")
+TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s", "time_ms", "time_us", "time_ns", "timestamp_us",
+              "accelerometerTimestamp_sinceReboot(s)", "seconds_elapsed")
 """Time column names, in order of preference (matched exactly first, then case-insensitively)."""
 UNIT_SPELLINGS = {"g": "g", "m/s^2": "m/s^2", "m/s²": "m/s^2", "m/s/s": "m/s^2", "uT": "uT", "µT": "uT",
                   "μT": "uT", "nT": "nT", "mG": "mG", "G": "G", "deg/s": "deg/s", "°/s": "deg/s", "rad/s": "rad/s"}
@@ -37,11 +38,11 @@ class AmbiguousColumns(ValueError):
 class Layout:
     """One log layout.
 
-    ``pattern`` is a regular expression with the groups ``sensor`` (accelerometer, gyroscope or
-    magnetometer as spelled in ``sensors``), ``axis`` (x, y, z, case as spelled) and optionally
-    ``unit``; a column name matching it in full is that sensor's axis. ``axes`` and
-    ``accel_sign`` are the convention the layout implies (None: the output frame's own), ``units``
-    the default units by sensor.
+    ``pattern`` is a regular expression with the groups ``sensor`` (a key of ``sensors``, compared
+    in lower case), ``axis`` (x, y, z in any case, or 0, 1, 2) and optionally ``unit``; a column name
+    matching it in full is that sensor's axis, its unit read per axis from the name. ``axes``,
+    ``accel_sign`` and ``mag_axes`` are the convention the layout implies (None: not implied, told
+    by flags or by the data), ``units`` the default units by sensor (absent: not implied).
     """
 
     name: str
@@ -51,6 +52,7 @@ class Layout:
     accel_sign: str | None
     units: dict[str, str]
     description: str
+    mag_axes: str | None = "x,y,z"
 
     def columns(self, names: Sequence[str]) -> dict[str, tuple[tuple[str, str, str], tuple[str, str, str]]]:
         """``{sensor: ((x, y, z column names), (x, y, z units))}`` for each sensor complete in ``names``."""
@@ -58,10 +60,11 @@ class Layout:
         found: dict[tuple[str, str], tuple[str, str]] = {}
         for n in names:
             m = regex.fullmatch(n)
-            if m and m.group("sensor") in self.sensors:
-                sensor = self.sensors[m.group("sensor")]
+            if m and m.group("sensor").lower() in self.sensors:
+                sensor = self.sensors[m.group("sensor").lower()]
                 unit = m.groupdict().get("unit") or self.units.get(sensor, "")
-                key = (sensor, m.group("axis").lower())
+                axis = m.group("axis").lower()
+                key = (sensor, "xyz"["012".index(axis)] if axis in "012" else axis)
                 if key in found:  # e.g. 'ax' and 'AX': which one is meant is not for us to guess
                     raise AmbiguousColumns(found[key][0], n)
                 found[key] = (n, unit)
@@ -69,31 +72,74 @@ class Layout:
         for sensor in dict.fromkeys(self.sensors.values()):
             if all((sensor, a) in found for a in "xyz"):
                 cols = tuple(found[(sensor, a)][0] for a in "xyz")
-                units = tuple(UNIT_SPELLINGS.get(found[(sensor, a)][1], found[(sensor, a)][1]) for a in "xyz")
+                units = tuple(unit_name(found[(sensor, a)][1], sensor) for a in "xyz")
                 out[sensor] = (cols, units)
         return out
 
 
+def unit_name(spelling: str, sensor: str) -> str:
+    """The unit a header spelling means for ``sensor`` ("" when the header names none)."""
+    spelling = spelling.strip()
+    if sensor == "accel" and spelling == "G":
+        return "g"  # an accelerometer in 'G' (SensorLog) reads standard gravities, not gauss
+    return UNIT_SPELLINGS.get(spelling, UNIT_SPELLINGS.get(spelling.lower(), spelling))
+
+
+_PHONE = "device axes x right, y up the screen, z out of it: ENU when flat, screen up, top edge north"
 LAYOUTS: tuple[Layout, ...] = (
     Layout("x-io", r"(?P<sensor>Accelerometer|Gyroscope|Magnetometer) (?P<axis>[XYZ]) \((?P<unit>.+)\)",
-           {"Accelerometer": "accel", "Gyroscope": "gyro", "Magnetometer": "mag"}, axes="NWU",
+           {"accelerometer": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="NWU",
            accel_sign="acceleration", units={},
            description="x-io Technologies: 'Time (s)', 'Accelerometer X (g)', ..., 'Gyroscope X (deg/s)', ..., "
-                       "'Magnetometer X (uT)'; NWU axes, acceleration-positive"),
-    Layout("plain", r"(?i:(?P<sensor>[agm])(?P<axis>[xyz]))", {"a": "accel", "A": "accel", "g": "gyro", "G": "gyro",
-                                                                  "m": "mag", "M": "mag"},
-           axes=None, accel_sign=None, units={"accel": "g", "gyro": "deg/s", "mag": "uT"},
-           description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes and accelerometer "
-                       "sign unless --axes/--accel-sign say otherwise; g, uT"),
+                       "'Magnetometer X (uT)'; NWU axes, acceleration-positive; units read per axis"),
+    Layout("sensor-logger", r"(?P<sensor>TotalAcceleration|Gyroscope|Magnetometer) (?P<axis>[xyz]) \((?P<unit>.+)\)",
+           {"totalacceleration": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="ENU",
+           accel_sign=None, units={},
+           description="Sensor Logger (folder or zip of TotalAcceleration.csv or Accelerometer.csv + Gravity.csv, "
+                       "Gyroscope.csv, Magnetometer.csv, Orientation.csv; merged by the reader): m/s^2, rad/s, uT, "
+                       f"time in ns since the epoch; {_PHONE}; sign differs by platform (Android "
+                       "acceleration-positive, iOS gravity-positive unless 'Standardise Units & Frames')"),
+    Layout("phyphox", r"(?i:(?P<sensor>acceleration|linear acceleration|gyroscope|magnetic field) "
+                      r"(?P<axis>[xyz]))\s*\((?P<unit>[^)]+)\)",
+           {"acceleration": "accel", "gyroscope": "gyro", "magnetic field": "mag"}, axes="ENU",
+           accel_sign=None, units={},
+           description="phyphox: 'Time (s)', 'Acceleration x (m/s^2)', 'Gyroscope x (rad/s)', 'Magnetic field x "
+                       f"(µT)' (capitalisation varies); {_PHONE}; units read from the names; sign told by the data "
+                       "or --accel-sign"),
+    Layout("sensorlog", r"(?P<sensor>accelerometerAcceleration|gyroRotation|magnetometer)(?P<axis>[XYZ])"
+                        r"\((?P<unit>[^)]*)\)",
+           {"accelerometeracceleration": "accel", "gyrorotation": "gyro", "magnetometer": "mag"}, axes="ENU",
+           accel_sign="gravity", units={},
+           description="SensorLog (iOS): 'accelerometerAccelerationX(G)' (g), 'gyroRotationX(rad/s)', "
+                       "'magnetometerX(µT)', 'motionQuaternionW(R)'...; Core Motion axes (" + _PHONE + "); "
+                       "gravity-positive (flat, screen up, z reads -1 g), like Windows"),
+    Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
+           {"accelerometer_m_s2": "accel", "gyro_rad": "gyro", "magnetometer_ga": "mag"}, axes="NED",
+           accel_sign="acceleration", units={"accel": "m/s^2", "gyro": "rad/s", "mag": "G"},
+           description="PX4 ULog (sensor_combined + vehicle_magnetometer, merged by the reader): FRD body axes "
+                       "(NED when level, nose north), specific force in m/s^2 (level: z reads -9.8), rad/s, gauss, "
+                       "'timestamp' in us since boot"),
+    Layout("named", r"(?i:(?P<sensor>acc|accel|accelerometer|gyr|gyro|gyroscope|mag|magn|magnetometer)"
+                    r"_(?P<axis>[xyz]))(?:\s*\((?P<unit>[^)]+)\))?",
+           {"acc": "accel", "accel": "accel", "accelerometer": "accel", "gyr": "gyro", "gyro": "gyro",
+            "gyroscope": "gyro", "mag": "mag", "magn": "mag", "magnetometer": "mag"},
+           axes=None, accel_sign=None, units={}, mag_axes=None,
+           description="accel_x,accel_y,accel_z,gyro_x,...,mag_x,... (acc_/gyr_/magn_ too, optional '(unit)'): "
+                       "the output frame's axes unless --axes; units, sign and magnetometer axes told by the data "
+                       "or by flags"),
+    Layout("plain", r"(?i:(?P<sensor>[agm])(?P<axis>[xyz]))", {"a": "accel", "g": "gyro", "m": "mag"},
+           axes=None, accel_sign=None, units={}, mag_axes=None,
+           description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes unless --axes; "
+                       "units, sign and magnetometer axes told by the data or by flags"),
 )
 """The layouts recognised, in order of preference."""
 
 
-def recognise(names: Sequence[str]) -> tuple[Layout, dict] | None:
-    """The first layout with a complete accelerometer and magnetometer in ``names``, and its columns."""
+def recognise(names: Sequence[str], require: Sequence[str] = ("accel", "mag")) -> tuple[Layout, dict] | None:
+    """The first layout with every ``require``-d sensor complete in ``names``, and its columns."""
     for layout in LAYOUTS:
         cols = layout.columns(names)
-        if "accel" in cols and "mag" in cols:
+        if all(r in cols for r in require):
             return layout, cols
     return None
 
@@ -105,3 +151,30 @@ def time_column(names: Sequence[str]) -> str | None:
         return exact
     lower = {n.lower(): n for n in names}
     return next((lower[n.lower()] for n in TIME_NAMES if n.lower() in lower), None)
+
+
+_TIME_UNIT = re.compile(r".*?(?:\((?P<a>s|ms|us|µs|ns)\)|\[(?P<b>s|ms|us|µs|ns)\]|_(?P<c>s|ms|us|ns))", re.IGNORECASE)
+
+
+def time_unit(name: str | None) -> str | None:
+    """The unit a time column's name states ('Time (s)', 'time_ms', 'timestamp[us]'), else None."""
+    m = _TIME_UNIT.fullmatch(name or "")
+    if not m:
+        return None
+    unit = (m.group("a") or m.group("b") or m.group("c")).lower()
+    return "us" if unit == "µs" else unit
+
+
+QUATERNION_NAMES = (("q0", "q1", "q2", "q3"), ("qw", "qx", "qy", "qz"), ("quat_w", "quat_x", "quat_y", "quat_z"),
+                    ("motionQuaternionW(R)", "motionQuaternionX(R)", "motionQuaternionY(R)", "motionQuaternionZ(R)"))
+"""Quaternion column names recognised (case-insensitively), each set in w, x, y, z order."""
+
+
+def quaternion_columns(names: Sequence[str]) -> tuple[str, str, str, str] | None:
+    """The 4 quaternion columns of a header, in file order (the data tells their order), else None."""
+    lower = {n.lower(): n for n in names}
+    for group in QUATERNION_NAMES:
+        if all(g.lower() in lower for g in group):
+            cols = [lower[g.lower()] for g in group]
+            return tuple(sorted(cols, key=list(names).index))
+    return None

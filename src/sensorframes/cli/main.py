@@ -96,6 +96,47 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
+_INSPECT_EPILOG = """\
+examples:
+  sensorframes inspect log.csv                      # units and conventions, with evidence and confidence
+  sensorframes inspect log.csv --json               # one JSON object
+  sensorframes inspect phone/ --location 48.1,11.6  # a Sensor Logger folder; the location settles the dip
+  sensorframes inspect q.csv --quat a,b,c,d         # quaternion columns in file order
+
+The report ends with the orient flags that encode the facts found with confidence >= 0.8.
+Exit codes: 0 ok (whatever was found), 1 bad data, 2 bad usage.
+"""
+
+
+def _log_flags(p: argparse.ArgumentParser) -> None:
+    """Flags of the log's conventions (issue 12): magnetometer axes, time unit, CSV delimiter."""
+    p.add_argument("--mag-axes", metavar="X,Y,Z", help="magnetometer axes in the accelerometer's: a signed "
+                   "permutation such as y,x,-z (mx', my', mz' = my, mx, -mz); x,y,z when aligned")
+    p.add_argument("--time-units", choices=("s", "ms", "us", "ns"), help="unit of the time column")
+    p.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
+
+
+def _inspect_parser(sub) -> None:
+    i = sub.add_parser("inspect", help="tell a log's units and conventions from its data",
+                       description="Units and conventions of a sensor log told from its data (time unit and "
+                       "rate; accelerometer, gyroscope and magnetometer units; accelerometer sign; magnetometer "
+                       "axes; quaternion order, direction and earth frame), each with its evidence and a "
+                       "confidence, and the orient flags they give.", epilog=_INSPECT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    i.add_argument("input", metavar="LOG", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger folder "
+                   "or zip)")
+    i.add_argument("--json", action="store_true", help="print one JSON object")
+    i.add_argument("--quat", metavar="A,B,C,D", help="quaternion columns, in file order")
+    i.add_argument("--location", metavar="LAT,LON", help="where the log was recorded (deg): settles the "
+                   "magnetic hemisphere, hence the accelerometer sign")
+    i.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
+    i.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
+    i.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names")
+    i.add_argument("--time", metavar="NAME", help="time column name")
+    i.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
+    i.add_argument("--rows", type=int, default=200_000, help=argparse.SUPPRESS)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -122,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
     o.add_argument("--time", metavar="NAME", help="time column name (passed through)")
     _common(o)
+    _log_flags(o)  # issue 12: log conventions, and the inspect command
+    _inspect_parser(sub)
 
     c = sub.add_parser("convert", help="re-express orientation columns in another frame or representation",
                        description="Re-express orientation columns (quaternion, matrix or Euler angles) in "
@@ -212,6 +255,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
         if args.command == "figures":
             return commands.run_figures(args)
+        if args.command == "inspect":
+            return commands.run_inspect(args)
         return commands.run_plot(args)
     except UsageError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

@@ -10,14 +10,14 @@ scalar-first quaternion (q0 >= 0).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 import sensorframes as sf
 
-from .errors import UsageError
-from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column
+from .errors import DataError, UsageError
+from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column, time_unit
 
 ORIENT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "q0", "q1", "q2", "q3", "valid")
 """The columns ``orient`` computes, after the pass-through time and gyroscope columns."""
@@ -29,6 +29,9 @@ class OrientSpec:
 
     ``axes`` (e.g. ``"NWU"``) and ``accel_sign`` (``"gravity"`` or ``"acceleration"``) describe the
     input readings; ``frame`` (a name in :data:`sensorframes.FRAMES`) is the output system.
+    ``mag_axes`` is the signed permutation putting the magnetometer in the accelerometer's axes
+    (``"y,x,-z"``: mx', my', mz' = my, mx, -mz; see :func:`apply_mag_axes`), ``time_units`` the time
+    column's unit when known, ``notes`` what was told from the data, merged or warned about.
     """
 
     accel: tuple[str, str, str]
@@ -42,6 +45,9 @@ class OrientSpec:
     frame: str = "ned"
     continuous: bool = False
     layout: str = "columns"
+    mag_axes: str = "x,y,z"
+    time_units: str | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def numeric(self) -> tuple[str, ...]:
@@ -83,22 +89,73 @@ def _found(names: Sequence[str], label: str) -> dict:
     if hit is None:
         return {}
     layout, cols = hit
-    found = dict(layout=layout.name, axes=layout.axes, accel_sign=layout.accel_sign,
+    found = dict(layout=layout.name, axes=layout.axes, accel_sign=layout.accel_sign, mag_axes=layout.mag_axes,
                  accel=cols["accel"][0], mag=cols["mag"][0], gyro=cols["gyro"][0] if "gyro" in cols else (),
                  accel_units=cols["accel"][1], mag_units=cols["mag"][1])
     return found
+
+
+def apply_mag_axes(mag: np.ndarray, spec: OrientSpec) -> np.ndarray:
+    """(n, 3) magnetometer rows in the accelerometer's axes: ``spec.mag_axes`` "y,x,-z" gives
+    (my, mx, -mz); "x,y,z" returns ``mag`` itself."""
+    if spec.mag_axes.replace(" ", "") == "x,y,z":
+        return mag
+    return mag @ sf.inspection.remap_matrix(spec.mag_axes).T
+
+
+def _check_mag_axes(text: str) -> str:
+    try:
+        sf.inspection.remap_matrix(text)
+    except ValueError as exc:
+        raise UsageError(f"--mag-axes: {exc}") from None
+    return ",".join(p.strip().lower().lstrip("+") for p in text.split(","))
+
+
+def _header_unit(found: dict, key: str, sensor: str, flag: str, label: str, named_by_flag: bool) -> str | None:
+    """The unit the header states for a sensor (None: it states none, or the columns came from flags)."""
+    if named_by_flag or key not in found or not any(found[key]):
+        return None
+    if not all(found[key]):
+        raise UsageError(f"{label}: only some {sensor} columns name a unit ({', '.join(found[key])}); give {flag}")
+    return _one_unit(found[key], sensor, flag, label)
+
+
+def _settle(what: str, given, implied, told: tuple, flag: str, choices: str, state: dict):
+    """One convention: the flag, else what the layout implies, else the data's finding when strong.
+
+    ``told`` is (value, confidence, why) from the data, or None without evidence. A flag or an implied
+    value that the data contradicts gets a warning; what nothing settles goes to ``state["unknown"]``.
+    """
+    value, conf, why = told if told is not None else (None, 0.0, "")
+    if given is not None or implied is not None:
+        chosen = given if given is not None else implied
+        if value is not None and value != chosen and conf >= 0.5:
+            source = f"{flag} {chosen}" if given is not None else f"the layout's {chosen}"
+            state["warnings"].append(f"{what}: {source}, but the data suggest {value} ({why}; confidence {conf:.2f})")
+        return chosen
+    if value is not None and conf >= sf.inspection.STRONG:
+        state["notes"].append(f"{what} told from the data: {value} ({why}; confidence {conf:.2f})")
+        return value
+    state["unknown"].append(f"{what} ({why or 'no evidence read'}): give {flag} {choices}")
+    return None
 
 
 def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None = None,
                   accel_sign: str | None = None, accel_units: str | None = None, mag_units: str | None = None,
                   accel: str | Sequence[str] | None = None, mag: str | Sequence[str] | None = None,
                   gyro: str | Sequence[str] | None = None, time: str | None = None,
-                  continuous: bool = False, label: str = "input") -> OrientSpec:
+                  continuous: bool = False, label: str = "input", mag_axes: str | None = None,
+                  time_units: str | None = None, evidence: Callable | None = None,
+                  notes: Sequence[str] = ()) -> OrientSpec:
     """Recognise the input's layout from its header; flags given override what is recognised.
 
     Known layouts are in :data:`sensorframes.cli.layouts.LAYOUTS`. Any other header needs
     ``accel`` and ``mag`` (three names each), and raises a :class:`UsageError` listing the columns
-    found otherwise.
+    found otherwise. Conventions neither given nor implied by the layout (units, accelerometer sign,
+    magnetometer axes) are taken from ``evidence(accel, mag, gyro, time, mag_axes)`` (a
+    :class:`~sensorframes.cli.inspect.Evidence`, from the log's data) when it is strong, and named in
+    ``notes``; otherwise a :class:`DataError` names each one and the flag that settles it. Without
+    ``axes`` the sensor axes are the output frame's own (a labelling, not a guess).
     """
     out = sf.frame(frame)
     names = list(names)
@@ -118,21 +175,40 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
             raise UsageError(f"{label}: no column {name!r}; columns found: {', '.join(repr(n) for n in names)}")
     spec_axes = (axes or found.get("axes") or out.axes).upper()
     sf.earth_axes(spec_axes)
-    sign = accel_sign or found.get("accel_sign") or out.accelerometer
-    if sign not in ("gravity", "acceleration"):
-        raise UsageError(f"--accel-sign must be gravity or acceleration, got {sign!r}")
-    a_units = accel_units or (_one_unit(found["accel_units"], "accelerometer", "--accel-units", label)
-                              if accel is None and "accel_units" in found else "g")
-    m_units = mag_units or (_one_unit(found["mag_units"], "magnetometer", "--mag-units", label)
-                            if mag is None and "mag_units" in found else "uT")
-    if a_units not in ACCEL_UNITS:
-        raise UsageError(f"accelerometer units {a_units!r} not known; give --accel-units {'|'.join(ACCEL_UNITS)}")
-    if m_units not in MAG_UNITS:
-        raise UsageError(f"magnetometer units {m_units!r} not known; give --mag-units {'|'.join(MAG_UNITS)}")
+    if accel_sign is not None and accel_sign not in ("gravity", "acceleration"):
+        raise UsageError(f"--accel-sign must be gravity or acceleration, got {accel_sign!r}")
+    for given, known, flag in ((accel_units, ACCEL_UNITS, "--accel-units"), (mag_units, MAG_UNITS, "--mag-units")):
+        if given is not None and given not in known:
+            raise UsageError(f"{flag}: {given!r} not known; give {flag} {'|'.join(known)}")
+    header_a = _header_unit(found, "accel_units", "accelerometer", "--accel-units", label, accel is not None)
+    header_m = _header_unit(found, "mag_units", "magnetometer", "--mag-units", label, mag is not None)
+    for unit, known, flag in ((header_a, ACCEL_UNITS, "--accel-units"), (header_m, MAG_UNITS, "--mag-units")):
+        if unit is not None and unit not in known:
+            raise UsageError(f"{label}: units {unit!r} not known; give {flag} {'|'.join(known)}")
+    given_axes = _check_mag_axes(mag_axes) if mag_axes is not None else None
+    implied_axes = None if accel is not None or mag is not None else found.get("mag_axes")
+    ev = None
+    if evidence is not None:
+        ev = evidence(tuple(accel_cols), tuple(mag_cols), tuple(gyro_cols), time, given_axes or implied_axes)
+    state: dict = {"notes": list(notes), "warnings": [], "unknown": []}
+    a_units = _settle("accelerometer units", accel_units, header_a, ev and ev.accel_units, "--accel-units",
+                      "|".join(ACCEL_UNITS), state)
+    m_units = _settle("magnetometer units", mag_units, header_m, ev and ev.mag_units, "--mag-units",
+                      "|".join(MAG_UNITS), state)
+    m_axes = _settle("magnetometer axes", given_axes, implied_axes, ev and ev.mag_axes, "--mag-axes",
+                     "x,y,z (aligned) or e.g. y,x,-z", state)
+    implied_sign = found.get("accel_sign") if axes is None else None
+    sign = _settle("accelerometer sign", accel_sign, implied_sign, ev and ev.accel_sign, "--accel-sign",
+                   "gravity|acceleration", state)
+    if state["unknown"]:
+        raise DataError(f"{label}: cannot tell from the data (or the layout) what orient needs:\n  "
+                        + "\n  ".join(state["unknown"]))
+    t_units = time_units or (ev.time_units if ev is not None else None) or time_unit(time)
     layout = found.get("layout", "columns") if accel is None and mag is None else "columns"
     return OrientSpec(accel=tuple(accel_cols), mag=tuple(mag_cols), gyro=tuple(gyro_cols), time=time,
                       axes=spec_axes, accel_sign=sign, accel_units=a_units, mag_units=m_units,
-                      frame=out.name, continuous=continuous, layout=layout)
+                      frame=out.name, continuous=continuous, layout=layout, mag_axes=m_axes, time_units=t_units,
+                      notes=tuple(state["notes"]) + tuple(f"warning: {w}" for w in state["warnings"]))
 
 
 def last_valid(ang, valid: np.ndarray, previous):
@@ -156,6 +232,8 @@ def orient_chunk(spec: OrientSpec, columns: dict[str, object], previous=None):
         accel = accel * ACCEL_UNITS[spec.accel_units]
     if spec.mag_units != "uT":
         mag = mag * MAG_UNITS[spec.mag_units]
+    # --mag-axes (the magnetometer in the accelerometer's axes): issue 12
+    mag = apply_mag_axes(mag, spec)
     a = sf.convert_vector(accel, spec.axes, out_frame, "accelerometer", src_sign=spec.accel_sign)
     m = sf.convert_vector(mag, spec.axes, out_frame, "magnetometer")
     R, inclination = out_frame.ecompass(a, m)

@@ -95,7 +95,8 @@ class Reader:
     ``passthrough`` columns as Arrow arrays, their values exact (see the module notes). With
     ``on_error="skip"`` malformed rows are dropped and handed to ``on_skip``; otherwise the first
     one raises :class:`DataError`. ``position``/``size`` give progress in bytes (CSV) or rows.
-    ``delimiter`` (CSV) overrides the sniffed one. ``notes`` says how a multi-file log was merged.
+    ``delimiter`` (CSV) overrides the sniffed one. ``notes`` says how a multi-file log was merged,
+    ``meta`` what it says besides (``location``: median latitude, longitude in degrees).
     """
 
     def __init__(self, path: str | os.PathLike, block_bytes: int = BLOCK_BYTES, batch_rows: int = BATCH_ROWS,
@@ -106,6 +107,7 @@ class Reader:
         self.batch_rows = max(int(batch_rows), 1)
         self.delimiter = delimiter
         self.notes: tuple[str, ...] = ()
+        self.meta: dict[str, object] = {}
         if not self.path.exists():
             raise UsageError(f"{self.label}: no such file")
         self.position = 0
@@ -135,9 +137,10 @@ class Reader:
             self._open_csv()
 
     # -- in-memory tables (merged logs) ------------------------------------------------------
-    def _open_table(self, table, notes: Sequence[str]) -> None:
+    def _open_table(self, table, notes: Sequence[str], meta: dict) -> None:
         self._table = table
         self.notes = tuple(notes)
+        self.meta = dict(meta)
         self.names = list(table.column_names)
         self.size = table.num_rows
         if self.size == 0:

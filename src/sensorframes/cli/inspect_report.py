@@ -1,0 +1,165 @@
+"""What ``sensorframes inspect`` prints: one JSON object (``--json``) or a short human report.
+
+JSON keys: ``file``, ``layout``, ``rows`` (rows inspected), ``complete`` (the whole log was read),
+``rate_hz``, ``time: {column, unit, base, rate_hz, jitter, gaps, confidence, evidence}``,
+``accelerometer: {columns, units, sign, confidence, units_confidence, sign_confidence, header_units,
+evidence}``, ``gyroscope: {columns, units, confidence, ...} | null``, ``magnetometer: {columns, units,
+remap, confidence, ...} | null``, ``orientation: {columns, order, direction, earth, vertical,
+confidence, ...} | null``, ``hemisphere: {value, source}``, ``flags`` (the ``orient`` flags of the
+facts found with confidence >= 0.8) and ``notes``. A fact the data cannot tell is ``null``, with its
+reason in ``evidence``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .inspect import STRONG, Findings
+
+
+def _part(finding, columns, header_unit: str | None = None) -> dict | None:
+    if finding is None:
+        return None
+    out = {"columns": list(columns) if columns else None}
+    out.update(finding.to_dict())
+    if header_unit is not None:
+        out["header_units"] = header_unit
+    return out
+
+
+def flags_of(f: Findings) -> list[str]:
+    """The ``orient`` flags that encode what was found (confidence >= STRONG), column flags first
+    when the layout is not recognised."""
+    out: list[str] = []
+    c = f.columns
+    if c.layout == "columns":
+        out += ["--accel", ",".join(c.accel)]
+        if c.mag:
+            out += ["--mag", ",".join(c.mag)]
+        if c.gyro:
+            out += ["--gyro", ",".join(c.gyro)]
+        if c.time:
+            out += ["--time", c.time]
+    return out + f.inspection.flags()
+
+
+def to_json(f: Findings, label: str) -> str:
+    """The report as one JSON object (see the module notes for its keys)."""
+    insp, c = f.inspection, f.columns
+    d = insp.to_dict()
+    time = d["time"]
+    if time is not None:
+        time = {"column": c.time, **time}
+    elif c.time:
+        time = {"column": c.time, "unit": None, "confidence": 0.0,
+                "evidence": {"reason": "the time column holds text (not inspected)"}}
+    out = {
+        "file": label, "layout": c.layout, "rows": f.rows, "complete": f.complete, "rate_hz": d["rate_hz"],
+        "time": time,
+        "accelerometer": _part(insp.accelerometer, c.accel, c.header_units.get("accel")),
+        "gyroscope": _part(insp.gyroscope, c.gyro, c.header_units.get("gyro")),
+        "magnetometer": _part(insp.magnetometer, c.mag, c.header_units.get("mag")),
+        "orientation": _part(insp.orientation, c.quat),
+        "hemisphere": {"value": f.hemisphere, "source": f.hemisphere_source},
+        "flags": flags_of(f), "notes": list(f.notes),
+    }
+    return json.dumps(out, indent=2, allow_nan=False, ensure_ascii=False)
+
+
+def _conf(x: float) -> str:
+    return f"[{x:.2f}{'' if x >= STRONG else ', weak'}]"
+
+
+def _num(x, fmt: str = ".4g") -> str:
+    return "?" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def _time_line(f: Findings) -> str:
+    t, c = f.inspection.time, f.columns
+    if c.time is None:
+        return "none found (give --time NAME)"
+    if t is None:
+        return f"{c.time!r}: text, not inspected"
+    if t.unit is None:
+        return f"{c.time!r}: unit undetermined ({t.evidence.get('reason', '')}) {_conf(t.confidence)}"
+    gaps = t.gaps or {}
+    return (f"{c.time!r}: {t.unit}, {t.base}; {_num(t.rate_hz)} Hz, jitter {_num((t.jitter or 0) * 100, '.2g')} %, "
+            f"{gaps.get('count', 0)} gaps (longest {_num(gaps.get('largest_s'))} s) {_conf(t.confidence)}")
+
+
+def _accel_line(f: Findings) -> list[str]:
+    a = f.inspection.accelerometer
+    ev = a.evidence
+    units = (f"{a.units} (|a| at rest {_num(ev.get('norm_at_rest'))})" if a.units
+             else f"undetermined ({ev.get('reason', '')})")
+    s_ev = ev.get("sign", {})
+    if a.sign:
+        sign = (f"{a.sign}-positive (median cos(a, m) {_num(s_ev.get('median_cos_accel_mag'), '.3f')}; "
+                f"hemisphere {f.hemisphere_source}"
+                + ("; magnetometer axes assumed aligned" if s_ev.get("mag_axes_assumed") else "") + ")")
+    else:
+        sign = f"undetermined ({s_ev.get('reason', '')})"
+    return [f"{', '.join(f.columns.accel)}", f"  units {units} {_conf(a.units_confidence)}",
+            f"  sign  {sign} {_conf(a.sign_confidence)}"]
+
+
+def _mag_line(f: Findings) -> list[str]:
+    m = f.inspection.magnetometer
+    if m is None:
+        return ["none (the accelerometer sign and the heading cannot be told)"]
+    u_ev, r_ev = m.evidence.get("units", {}), m.evidence.get("remap", {})
+    units = (f"{m.units} (field {_num(u_ev.get('field_strength'))} in file units)" if m.units
+             else f"undetermined ({u_ev.get('reason', '')})")
+    if m.remap:
+        axes = f"{m.remap} (dip spread {_num(r_ev.get('best_dip_spread_deg'), '.2f')} deg, next " \
+               f"{r_ev.get('second')} {_num(r_ev.get('second_dip_spread_deg'), '.2f')} deg)"
+    else:
+        axes = f"undetermined ({r_ev.get('reason', '')})"
+    return [", ".join(f.columns.mag), f"  units {units} {_conf(m.units_confidence)}",
+            f"  axes  {axes} {_conf(m.remap_confidence)}"]
+
+
+def _other_lines(f: Findings) -> list[str]:
+    insp, c = f.inspection, f.columns
+    out = []
+    g = insp.gyroscope
+    if g is None:
+        out.append("gyroscope:     none")
+    else:
+        what = g.units or f"undetermined ({g.evidence.get('reason', '')})"
+        out.append(f"gyroscope:     {', '.join(c.gyro)}: {what} {_conf(g.confidence)}")
+    o = insp.orientation
+    if c.quat is None:
+        out.append("orientation:   none (give --quat A,B,C,D to inspect quaternion columns)")
+    elif o is None:
+        out.append(f"orientation:   {', '.join(c.quat)}: not inspected (needs the accelerometer)")
+    elif o.order is None:
+        out.append(f"orientation:   {', '.join(c.quat)}: undetermined ({o.evidence.get('reason', '')})")
+    else:
+        out.append(f"orientation:   {', '.join(c.quat)}: {o.order}, {o.direction}, earth {o.earth or o.vertical} "
+                   f"{_conf(o.confidence)}")
+    return out
+
+
+def to_text(f: Findings, label: str) -> str:
+    """The human report: each finding with its evidence and confidence, then the ``orient`` flags."""
+    lines = [f"sensorframes inspect: {label}", f"  layout:        {f.columns.layout}",
+             f"  rows:          {f.rows}" + ("" if f.complete else f" (the first {f.rows}; the log is longer)"),
+             f"  time:          {_time_line(f)}"]
+    acc = _accel_line(f)
+    lines.append(f"  accelerometer: {acc[0]}")
+    lines += [f"                 {x}" for x in acc[1:]]
+    mag = _mag_line(f)
+    lines.append(f"  magnetometer:  {mag[0]}")
+    lines += [f"                 {x}" for x in mag[1:]]
+    lines += [f"  {x}" for x in _other_lines(f)]
+    lines += [f"  note: {n}" for n in f.notes]
+    flags = flags_of(f)
+    lines.append("  orient flags:  " + (" ".join(_quote(x) for x in flags) if flags else "(none settled)"))
+    lines.append("  (confidence in [0, 1]; 'weak' facts are not turned into flags: give them yourself)")
+    return "\n".join(lines)
+
+
+def _quote(x: str) -> str:
+    return f"'{x}'" if any(ch in x for ch in " ^()&;|*?") else x

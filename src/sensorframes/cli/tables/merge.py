@@ -1,0 +1,145 @@
+"""Multi-file logs merged on time into one table: Sensor Logger exports (a folder or a zip).
+
+Sensor Logger (Android and iOS) writes one CSV per sensor, each with ``time`` (integer nanoseconds
+since the epoch), ``seconds_elapsed`` and ``x``, ``y``, ``z`` (in any column order); units m/s^2,
+rad/s, uT; ``Orientation.csv`` holds ``qx, qy, qz, qw``. Per Sensor Logger's unit reference,
+``TotalAcceleration.csv`` includes gravity (Android), ``Accelerometer.csv`` excludes it, and iOS
+writes ``Accelerometer.csv`` and ``Gravity.csv`` only; the accelerometer used here is
+TotalAcceleration, else Accelerometer + Gravity (gravity interpolated onto the accelerometer's
+clock), never the gravity-free acceleration alone.
+
+The merged table runs on the accelerometer's clock (its exact ``time``); the gyroscope and the
+magnetometer are interpolated linearly onto it (NaN outside their own time span: those rows are
+kept and come out ``valid=false``), the orientation quaternion takes the nearest sample (its
+components are not interpolated: q and -q are the same orientation). Everything is read into
+memory: a phone recording is small.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError, UsageError
+
+FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
+         "Orientation.csv", "Location.csv")
+"""The Sensor Logger files read."""
+SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
+
+
+def _members(path: Path) -> dict[str, bytes]:
+    """The Sensor Logger files of a folder or a zip (found at any depth), by file name."""
+    out: dict[str, bytes] = {}
+    if path.is_dir():
+        for name in FILES:
+            hits = sorted(path.rglob(name))
+            if hits:
+                out[name] = hits[0].read_bytes()
+        return out
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                base = os.path.basename(info.filename)
+                if base in FILES and base not in out:
+                    out[base] = zf.read(info)
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", str(path)) from None
+    return out
+
+
+def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    types = {c: pa.int64() if c == "time" else pa.float64() for c in columns}
+    try:
+        t = pacsv.read_csv(io.BytesIO(data), convert_options=pacsv.ConvertOptions(
+            include_columns=list(columns), column_types=types, null_values=[""]))
+    except (pa.ArrowInvalid, KeyError) as exc:
+        raise DataError(f"{name}: cannot read the columns {', '.join(columns)}: {exc}", label) from None
+    out = {c: t.column(c).to_numpy(zero_copy_only=False) for c in columns if c != "time"}
+    time = t.column("time")
+    if time.null_count:
+        raise DataError(f"{name}: empty cells in 'time'", label)
+    out["time"] = time.to_numpy()
+    if len(out["time"]) == 0:
+        raise DataError(f"{name}: no data rows", label)
+    if np.any(np.diff(out["time"]) < 0):
+        raise DataError(f"{name}: 'time' goes backwards; cannot merge on it", label)
+    return out
+
+
+def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], t0: int) -> list[np.ndarray]:
+    """``src`` columns linearly interpolated at the times ``t`` (ns); NaN outside the source's span."""
+    ts = (src["time"] - t0).astype(np.float64)  # offsets from t0 are exact in float64 for 104 days
+    tq = (t - t0).astype(np.float64)
+    inside = (tq >= ts[0]) & (tq <= ts[-1])
+    return [np.where(inside, np.interp(tq, ts, src[c]), np.nan) for c in cols]
+
+
+def _nearest(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...]) -> list[np.ndarray]:
+    k = np.clip(np.searchsorted(src["time"], t), 1, len(src["time"]) - 1)
+    prev_closer = (t - src["time"][k - 1]) <= (src["time"][k] - t)
+    k = np.where(prev_closer, k - 1, k)
+    return [src[c][k] for c in cols]
+
+
+def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.ndarray], str]:
+    xyz = ("time", "seconds_elapsed", "x", "y", "z")
+    if "TotalAcceleration.csv" in files:
+        return _table(files["TotalAcceleration.csv"], "TotalAcceleration.csv", label, xyz), "TotalAcceleration.csv"
+    if "Accelerometer.csv" in files and "Gravity.csv" in files:
+        acc = _table(files["Accelerometer.csv"], "Accelerometer.csv", label, xyz)
+        grav = _table(files["Gravity.csv"], "Gravity.csv", label, xyz)
+        g = _onto(acc["time"], grav, ("x", "y", "z"), int(acc["time"][0]))
+        for c, v in zip("xyz", g):
+            acc[c] = acc[c] + v  # acceleration without gravity + gravity = what an accelerometer reads
+        return acc, "Accelerometer.csv + Gravity.csv (summed)"
+    if "Accelerometer.csv" in files:
+        raise DataError("Sensor Logger's Accelerometer.csv excludes gravity; the orientation needs "
+                        "TotalAcceleration.csv (Android) or Gravity.csv (iOS) as well", label)
+    raise UsageError(f"{label}: a folder or zip, but not a Sensor Logger export (no TotalAcceleration.csv or "
+                     "Accelerometer.csv); folders of Parquet files need --engine dask")
+
+
+def read_sensor_logger(path: str | os.PathLike):
+    """A Sensor Logger export merged into one table: ``(pyarrow.Table, notes, meta)``.
+
+    Columns: ``time`` (int64 ns since the epoch, exact), ``seconds_elapsed``, ``TotalAcceleration
+    x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``
+    when those files exist. ``meta["location"]`` is the median (lat, lon) of ``Location.csv``.
+    """
+    import pyarrow as pa
+
+    path = Path(path)
+    label = str(path)
+    files = _members(path)
+    acc, source = _accelerometer(files, label)
+    t, t0 = acc["time"], int(acc["time"][0])
+    cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
+    for c in "xyz":
+        cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
+    notes = [f"Sensor Logger export merged on the clock of {source} ({len(t)} rows)"]
+    for name, (sensor, unit) in SENSORS.items():
+        if name in files:
+            src = _table(files[name], name, label, ("time", "x", "y", "z"))
+            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"), t0)):
+                cols[f"{sensor} {c} ({unit})"] = v
+            notes.append(f"{name} ({len(src['time'])} rows) linearly interpolated onto it (NaN outside its span)")
+    if "Orientation.csv" in files:
+        src = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
+        for c, v in zip(("qx", "qy", "qz", "qw"), _nearest(t, src, ("qx", "qy", "qz", "qw"))):
+            cols[c] = v
+        notes.append("Orientation.csv: nearest sample")
+    meta: dict[str, object] = {}
+    if "Location.csv" in files:
+        loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
+        lat, lon = np.nanmedian(loc["latitude"]), np.nanmedian(loc["longitude"])
+        if np.isfinite(lat) and np.isfinite(lon):
+            meta["location"] = (float(lat), float(lon))
+    return pa.table(cols), notes, meta

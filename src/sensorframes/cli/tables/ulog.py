@@ -1,0 +1,63 @@
+"""PX4 ULog flight logs (``.ulg``) read with ``pyulog`` into one table.
+
+The topics used are ``sensor_combined`` (``timestamp`` in microseconds since boot,
+``gyro_rad[0..2]`` in rad/s, ``accelerometer_m_s2[0..2]`` specific force in m/s^2, FRD body axes:
+x forward, y right, z down) and ``vehicle_magnetometer`` (``magnetometer_ga[0..2]`` in gauss, same
+body axes), its first instance. The table runs on ``sensor_combined``'s clock; the magnetometer is
+interpolated linearly onto it (NaN outside its time span). ``accelerometer_timestamp_relative``
+(the accelerometer's few-ms offset from the gyroscope's sample) is not applied.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..errors import DataError, UsageError
+
+TOPICS = ("sensor_combined", "vehicle_magnetometer")
+
+
+def _topic(ulog, name: str):
+    found = [d for d in ulog.data_list if d.name == name]
+    return min(found, key=lambda d: d.multi_id) if found else None
+
+
+def read_ulog(path: str | os.PathLike):
+    """A ULog file as ``(pyarrow.Table, notes, meta)``: ``timestamp`` (int64 us),
+    ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]``."""
+    try:
+        from pyulog import ULog
+    except ImportError:
+        raise UsageError('reading PX4 ULog files needs pyulog: pip install "sensorframes[ulog]"') from None
+    import pyarrow as pa
+
+    label = str(path)
+    try:
+        ulog = ULog(str(path), list(TOPICS))
+    except Exception as exc:  # pyulog raises plain exceptions of several kinds on damaged files
+        raise DataError(f"not a readable ULog file (truncated or damaged?): {exc}", label) from None
+    sc = _topic(ulog, "sensor_combined")
+    if sc is None or len(sc.data.get("timestamp", ())) == 0:
+        raise DataError("no sensor_combined data in this ULog file", label)
+    t = np.asarray(sc.data["timestamp"]).astype(np.int64)
+    cols: dict[str, object] = {"timestamp": pa.array(t, pa.int64())}
+    for field in ("gyro_rad", "accelerometer_m_s2"):
+        for k in range(3):
+            key = f"{field}[{k}]"
+            if key not in sc.data:
+                raise DataError(f"sensor_combined has no field {key}", label)
+            cols[key] = np.asarray(sc.data[key], dtype=np.float64)
+    notes = [f"PX4 ULog: sensor_combined clock ({len(t)} rows, timestamp in us)"]
+    mag = _topic(ulog, "vehicle_magnetometer")
+    if mag is not None and len(mag.data.get("timestamp", ())) and "magnetometer_ga[0]" in mag.data:
+        tm = np.asarray(mag.data["timestamp"]).astype(np.int64)
+        inside = (t >= tm[0]) & (t <= tm[-1])
+        for k in range(3):
+            v = np.asarray(mag.data[f"magnetometer_ga[{k}]"], dtype=np.float64)
+            cols[f"magnetometer_ga[{k}]"] = np.where(inside, np.interp(t - t[0], tm - t[0], v), np.nan)
+        notes.append(f"vehicle_magnetometer ({len(tm)} rows) linearly interpolated onto it (NaN outside its span)")
+    else:
+        notes.append("no vehicle_magnetometer topic")
+    return pa.table(cols), notes, {}
