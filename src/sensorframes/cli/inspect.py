@@ -11,6 +11,7 @@ on, comes from ``--location``, from the log's GPS columns or from a Sensor Logge
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,6 +42,7 @@ class LogColumns:
     time: str | None = None
     header_units: dict[str, str] = dataclasses.field(default_factory=dict)
     location: tuple[str, str] | None = None
+    mag_axes: str | None = None
 
 
 def _by_name(names: Sequence[str], wanted: Sequence[str]) -> str | None:
@@ -61,6 +63,8 @@ def find_columns(names: Sequence[str], *, accel=None, gyro=None, mag=None, quat=
         raise UsageError(f"{label}: no accelerometer columns recognised; columns found: "
                          f"{', '.join(repr(n) for n in names)}; name them with --accel X,Y,Z (and --gyro, --mag)")
     out = LogColumns(layout.name if layout is not None and accel is None else "columns", tuple(a))
+    if layout is not None and accel is None and mag is None:
+        out.mag_axes = layout.mag_axes  # the layout's documented convention (None: not implied)
     out.gyro = split_names(gyro, 3, "--gyro") or (cols["gyro"][0] if "gyro" in cols else None)
     out.mag = split_names(mag, 3, "--mag") or (cols["mag"][0] if "mag" in cols else None)
     out.quat = split_names(quat, 4, "--quat") or quaternion_columns(names)
@@ -120,8 +124,12 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
         return None, "not given: northern magnetic hemisphere assumed (give --location LAT,LON)"
     lat, lon = location
     try:
-        incl = float(sf.geomag.field(lat, lon).inclination)
-        return ("north" if incl > 0 else "south"), f"{source} ({lat:.4g}, {lon:.4g}): WMM inclination {incl:.1f} deg"
+        # the inclination's sign at a place moves by years only within a few degrees of the magnetic equator
+        incl = float(sf.geomag.field(lat, lon, 0.0, _dt.date.today()).inclination)
+        if abs(incl) >= 5:
+            return ("north" if incl > 0 else "south"), \
+                f"{source} ({lat:.4g}, {lon:.4g}): WMM inclination {incl:.1f} deg"
+        return None, f"{source} ({lat:.4g}, {lon:.4g}) is on the magnetic equator (inclination {incl:.1f} deg)"
     except ImportError:
         if abs(lat) >= 30:
             return ("north" if lat > 0 else "south"), f"{source} latitude {lat:.4g} (far from the magnetic equator)"
@@ -146,6 +154,16 @@ def _sample_location(data: dict, cols: LogColumns) -> tuple[float, float] | None
         return None
     lat, lon = (np.nanmedian(data[c]) if np.isfinite(data[c]).any() else np.nan for c in cols.location)
     return (float(lat), float(lon)) if np.isfinite(lat) and np.isfinite(lon) else None
+
+
+def _sign_with_axes(a, accel: np.ndarray, mag: np.ndarray, mag_axes: str, hemisphere: str | None) -> None:
+    """Redo the accelerometer sign with the magnetometer in the accelerometer's axes as documented."""
+    found = sf.inspection.infer_accelerometer(accel, mag @ sf.inspection.remap_matrix(mag_axes).T,
+                                              hemisphere=hemisphere)
+    a.sign, a.sign_confidence = found.sign, found.sign_confidence
+    a.evidence["sign"] = dict(found.evidence.get("sign", {}), mag_axes_documented=mag_axes)
+    known = [c for v, c in ((a.units, a.units_confidence), (a.sign, a.sign_confidence)) if v is not None]
+    a.confidence = min(known) if known else 0.0
 
 
 @dataclasses.dataclass
@@ -180,6 +198,10 @@ def inspect_reader(reader: Reader, cols: LogColumns, location: tuple[float, floa
     insp = sf.inspect_arrays(time, stack(cols.accel), stack(cols.gyro), stack(cols.mag), stack(cols.quat),
                              hemisphere=hemisphere, time_unit=time_unit(cols.time))
     notes = tuple(reader.notes)
+    if cols.mag_axes is not None and insp.accelerometer is not None and insp.magnetometer is not None \
+            and insp.magnetometer.remap_confidence < STRONG:
+        _sign_with_axes(insp.accelerometer, stack(cols.accel), stack(cols.mag), cols.mag_axes, hemisphere)
+        notes += (f"magnetometer axes {cols.mag_axes} as the {cols.layout} layout documents them",)
     if skipped:
         notes += (f"{len(skipped)} malformed rows left out of the sample, the first: {skipped[0].as_error()}",)
     if cols.time and time is None:

@@ -84,8 +84,9 @@ def _time_line(f: Findings) -> str:
     if t.unit is None:
         return f"{c.time!r}: unit undetermined ({t.evidence.get('reason', '')}) {_conf(t.confidence)}"
     gaps = t.gaps or {}
+    gap_text = f"{gaps['count']} gaps (longest {_num(gaps.get('largest_s'))} s)" if gaps.get("count") else "no gaps"
     return (f"{c.time!r}: {t.unit}, {t.base}; {_num(t.rate_hz)} Hz, jitter {_num((t.jitter or 0) * 100, '.2g')} %, "
-            f"{gaps.get('count', 0)} gaps (longest {_num(gaps.get('largest_s'))} s) {_conf(t.confidence)}")
+            f"{gap_text} {_conf(t.confidence)}")
 
 
 def _accel_line(f: Findings) -> list[str]:

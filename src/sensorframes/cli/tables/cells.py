@@ -46,8 +46,12 @@ def passthrough_type(arr):
 
     cells = _trimmed_strings(arr)
     filled = pc.not_equal(cells, "")
-    if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, r"^[+-]?\d{1,18}$"))).as_py():
-        return pa.int64()
+    if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, r"^[+-]?\d{1,19}$"))).as_py():
+        try:
+            as_passthrough(arr, pa.int64())
+            return pa.int64()
+        except (pa.ArrowInvalid, OverflowError):  # beyond int64: kept as the text it is
+            return pa.string()
     grammar = r"^[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|(?i:nan|inf|infinity))$"
     if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, grammar))).as_py():
         return pa.float64()
