@@ -18,7 +18,7 @@ import numpy as np
 
 import sensorframes as sf
 
-from .errors import UsageError
+from .errors import DataError, UsageError
 from .layouts import AmbiguousColumns, quaternion_columns, recognise, time_column, time_unit
 from .orient import split_names
 from .tables.read import Reader
@@ -104,14 +104,19 @@ def read_sample(reader: Reader, cols: LogColumns, limit: int = SAMPLE_ROWS) -> t
     passthrough = [cols.time] if cols.time and cols.time not in numeric else []
     parts: dict[str, list] = {n: [] for n in numeric + passthrough}
     rows, complete, skipped = 0, True, []
-    for chunk in reader.chunks(numeric, passthrough, on_error="skip", on_skip=skipped.append):
-        take = min(chunk.rows, limit - rows)
-        for n in parts:
-            parts[n].append(chunk.columns[n][:take])
-        rows += take
-        if rows >= limit:
-            complete = False
-            break
+    try:
+        for chunk in reader.chunks(numeric, passthrough, on_error="skip", on_skip=skipped.append):
+            take = min(chunk.rows, limit - rows)
+            for n in parts:
+                parts[n].append(chunk.columns[n][:take])
+            rows += take
+            if rows >= limit:
+                complete = False
+                break
+    except DataError:
+        if skipped:  # every row was malformed: the first one is the news, not "no data rows"
+            raise skipped[0].as_error() from None
+        raise
     out = {n: np.concatenate(v) for n, v in parts.items() if n in numeric}
     if passthrough:
         out[cols.time] = _time_values(parts[cols.time])
