@@ -80,11 +80,14 @@ def _one_unit(units: tuple[str, ...], sensor: str, flag: str, label: str) -> str
     return units[0]
 
 
-def _found(names: Sequence[str], label: str) -> dict:
-    """What the header's layout implies (empty when no layout is recognised)."""
+def _found(names: Sequence[str], label: str, named: bool = False) -> dict:
+    """What the header's layout implies (empty when no layout is recognised); ``named``: the flags
+    name the accelerometer and magnetometer columns, so an ambiguous layout does not matter."""
     try:
         hit = recognise(names)
     except AmbiguousColumns as exc:
+        if named:
+            return {}
         raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
     if hit is None:
         return {}
@@ -159,7 +162,7 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
     """
     out = sf.frame(frame)
     names = list(names)
-    found = _found(names, label)
+    found = _found(names, label, named=accel is not None and mag is not None)
     accel_cols = split_names(accel, 3, "--accel") or found.get("accel")
     mag_cols = split_names(mag, 3, "--mag") or found.get("mag")
     if accel_cols is None or mag_cols is None:
