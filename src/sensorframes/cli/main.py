@@ -47,10 +47,13 @@ examples:
   sensorframes orient log.csv --accel AX,AY,AZ --mag MX,MY,MZ --axes NWU --accel-sign gravity
   sensorframes orient logs/ --engine dask -o oriented/  # a Parquet dataset on a Dask cluster
 
-Recognised layouts: x-io ("Time (s)", "Gyroscope X (deg/s)", ..., "Accelerometer X (g)", ...,
-"Magnetometer X (uT)", ...: NWU axes, acceleration-positive, g, uT) and plain (ax,ay,az,mx,my,mz,
-optional gx,gy,gz and time/t; readings taken to be in the output frame's own axes and accelerometer
-sign unless --axes/--accel-sign say otherwise). Flags override what the header implies.
+Recognised layouts: x-io (NWU, acceleration-positive, units in the names), Sensor Logger folders
+or zips (merged on time), phyphox, SensorLog (iOS, gravity-positive, g), PX4 ULog (.ulg: FRD,
+m/s^2, gauss), accel_x-style names and plain (ax,ay,az,mx,my,mz, optional gx,gy,gz, time/t).
+Flags override what the header implies. What neither says (units, accelerometer sign, magnetometer
+axes) is taken from the data when the evidence is strong (stated in the summary), else refused
+(exit 1) naming the flag that settles it; see `sensorframes inspect LOG`. Without --axes the
+readings are in the output frame's own axes (a labelling).
 Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
