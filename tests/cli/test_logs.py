@@ -283,3 +283,40 @@ def test_contradicting_flags_warn_and_a_static_log_without_magnetometer_is_undet
     assert d["accelerometer"]["units"] == "g" and "--accel-sign" not in d["flags"]
     code, out, _ = run(["inspect", path], capsys)
     assert code == 0 and "orient flags:" in out and "--mag-axes x,y,z" in out
+
+
+def _attitude(accel: np.ndarray, mag: np.ndarray, earth: str) -> np.ndarray:
+    """(n, 3, 3) earth->sensor matrices M (v_sensor = M @ v_earth) built from the readings by the
+    definition of the earth axes: up along the (acceleration-positive) accelerometer, east along
+    m x up, north along up x east; the columns of M are the earth frame's axes in sensor coordinates."""
+    up = accel / np.linalg.norm(accel, axis=1, keepdims=True)
+    east = np.cross(mag, up)
+    east /= np.linalg.norm(east, axis=1, keepdims=True)
+    north = np.cross(up, east)
+    axes = {"ENU": (east, north, up), "NED": (north, east, -up), "NWU": (north, -east, up)}[earth]
+    return np.stack(axes, axis=-1)
+
+
+@pytest.mark.parametrize("order, direction, earth", [("wxyz", "earth->sensor", "NED"),
+                                                     ("xyzw", "sensor->earth", "ENU"),
+                                                     ("xyzw", "earth->sensor", "NWU")])
+def test_inspect_names_the_quaternion_convention(tmp_path, capsys, order, direction, earth):
+    ex = excerpt()
+    q = sf.quaternion_from_matrix(_attitude(ex["accel"], ex["mag"], earth))  # scalar first, earth->sensor
+    if direction == "sensor->earth":
+        q = q * np.array([1.0, -1.0, -1.0, -1.0])  # the conjugate: the inverse rotation
+    if order == "xyzw":
+        q = q[:, [1, 2, 3, 0]]
+    path = rewrite(tmp_path / "log.csv", "g", "acceleration", "x,y,z", "s")
+    t = pacsv.read_csv(path)
+    named = earth == "ENU"  # Sensor Logger's names, recognised without --quat
+    names = ["qx", "qy", "qz", "qw"] if named else ["a", "b", "c", "d"]
+    for k, name in enumerate(names):
+        t = t.append_column(name, pa.array(q[:, k]))
+    pacsv.write_csv(t, path)
+    flags = [] if named else ["--quat", "a,b,c,d"]
+    code, out, err = run(["inspect", path, "--json", *flags, "--location", BRISTOL], capsys)
+    assert code == 0, err
+    o = json.loads(out)["orientation"]
+    assert o["columns"] == names
+    assert (o["order"], o["direction"], o["earth"]) == (order, direction, earth)
