@@ -320,3 +320,21 @@ def test_inspect_names_the_quaternion_convention(tmp_path, capsys, order, direct
     o = json.loads(out)["orientation"]
     assert o["columns"] == names
     assert (o["order"], o["direction"], o["earth"]) == (order, direction, earth)
+
+
+@pytest.mark.parametrize("body", [
+    "t,ax,ay,az,mx,my,mz\n0,,,,,,\n1,,,,,,\n",  # every cell missing
+    "t,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,0\n",  # one row of zeros
+    "t,ax,ay,az\n0,0,0,1\n1,0,0,1\n",  # no magnetometer
+    "t,ax,ay,az,mx,my,mz\nx,1,2,3,4,5,6\ny,1,2,3,4,5,6\n",  # text times
+    "t,ax,ay,az,mx,my,mz\n0,inf,0,1,20,0,40\n1,0,0,1,20,0,40\n",  # infinite reading
+    "t,ax,ay,az,mx,my,mz\n0,a,0,1,20,0,40\n",  # only a malformed row
+], ids=["missing", "zeros", "no-mag", "text-time", "inf", "malformed"])
+def test_degenerate_logs_give_an_answer_or_a_clean_refusal(tmp_path, capsys, body):
+    path = tmp_path / "d.csv"
+    path.write_text(body)
+    for argv in (["inspect", path], ["inspect", path, "--json"], ["orient", path, "-o", tmp_path / "o.csv"]):
+        code, out, err = run(argv, capsys)
+        assert code in (0, 1, 2) and "Traceback" not in err
+        if code == 0 and "--json" in argv:
+            json.loads(out)

@@ -200,9 +200,15 @@ def inspect_reader(reader: Reader, cols: LogColumns, location: tuple[float, floa
         return None if not names else np.stack([data[n] for n in names], axis=-1)
 
     time = data.get(cols.time) if cols.time else None
-    insp = sf.inspect_arrays(time, stack(cols.accel), stack(cols.gyro), stack(cols.mag), stack(cols.quat),
-                             hemisphere=hemisphere, time_unit=time_unit(cols.time))
     notes = tuple(reader.notes)
+    if time is not None and len(time) < 3:
+        notes += (f"time column {cols.time!r}: fewer than 3 rows, not inspected",)
+        time = None
+    try:
+        insp = sf.inspect_arrays(time, stack(cols.accel), stack(cols.gyro), stack(cols.mag), stack(cols.quat),
+                                 hemisphere=hemisphere, time_unit=time_unit(cols.time))
+    except ValueError as exc:  # e.g. a time column that is not 1-D numbers
+        raise DataError(f"cannot inspect the data: {exc}", reader.label) from None
     if cols.mag_axes is not None and insp.accelerometer is not None and insp.magnetometer is not None \
             and insp.magnetometer.remap_confidence < STRONG:
         _sign_with_axes(insp.accelerometer, stack(cols.accel), stack(cols.mag), cols.mag_axes, hemisphere)
@@ -267,7 +273,11 @@ def orient_evidence(path, *, location: tuple[float, float] | None = None, delimi
     def evidence(accel, mag, gyro, time, mag_axes):
         with Reader(path, delimiter=delimiter) as reader:
             cols = LogColumns("columns", tuple(accel), tuple(gyro) or None, tuple(mag), None, time)
-            found = inspect_reader(reader, cols, location, limit)
+            try:
+                found = inspect_reader(reader, cols, location, limit)
+            except DataError as exc:  # nothing told: orient then needs every flag, and says why
+                why = (None, 0.0, f"the data could not be inspected: {exc.message}")
+                return Evidence(why, why, why, why, None)
         return evidence_of(found, mag_axes)
 
     return evidence
