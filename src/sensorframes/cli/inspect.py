@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -205,8 +206,10 @@ def inspect_reader(reader: Reader, cols: LogColumns, location: tuple[float, floa
         notes += (f"time column {cols.time!r}: fewer than 3 rows, not inspected",)
         time = None
     try:
-        insp = sf.inspect_arrays(time, stack(cols.accel), stack(cols.gyro), stack(cols.mag), stack(cols.quat),
-                                 hemisphere=hemisphere, time_unit=time_unit(cols.time))
+        with warnings.catch_warnings():  # empty-slice means of samples with nothing finite: reported as undetermined
+            warnings.simplefilter("ignore", RuntimeWarning)
+            insp = sf.inspect_arrays(time, stack(cols.accel), stack(cols.gyro), stack(cols.mag), stack(cols.quat),
+                                     hemisphere=hemisphere, time_unit=time_unit(cols.time))
     except ValueError as exc:  # e.g. a time column that is not 1-D numbers
         raise DataError(f"cannot inspect the data: {exc}", reader.label) from None
     if cols.mag_axes is not None and insp.accelerometer is not None and insp.magnetometer is not None \
