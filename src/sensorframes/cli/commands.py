@@ -160,11 +160,12 @@ def run_inspect(args) -> int:
     from .inspect_report import to_json, to_text
 
     location = parse_location(args.location)
-    with Reader(args.input, delimiter=args.delimiter) as reader:
+    path, label = (sample_path(), "bundled sample") if args.input is None else (args.input, args.input)
+    with Reader(path, delimiter=args.delimiter) as reader:
         cols = find_columns(reader.names, accel=args.accel, gyro=args.gyro, mag=args.mag, quat=args.quat,
-                            time=args.time, label=args.input)
+                            time=args.time, label=label)
         found = inspect_reader(reader, cols, location, limit=max(args.rows, 10))
-    print(to_json(found, args.input) if args.json else to_text(found, args.input))
+    print(to_json(found, label) if args.json else to_text(found, label))
     return 0
 
 

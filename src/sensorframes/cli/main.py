@@ -101,6 +101,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 _INSPECT_EPILOG = """\
 examples:
+  sensorframes inspect                              # the bundled x-io sample
   sensorframes inspect log.csv                      # units and conventions, with evidence and confidence
   sensorframes inspect log.csv --json               # one JSON object
   sensorframes inspect phone/ --location 48.1,11.6  # a Sensor Logger folder; the location settles the dip
@@ -126,8 +127,8 @@ def _inspect_parser(sub) -> None:
                        "axes; quaternion order, direction and earth frame), each with its evidence and a "
                        "confidence, and the orient flags they give.", epilog=_INSPECT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    i.add_argument("input", metavar="LOG", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger folder "
-                   "or zip)")
+    i.add_argument("input", nargs="?", metavar="LOG", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor "
+                   "Logger folder or zip); the bundled x-io sample if absent")
     i.add_argument("--json", action="store_true", help="print one JSON object")
     i.add_argument("--quat", metavar="A,B,C,D", help="quaternion columns, in file order")
     i.add_argument("--location", metavar="LAT,LON", help="where the log was recorded (deg): settles the "
