@@ -275,6 +275,10 @@ def test_contradicting_flags_warn_and_a_static_log_without_magnetometer_is_undet
     code, _, err = run(["orient", path, "--axes", "NWU", "--accel-units", "g", "--accel-sign", "acceleration",
                         "-o", tmp_path / "o.csv"], capsys)
     assert code == 0 and "warning: accelerometer units: --accel-units g, but the data suggest m/s^2" in err
+    # a dip of the wrong sign for the flag: the data (northern hemisphere assumed, and said) disagree
+    code, _, err = run(["orient", EXCERPT, "--accel-sign", "gravity", "-o", tmp_path / "x.csv"], capsys)
+    assert code == 0 and "warning: accelerometer sign: --accel-sign gravity, but the data suggest acceleration" in err
+    assert "northern magnetic hemisphere assumed" in err
     still = tmp_path / "still.csv"
     still.write_text("t,ax,ay,az\n" + "".join(f"{k / 100},0.01,-0.02,0.999\n" for k in range(300)))
     code, out, _ = run(["inspect", still, "--json"], capsys)
