@@ -177,7 +177,10 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
         if name not in names:
             raise UsageError(f"{label}: no column {name!r}; columns found: {', '.join(repr(n) for n in names)}")
     spec_axes = (axes or found.get("axes") or out.axes).upper()
-    sf.earth_axes(spec_axes)
+    try:
+        sf.earth_axes(spec_axes)
+    except ValueError as exc:  # a bad --axes is bad usage (exit 2), not bad data
+        raise UsageError(f"--axes: {exc}") from None
     if accel_sign is not None and accel_sign not in ("gravity", "acceleration"):
         raise UsageError(f"--accel-sign must be gravity or acceleration, got {accel_sign!r}")
     for given, known, flag in ((accel_units, ACCEL_UNITS, "--accel-units"), (mag_units, MAG_UNITS, "--mag-units")):

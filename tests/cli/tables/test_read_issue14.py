@@ -166,3 +166,9 @@ def test_delimiter_is_sniffed_and_can_be_given(tmp_path, capsys, delim):
     np.testing.assert_allclose(ref.column("roll").to_numpy()[0], 0.0, atol=1e-12)
     code, _, err = run(["orient", src, "-o", tmp_path / "x.csv", "--delimiter", "#", *FLAGS], capsys)
     assert code == 2 and "--delimiter" in err
+
+
+@pytest.mark.parametrize("axes", ["XYZ", "NNN", "NE"])
+def test_bad_axes_are_bad_usage(capsys, axes):
+    code, _, err = run(["orient", "--axes", axes, "-q"], capsys)
+    assert code == 2 and "--axes" in err and one_clean_line(err)
