@@ -184,6 +184,7 @@ class Findings:
     hemisphere_source: str
     notes: tuple[str, ...]
     data: dict
+    rows_total: int | None = None
 
 
 def inspect_reader(reader: Reader, cols: LogColumns, location: tuple[float, float] | None = None,
@@ -220,7 +221,8 @@ def inspect_reader(reader: Reader, cols: LogColumns, location: tuple[float, floa
         notes += (f"{len(skipped)} malformed rows left out of the sample, the first: {skipped[0].as_error()}",)
     if cols.time and time is None:
         notes += (f"time column {cols.time!r} holds text: its unit and rate are not inspected",)
-    return Findings(insp, cols, rows, complete, hemisphere, how, notes, data)
+    total = rows if complete else reader.size if reader.format in ("parquet", "table") else None
+    return Findings(insp, cols, rows, complete, hemisphere, how, notes, data, total)
 
 
 @dataclasses.dataclass

@@ -1,6 +1,7 @@
 """What ``sensorframes inspect`` prints: one JSON object (``--json``) or a short human report.
 
-JSON keys: ``file``, ``layout``, ``rows`` (rows inspected), ``complete`` (the whole log was read),
+JSON keys: ``file``, ``layout``, ``rows`` (rows inspected: the first 200,000 at most), ``complete``
+(the whole log was read), ``rows_total`` (null when unknown: a CSV read in part),
 ``rate_hz``, ``time: {column, unit, base, rate_hz, jitter, gaps, confidence, evidence}``,
 ``accelerometer: {columns, units, sign, confidence, units_confidence, sign_confidence, header_units,
 evidence}``, ``gyroscope: {columns, units, confidence, ...} | null``, ``magnetometer: {columns, units,
@@ -55,7 +56,8 @@ def to_json(f: Findings, label: str) -> str:
         time = {"column": c.time, "unit": None, "confidence": 0.0,
                 "evidence": {"reason": "the time column holds text (not inspected)"}}
     out = {
-        "file": label, "layout": c.layout, "rows": f.rows, "complete": f.complete, "rate_hz": d["rate_hz"],
+        "file": label, "layout": c.layout, "rows": f.rows, "complete": f.complete, "rows_total": f.rows_total,
+        "rate_hz": d["rate_hz"],
         "time": time,
         "accelerometer": _part(insp.accelerometer, c.accel, c.header_units.get("accel")),
         "gyroscope": _part(insp.gyroscope, c.gyro, c.header_units.get("gyro")),
@@ -146,7 +148,8 @@ def _other_lines(f: Findings) -> list[str]:
 def to_text(f: Findings, label: str) -> str:
     """The human report: each finding with its evidence and confidence, then the ``orient`` flags."""
     lines = [f"sensorframes inspect: {label}", f"  layout:        {f.columns.layout}",
-             f"  rows:          {f.rows}" + ("" if f.complete else f" (the first {f.rows}; the log is longer)"),
+             f"  rows:          {f.rows}" + ("" if f.complete else f" (the first {f.rows} of "
+                                                 f"{f.rows_total if f.rows_total else 'more'})"),
              f"  time:          {_time_line(f)}"]
     acc = _accel_line(f)
     lines.append(f"  accelerometer: {acc[0]}")
