@@ -342,3 +342,18 @@ def test_degenerate_logs_give_an_answer_or_a_clean_refusal(tmp_path, capsys, bod
         assert code in (0, 1, 2) and "Traceback" not in err
         if code == 0 and "--json" in argv:
             json.loads(out)
+
+
+def test_a_header_the_data_contradict_strongly_is_refused(tmp_path, capsys):
+    # x-io names say g, the numbers are m/s^2: neither is taken on trust; the flag settles it
+    with open(EXCERPT, newline="") as fh:
+        rows = list(csv.reader(fh))
+    for r in rows[1:]:
+        r[4:7] = [repr(float(v) * G0) for v in r[4:7]]
+    path = tmp_path / "x.csv"
+    with open(path, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    code, _, err = run(["orient", path, "-o", tmp_path / "o.csv"], capsys)
+    assert code == 1 and "the layout or header says g, the data say m/s^2" in err and "--accel-units" in err
+    code, _, err = run(["orient", path, "-o", tmp_path / "o.csv", "--accel-units", "m/s^2"], capsys)
+    assert code == 0 and "warning" not in err

@@ -130,6 +130,11 @@ def _settle(what: str, given, implied, told: tuple, flag: str, choices: str, sta
     value that the data contradicts gets a warning; what nothing settles goes to ``state["unknown"]``.
     """
     value, conf, why = told if told is not None else (None, 0.0, "")
+    if given is None and implied is not None and value is not None and value != implied \
+            and conf >= sf.inspection.STRONG:  # the header or layout is wrong about this file: not ours to pick
+        state["unknown"].append(f"{what}: the layout or header says {implied}, the data say {value} ({why}; "
+                                f"confidence {conf:.2f}): give {flag} {choices}")
+        return None
     if given is not None or implied is not None:
         chosen = given if given is not None else implied
         if value is not None and value != chosen and conf >= 0.5:
