@@ -56,6 +56,16 @@ def test_integer_ns_and_iso_times_pass_through_exactly(tmp_path, capsys, out):
             assert [line.split(",")[0].strip('"') for line in fh.read().splitlines()[1:]] == iso
 
 
+def test_small_integers_then_fractions_stay_numbers(tmp_path):
+    # a still gyroscope reads whole numbers at first: the column is not an integer column for that
+    src = tmp_path / "in.csv"
+    lines = ["0,0,0,1"] * 200 + ["0.125,0,0,1", ",0,0,1"]
+    src.write_text("gx,ax,ay,az\n" + "\n".join(lines) + "\n")
+    with Reader(src, block_bytes=300) as r:
+        got = [v for ch in r.chunks(["ax"], ["gx"]) for v in ch.columns["gx"].to_pylist()]
+    assert got == [0.0] * 200 + [0.125, None]
+
+
 def test_a_later_block_that_breaks_the_integer_type_is_a_bad_row(tmp_path):
     src = tmp_path / "in.csv"
     lines = [f"{1700000000000000000 + k},0,0,1" for k in range(200)] + ["1.5,0,0,1"]

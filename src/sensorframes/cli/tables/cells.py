@@ -38,20 +38,33 @@ def _trimmed_strings(arr):
     return pc.utf8_trim_whitespace(arr)
 
 
+INT64_FROM = 2**31
+"""All-integer pass-through columns reaching this magnitude (timestamps, counters) are kept as int64."""
+
+
 def passthrough_type(arr):
-    """The Arrow type a CSV pass-through column keeps: int64 when every non-empty cell is an
-    integer, float64 when every one is a number, else the text as it is."""
+    """The Arrow type a CSV pass-through column keeps, from its first block of cells.
+
+    int64 when every non-empty cell is an integer and one reaches :data:`INT64_FROM` (epoch or boot
+    timestamps in ms/us/ns: float64 would round them above 2**53 and print them as 1.7e+18);
+    float64 when every one is a number (small integers too: a later block may bring fractions, and
+    float64 holds them exactly and prints them as written); else the text as it is.
+    """
     import pyarrow as pa
     import pyarrow.compute as pc
 
     cells = _trimmed_strings(arr)
     filled = pc.not_equal(cells, "")
-    if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, r"^[+-]?\d{1,19}$"))).as_py():
+    if not pc.any(filled).as_py():
+        return pa.float64()  # nothing to go by yet: the commonest kind
+    if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, r"^[+-]?\d+$"))).as_py():
         try:
-            as_passthrough(arr, pa.int64())
-            return pa.int64()
+            ints = as_passthrough(arr, pa.int64())
         except (pa.ArrowInvalid, OverflowError):  # beyond int64: kept as the text it is
             return pa.string()
+        low, high = pc.min(ints).as_py(), pc.max(ints).as_py()
+        if high >= INT64_FROM or low <= -INT64_FROM:
+            return pa.int64()
     grammar = r"^[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|(?i:nan|inf|infinity))$"
     if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, grammar))).as_py():
         return pa.float64()
