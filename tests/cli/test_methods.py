@@ -140,7 +140,8 @@ def test_missing_or_irregular_time_is_refused_naming_rate(tmp_path, capsys):
     assert code == 0 and "100 Hz (--rate)" in err
     code, _, err = run(["orient", tmp_path / "irr.csv", "-o", tmp_path / "o2.csv", "--axes", "NWU",
                         "--accel-sign", "acceleration", "--rate", "100"], capsys)
-    assert code == 2 and "--gyro-units" in err  # a plain log's gyroscope units are never assumed
+    # a plain log's gyroscope units are never assumed: here 4 s of slow motion cannot tell them either
+    assert code == 1 and "gyroscope units" in err and "--gyro-units" in err
 
 
 def test_rate_from_time_reports_jitter_and_refuses_disorder():

@@ -48,10 +48,13 @@ examples:
   sensorframes orient log.csv --accel AX,AY,AZ --mag MX,MY,MZ --axes NWU --accel-sign gravity
   sensorframes orient logs/ --engine dask -o oriented/  # a Parquet dataset on a Dask cluster
 
-Recognised layouts: x-io ("Time (s)", "Gyroscope X (deg/s)", ..., "Accelerometer X (g)", ...,
-"Magnetometer X (uT)", ...: NWU axes, acceleration-positive, g, uT) and plain (ax,ay,az,mx,my,mz,
-optional gx,gy,gz and time/t; readings taken to be in the output frame's own axes and accelerometer
-sign unless --axes/--accel-sign say otherwise). Flags override what the header implies.
+Recognised layouts: x-io (NWU, acceleration-positive, units in the names), Sensor Logger folders
+or zips (merged on time), phyphox, SensorLog (iOS, gravity-positive, g), PX4 ULog (.ulg: FRD,
+m/s^2, gauss), accel_x-style names and plain (ax,ay,az,mx,my,mz, optional gx,gy,gz, time/t).
+Flags override what the header implies. What neither says (units, accelerometer sign, magnetometer
+axes) is taken from the data when the evidence is strong (stated in the summary), else refused
+(exit 1) naming the flag that settles it; see `sensorframes inspect LOG`. Without --axes the
+readings are in the output frame's own axes (a labelling).
 Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
@@ -95,6 +98,73 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="local engine: compute threads (default: CPUs available, at most 4)")
     p.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
     p.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
+
+
+_INSPECT_EPILOG = """\
+examples:
+  sensorframes inspect                              # the bundled x-io sample
+  sensorframes inspect log.csv                      # units and conventions, with evidence and confidence
+  sensorframes inspect log.csv --json               # one JSON object
+  sensorframes inspect phone/ --location 48.1,11.6  # a Sensor Logger folder; the location settles the dip
+  sensorframes inspect q.csv --quat a,b,c,d         # quaternion columns in file order
+
+The report ends with the orient flags that encode the facts found with confidence >= 0.8.
+Exit codes: 0 ok (whatever was found), 1 bad data, 2 bad usage.
+"""
+
+
+def _log_flags(p: argparse.ArgumentParser) -> None:
+    """Flags of the log's conventions (issue 12): magnetometer axes, time unit, CSV delimiter."""
+    p.add_argument("--mag-axes", metavar="X,Y,Z", help="magnetometer axes in the accelerometer's: a signed "
+                   "permutation such as y,x,-z (mx', my', mz' = my, mx, -mz); x,y,z when aligned")
+    p.add_argument("--time-units", choices=("s", "ms", "us", "ns"), help="unit of the time column")
+    p.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
+
+
+def _inspect_parser(sub) -> None:
+    i = sub.add_parser("inspect", help="tell a log's units and conventions from its data",
+                       description="Units and conventions of a sensor log told from its data (time unit and "
+                       "rate; accelerometer, gyroscope and magnetometer units; accelerometer sign; magnetometer "
+                       "axes; quaternion order, direction and earth frame), each with its evidence and a "
+                       "confidence, and the orient flags they give.", epilog=_INSPECT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    i.add_argument("input", nargs="?", metavar="LOG", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor "
+                   "Logger folder or zip); the bundled x-io sample if absent")
+    i.add_argument("--json", action="store_true", help="print one JSON object")
+    i.add_argument("--quat", metavar="A,B,C,D", help="quaternion columns, in file order")
+    i.add_argument("--location", metavar="LAT,LON", help="where the log was recorded (deg): settles the "
+                   "magnetic hemisphere, hence the accelerometer sign")
+    i.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
+    i.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
+    i.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names")
+    i.add_argument("--time", metavar="NAME", help="time column name")
+    i.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
+    i.add_argument("--rows", type=int, default=200_000, help=argparse.SUPPRESS)
+
+
+def _calibrate_parser(sub) -> None:
+    """The ``calibrate`` sub-command's arguments."""
+    k = sub.add_parser("calibrate", help="fit the magnetometer's hard and soft iron from a log",
+                       description="Fit hard iron (offset), soft iron (3x3) and field strength to a log's "
+                       "magnetometer (models 4, 7, 10) and save them for `orient --mag-cal FILE`.",
+                       epilog="examples:\n  sensorframes calibrate log.csv -o cal.json\n"
+                              "  sensorframes orient log.csv --mag-cal cal.json -o out.csv\n\n"
+                              "Record slow figure-eights through every orientation: a log turned about one axis "
+                              "only cannot determine the soft iron.",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet)")
+    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
+    k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    k.add_argument("--model", type=int, choices=(4, 7, 10),
+                   help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
+                        "data determine, trying 10, 7, 4)")
+    for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
+                     ("--mag-units", {"choices": tuple(MAG_UNITS)})):
+        k.add_argument(flag, help=f"as for orient ({flag})", **kw)
+    k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
+    k.add_argument("-q", "--quiet", action="store_true", help="no report")
+    k.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    k.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -141,6 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--date", metavar="YYYY-MM-DD", help="when the log was recorded (with --location or "
                    "latitude/longitude columns)")
     _common(o)
+    _log_flags(o)  # issue 12: log conventions, and the inspect command
+    _inspect_parser(sub)
 
     c = sub.add_parser("convert", help="re-express orientation columns in another frame or representation",
                        description="Re-express orientation columns (quaternion, matrix or Euler angles) in "
@@ -160,27 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--keep", metavar="COLS", help="more columns to pass through (comma-separated)")
     _common(c)
 
-    k = sub.add_parser("calibrate", help="fit the magnetometer's hard and soft iron from a log",
-                       description="Fit hard iron (offset), soft iron (3x3) and field strength to a log's "
-                       "magnetometer (models 4, 7, 10) and save them for `orient --mag-cal FILE`.",
-                       epilog="examples:\n  sensorframes calibrate log.csv -o cal.json\n"
-                              "  sensorframes orient log.csv --mag-cal cal.json -o out.csv\n\n"
-                              "Record slow figure-eights through every orientation: a log turned about one axis "
-                              "only cannot determine the soft iron.",
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet)")
-    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
-    k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
-    k.add_argument("--model", type=int, choices=(4, 7, 10),
-                   help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
-                        "data determine, trying 10, 7, 4)")
-    for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
-                     ("--mag-units", {"choices": tuple(MAG_UNITS)})):
-        k.add_argument(flag, help=f"as for orient ({flag})", **kw)
-    k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
-    k.add_argument("-q", "--quiet", action="store_true", help="no report")
-    k.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
-    k.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
+    _calibrate_parser(sub)
 
     f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
                        description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "
@@ -256,6 +308,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return commands.run_calibrate(args)
         if args.command == "figures":
             return commands.run_figures(args)
+        if args.command == "inspect":
+            return commands.run_inspect(args)
         return commands.run_plot(args)
     except UsageError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

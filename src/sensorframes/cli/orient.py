@@ -10,15 +10,15 @@ scalar-first quaternion (q0 >= 0).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 import sensorframes as sf
 
 from . import magnetic
-from .errors import UsageError
-from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column
+from .errors import DataError, UsageError
+from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column, time_unit
 from .methods import METHODS, OrientState, ecompass_quaternions, fused_quaternions, needs_rate, read_rate
 
 ORIENT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "q0", "q1", "q2", "q3", "valid")
@@ -31,6 +31,9 @@ class OrientSpec:
 
     ``axes`` (e.g. ``"NWU"``) and ``accel_sign`` (``"gravity"`` or ``"acceleration"``) describe the
     input readings; ``frame`` (a name in :data:`sensorframes.FRAMES`) is the output system.
+    ``mag_axes`` is the signed permutation putting the magnetometer in the accelerometer's axes
+    (``"y,x,-z"``: mx', my', mz' = my, mx, -mz; see :func:`apply_mag_axes`), ``time_units`` the time
+    column's unit when known, ``notes`` what was told from the data, merged or warned about.
     """
 
     accel: tuple[str, str, str]
@@ -53,6 +56,9 @@ class OrientSpec:
     date: str | None = None
     position: tuple[str, str] | None = None  # latitude, longitude columns
     layout: str = "columns"
+    mag_axes: str = "x,y,z"
+    time_units: str | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def numeric(self) -> tuple[str, ...]:
@@ -103,36 +109,96 @@ def _one_unit(units: tuple[str, ...], sensor: str, flag: str, label: str) -> str
     return units[0]
 
 
-def _found(names: Sequence[str], label: str) -> dict:
-    """What the header's layout implies (empty when no layout is recognised)."""
+def _found(names: Sequence[str], label: str, named: bool = False) -> dict:
+    """What the header's layout implies (empty when no layout is recognised); ``named``: the flags
+    name the accelerometer and magnetometer columns, so an ambiguous layout does not matter."""
     try:
         hit = recognise(names)
     except AmbiguousColumns as exc:
+        if named:
+            return {}
         raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
     if hit is None:
         return {}
     layout, cols = hit
-    found = dict(layout=layout.name, axes=layout.axes, accel_sign=layout.accel_sign,
+    found = dict(layout=layout.name, axes=layout.axes, accel_sign=layout.accel_sign, mag_axes=layout.mag_axes,
                  accel=cols["accel"][0], mag=cols["mag"][0], gyro=cols["gyro"][0] if "gyro" in cols else (),
                  accel_units=cols["accel"][1], mag_units=cols["mag"][1],
                  gyro_units=cols["gyro"][1] if "gyro" in cols else None)
     return found
 
 
+def apply_mag_axes(mag: np.ndarray, spec: OrientSpec) -> np.ndarray:
+    """(n, 3) magnetometer rows in the accelerometer's axes: ``spec.mag_axes`` "y,x,-z" gives
+    (my, mx, -mz); "x,y,z" returns ``mag`` itself."""
+    if spec.mag_axes.replace(" ", "") == "x,y,z":
+        return mag
+    return mag @ sf.inspection.remap_matrix(spec.mag_axes).T
+
+
+def _check_mag_axes(text: str) -> str:
+    try:
+        sf.inspection.remap_matrix(text)
+    except ValueError as exc:
+        raise UsageError(f"--mag-axes: {exc}") from None
+    return ",".join(p.strip().lower().lstrip("+") for p in text.split(","))
+
+
+def _header_unit(found: dict, key: str, sensor: str, flag: str, label: str, named_by_flag: bool) -> str | None:
+    """The unit the header states for a sensor (None: it states none, or the columns came from flags)."""
+    if named_by_flag or key not in found or not any(found[key]):
+        return None
+    if not all(found[key]):
+        raise UsageError(f"{label}: only some {sensor} columns name a unit ({', '.join(found[key])}); give {flag}")
+    return _one_unit(found[key], sensor, flag, label)
+
+
+def _settle(what: str, given, implied, told: tuple, flag: str, choices: str, state: dict):
+    """One convention: the flag, else what the layout implies, else the data's finding when strong.
+
+    ``told`` is (value, confidence, why) from the data, or None without evidence. A flag or an implied
+    value that the data contradicts gets a warning; what nothing settles goes to ``state["unknown"]``.
+    """
+    value, conf, why = told if told is not None else (None, 0.0, "")
+    if given is None and implied is not None and value is not None and value != implied \
+            and conf >= sf.inspection.STRONG:  # the header or layout is wrong about this file: not ours to pick
+        state["unknown"].append(f"{what}: the layout or header says {implied}, the data say {value} ({why}; "
+                                f"confidence {conf:.2f}): give {flag} {choices}")
+        return None
+    if given is not None or implied is not None:
+        chosen = given if given is not None else implied
+        if value is not None and value != chosen and conf >= 0.5:
+            source = f"{flag} {chosen}" if given is not None else f"the layout's {chosen}"
+            state["warnings"].append(f"{what}: {source}, but the data suggest {value} ({why}; confidence {conf:.2f})")
+        return chosen
+    if value is not None and conf >= sf.inspection.STRONG:
+        state["notes"].append(f"{what} told from the data: {value} ({why}; confidence {conf:.2f})")
+        return value
+    state["unknown"].append(f"{what} ({why or 'no evidence read'}): give {flag} {choices}")
+    return None
+
+
 def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None = None,
                   accel_sign: str | None = None, accel_units: str | None = None, mag_units: str | None = None,
                   accel: str | Sequence[str] | None = None, mag: str | Sequence[str] | None = None,
                   gyro: str | Sequence[str] | None = None, time: str | None = None,
-                  continuous: bool = False, label: str = "input", **options) -> OrientSpec:
+                  continuous: bool = False, label: str = "input", mag_axes: str | None = None,
+                  time_units: str | None = None, evidence: Callable | None = None,
+                  notes: Sequence[str] = (), gyro_units: str | None = None, **options) -> OrientSpec:
     """Recognise the input's layout from its header; flags given override what is recognised.
 
     Known layouts are in :data:`sensorframes.cli.layouts.LAYOUTS`. Any other header needs
     ``accel`` and ``mag`` (three names each), and raises a :class:`UsageError` listing the columns
     found otherwise. ``options`` are the method and magnetometer settings (:func:`method_options`).
+    Conventions neither given nor implied by the layout (units, accelerometer sign,
+    magnetometer axes) are taken from ``evidence(accel, mag, gyro, time, mag_axes)`` (a
+    :class:`~sensorframes.cli.inspect.Evidence`, from the log's data) when it is strong, and named in
+    ``notes``; otherwise a :class:`DataError` names each one and the flag that settles it. Without
+    ``axes`` the sensor axes are the output frame's own (a labelling, not a guess).
     """
     out = sf.frame(frame)
     names = list(names)
-    found = _found(names, label)
+    found = _found(names, label, named=accel is not None and mag is not None)
     accel_cols = split_names(accel, 3, "--accel") or found.get("accel")
     mag_cols = split_names(mag, 3, "--mag") or found.get("mag")
     if accel_cols is None or mag_cols is None:
@@ -149,27 +215,59 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
     spec_axes = (axes or found.get("axes") or out.axes).upper()
     try:
         sf.earth_axes(spec_axes)
-    except ValueError as exc:  # bad --axes is bad usage (exit 2), not bad data
+    except ValueError as exc:  # a bad --axes is bad usage (exit 2), not bad data
         raise UsageError(f"--axes: {exc}") from None
-    sign = accel_sign or found.get("accel_sign") or out.accelerometer
-    if sign not in ("gravity", "acceleration"):
-        raise UsageError(f"--accel-sign must be gravity or acceleration, got {sign!r}")
-    a_units = accel_units or (_one_unit(found["accel_units"], "accelerometer", "--accel-units", label)
-                              if accel is None and "accel_units" in found else "g")
-    m_units = mag_units or (_one_unit(found["mag_units"], "magnetometer", "--mag-units", label)
-                            if mag is None and "mag_units" in found else "uT")
-    if a_units not in ACCEL_UNITS:
-        raise UsageError(f"accelerometer units {a_units!r} not known; give --accel-units {'|'.join(ACCEL_UNITS)}")
-    if m_units not in MAG_UNITS:
-        raise UsageError(f"magnetometer units {m_units!r} not known; give --mag-units {'|'.join(MAG_UNITS)}")
+    if accel_sign is not None and accel_sign not in ("gravity", "acceleration"):
+        raise UsageError(f"--accel-sign must be gravity or acceleration, got {accel_sign!r}")
+    for given, known, flag in ((accel_units, ACCEL_UNITS, "--accel-units"), (mag_units, MAG_UNITS, "--mag-units")):
+        if given is not None and given not in known:
+            raise UsageError(f"{flag}: {given!r} not known; give {flag} {'|'.join(known)}")
+    header_a = _header_unit(found, "accel_units", "accelerometer", "--accel-units", label, accel is not None)
+    header_m = _header_unit(found, "mag_units", "magnetometer", "--mag-units", label, mag is not None)
+    for unit, known, flag in ((header_a, ACCEL_UNITS, "--accel-units"), (header_m, MAG_UNITS, "--mag-units")):
+        if unit is not None and unit not in known:
+            raise UsageError(f"{label}: units {unit!r} not known; give {flag} {'|'.join(known)}")
+    given_axes = _check_mag_axes(mag_axes) if mag_axes is not None else None
+    implied_axes = None if accel is not None or mag is not None else found.get("mag_axes")
+    ev = None
+    if evidence is not None:
+        ev = evidence(tuple(accel_cols), tuple(mag_cols), tuple(gyro_cols), time, given_axes or implied_axes)
+    state: dict = {"notes": list(notes), "warnings": [], "unknown": []}
+    a_units = _settle("accelerometer units", accel_units, header_a, ev and ev.accel_units, "--accel-units",
+                      "|".join(ACCEL_UNITS), state)
+    m_units = _settle("magnetometer units", mag_units, header_m, ev and ev.mag_units, "--mag-units",
+                      "|".join(MAG_UNITS), state)
+    told_axes = ev and ev.mag_axes
+    if given_axes is None and implied_axes is None and axes is not None and not (
+            told_axes and told_axes[0] is not None and told_axes[1] >= sf.inspection.STRONG):
+        # --axes labels the log's sensors; what the data cannot tell about the magnetometer follows it
+        m_axes = "x,y,z"
+        state["notes"].append("magnetometer axes: the accelerometer's (--axes labels every sensor; "
+                              "--mag-axes for one that is not aligned)")
+    else:
+        m_axes = _settle("magnetometer axes", given_axes, implied_axes, told_axes, "--mag-axes",
+                         "x,y,z (aligned) or e.g. y,x,-z", state)
+    implied_sign = found.get("accel_sign") if axes is None else None
+    sign = _settle("accelerometer sign", accel_sign, implied_sign, ev and ev.accel_sign, "--accel-sign",
+                   "gravity|acceleration", state)
+    method = options.pop("method", None) or ("vqf" if gyro_cols else "ecompass")
+    if method != "ecompass" and gyro_cols:  # fusion needs the gyroscope's units: never assumed
+        header_g = _header_unit(found, "gyro_units", "gyroscope", "--gyro-units", label, gyro is not None)
+        gyro_units = _settle("gyroscope units", gyro_units, header_g, ev and ev.gyro_units, "--gyro-units",
+                             "deg/s|rad/s", state)
+    if state["unknown"]:
+        raise DataError(f"{label}: cannot tell from the data (or the layout) what orient needs:\n  "
+                        + "\n  ".join(state["unknown"]))
+    t_units = time_units or (ev.time_units if ev is not None else None) or time_unit(time)
     layout = found.get("layout", "columns") if accel is None and mag is None else "columns"
-    extra = method_options(names, tuple(gyro_cols), found, **options)
+    extra = method_options(names, tuple(gyro_cols), method=method, gyro_units=gyro_units, **options)
     return OrientSpec(accel=tuple(accel_cols), mag=tuple(mag_cols), gyro=tuple(gyro_cols), time=time,
                       axes=spec_axes, accel_sign=sign, accel_units=a_units, mag_units=m_units,
-                      frame=out.name, continuous=continuous, layout=layout, **extra)
+                      frame=out.name, continuous=continuous, layout=layout, mag_axes=m_axes, time_units=t_units,
+                      notes=tuple(state["notes"]) + tuple(f"warning: {w}" for w in state["warnings"]), **extra)
 
 
-def method_options(names: Sequence[str], gyro: tuple[str, ...], found: dict, *, method: str | None = None,
+def method_options(names: Sequence[str], gyro: tuple[str, ...], *, method: str | None = None,
                    gyro_units: str | None = None, rate_hz: float | None = None, lpf: float | None = None,
                    mag_cal: object = None, declination: float | None = None, location: str | None = None,
                    date: str | None = None) -> dict:
@@ -182,9 +280,6 @@ def method_options(names: Sequence[str], gyro: tuple[str, ...], found: dict, *, 
     if method != "ecompass" and not gyro:
         raise UsageError(f"--method {method} needs gyroscope columns; name them with --gyro X,Y,Z "
                          "(or use --method ecompass)")
-    layout_units = found.get("gyro_units")
-    if gyro_units is None:
-        gyro_units = _one_unit(layout_units, "gyroscope", "--gyro-units", "input") if layout_units else None
     if method != "ecompass" and gyro_units not in ("deg/s", "rad/s"):
         raise UsageError("the gyroscope units are not known from the header: give --gyro-units deg/s|rad/s")
     if lpf is not None:
@@ -228,6 +323,7 @@ def readings(spec: OrientSpec, columns: dict[str, object], frame: sf.Frame):
         accel = accel * ACCEL_UNITS[spec.accel_units]
     if spec.mag_units != "uT":
         mag = mag * MAG_UNITS[spec.mag_units]
+    mag = apply_mag_axes(mag, spec)  # --mag-axes: the magnetometer in the accelerometer's axes
     a = sf.convert_vector(accel, spec.axes, frame, "accelerometer", src_sign=spec.accel_sign)
     m = sf.convert_vector(mag, spec.axes, frame, "magnetometer")
     g = None
