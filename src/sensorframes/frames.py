@@ -13,9 +13,11 @@ in :data:`FRAMES`, e.g. ``FRAMES["nwu"] = Frame("nwu", axes="NWU", accelerometer
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import ecompass as _ecompass
 from . import euler, fusion
@@ -27,11 +29,25 @@ _DIRECTIONS = {"N": (0, 1), "S": (0, -1), "E": (1, 1), "W": (1, -1), "D": (2, 1)
 def earth_axes(axes: str) -> np.ndarray:
     """3x3 matrix whose row n is the earth direction of axis n in (North, East, Down) terms.
 
-    ``axes`` is three letters from N, S, E, W, U, D naming one horizontal pair each and one
-    vertical, e.g. ``"NED"``, ``"ENU"``, ``"NWU"`` (case-insensitive). The set must be right-handed
-    (x cross y = z, as N x E = D): a left-handed set such as ``"ESU"`` (E x S points down) is no
-    rotation of any frame's axes, so it raises ``ValueError`` listing the right-handed sets one
-    letter or one swap away (the determinant of the result is always +1).
+    Parameters
+    ----------
+    axes : str
+        Three letters from N, S, E, W, U, D (case-insensitive): the earth directions of the x, y, z
+        axes, one of north/south, one of east/west and one of up/down, e.g. ``"NED"``, ``"ENU"``,
+        ``"NWU"``. The set must be right-handed (x cross y = z, as N x E = D).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        Signed permutation matrix, float64, determinant always +1; e.g. ``"ENU"`` gives rows
+        (0, 1, 0), (1, 0, 0), (0, 0, -1).
+
+    Raises
+    ------
+    ValueError
+        Not three such letters, a direction named twice, or a left-handed set: e.g. ``"ESU"``
+        (E x S points down) is no rotation of any frame's axes; the message lists the right-handed
+        sets one letter or one swap away.
     """
     if not isinstance(axes, str) or len(axes) != 3 or any(c not in _DIRECTIONS for c in axes.upper()):
         raise ValueError(f"axes must be three letters from N, S, E, W, U, D, got {axes!r}")
@@ -162,59 +178,264 @@ class Frame:
         return self.earth[:, 2] * self.accelerometer_sign
 
     def with_accelerometer(self, sign: AccelerometerSign) -> Frame:
-        """The same frame with accelerometer readings ``"gravity"``- or ``"acceleration"``-positive."""
+        """The same frame with accelerometer readings ``"gravity"``- or ``"acceleration"``-positive.
+
+        Parameters
+        ----------
+        sign : {"gravity", "acceleration"}
+            ``"gravity"``: a still axis pointing down reads +1 g; ``"acceleration"`` (specific force,
+            as PX4, ROS, x-io): a still axis pointing up reads +1 g.
+
+        Returns
+        -------
+        Frame
+            A copy with only ``accelerometer`` changed (axes, angles and title unchanged), for
+            :meth:`ecompass`, :meth:`tilt`, :meth:`gravity_reading` and :meth:`fuse` on such data.
+
+        Raises
+        ------
+        ValueError
+            ``sign`` is neither ``"gravity"`` nor ``"acceleration"``.
+        """
         return dataclasses.replace(self, accelerometer=sign)
 
     def __repr__(self) -> str:
         return f"Frame({self.name!r}, axes={self.axes!r}, accelerometer={self.accelerometer!r})"
 
     # -- Euler angles (euler.py) ---------------------------------------------------------------
-    def matrix(self, roll, pitch, yaw) -> np.ndarray:
-        """Global->sensor matrix ``(..., 3, 3)`` from Euler angles in degrees (Eq 2.2.5, 3.2.5, 4.2.5)."""
+    def matrix(self, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> np.ndarray:
+        """Global->sensor matrix ``(..., 3, 3)`` from Euler angles in degrees (Eq 2.2.5, 3.2.5, 4.2.5).
+
+        Parameters
+        ----------
+        roll, pitch, yaw : array_like
+            Euler angles in degrees in this frame's convention (axes, sense and order of the NOTES
+            table); any real values (no range is enforced); they broadcast against each other.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3, 3)
+            ``R`` with ``v_sensor = R @ v_global`` (global axes: this frame's ``axes``). float32 in
+            gives float32, else float64; a NaN or infinite angle gives a NaN matrix.
+        """
         return euler.matrix_from_angles(self, roll, pitch, yaw)
 
-    def quaternion(self, roll, pitch, yaw) -> np.ndarray:
-        """Scalar-first quaternion ``(..., 4)``, q0 >= 0, from Euler angles in degrees (Eq 2.3.6-9 ...)."""
+    def quaternion(self, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> np.ndarray:
+        """Scalar-first quaternion ``(..., 4)``, q0 >= 0, from Euler angles in degrees (Eq 2.3.6-9 ...).
+
+        Eq 2.3.6-9 (NED), 3.3.6-9 (Android), 4.3.6-9 (Windows 8), up to the overall sign.
+
+        Parameters
+        ----------
+        roll, pitch, yaw : array_like
+            Euler angles in degrees, as for :meth:`matrix`; they broadcast against each other.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 4)
+            Unit quaternion (q0, q1, q2, q3), scalar first, q0 >= 0, of the same global->sensor
+            orientation: ``sf.matrix_from_quaternion(q)`` is ``self.matrix(roll, pitch, yaw)``.
+            NaN where an angle is NaN or infinite.
+        """
         return euler.quaternion_from_angles(self, roll, pitch, yaw)
 
-    def angles(self, R, continuous: bool = False, previous=None) -> euler.Angles:
-        """:class:`Angles` (degrees) of global->sensor matrices; see :func:`euler.angles_from_matrix`."""
+    def angles(self, R: ArrayLike, continuous: bool = False,
+               previous: Sequence[ArrayLike] | None = None) -> euler.Angles:
+        """:class:`Angles` (degrees) of global->sensor matrices; see :func:`euler.angles_from_matrix`.
+
+        Sections 2.6, 3.6, 4.6; exact at gimbal lock too (the outer angle is then 0, yaw carries the
+        free rotation); slightly non-orthonormal input still gives finite angles in range.
+
+        Parameters
+        ----------
+        R : array_like, shape (..., 3, 3)
+            Global->sensor matrices (``v_sensor = R @ v_global``) of this frame.
+        continuous : bool
+            False: each sample's Euler solution in this frame's ranges. True: axis 0 is time; each
+            sample takes whichever of its two solutions (:meth:`alternate`) is nearer the previous
+            sample and 360-degree jumps are unwrapped, so traces have no jumps (ranges then do not
+            apply; compass follows yaw).
+        previous : sequence of array_like, optional
+            With ``continuous``: the last (roll, pitch, yaw) (or :class:`Angles`) of an earlier chunk
+            of the same series, so that chunks give the same traces as one piece.
+
+        Returns
+        -------
+        Angles
+            ``(roll, pitch, yaw, compass, tilt)`` in degrees, each of shape ``(...)``. Ranges (NOTES
+            table): NED roll [-180, 180), pitch [-90, 90]; Android roll [-90, 90], pitch [-180, 180);
+            Windows 8 roll [-90, 90), pitch [-180, 180); yaw [0, 360); compass ρ in [0, 360) (ψ, or
+            360 - ψ for Windows 8); tilt χ from the vertical in [0, 180]. A sample with a NaN or
+            infinite element gives NaN in all five. float32 is computed in float32.
+
+        Raises
+        ------
+        ValueError
+            ``R`` is not of shape (..., 3, 3).
+        """
         return euler.angles_from_matrix(self, R, continuous=continuous, previous=previous)
 
-    def angles_from_quaternion(self, q, continuous: bool = False, previous=None) -> euler.Angles:
-        """:class:`Angles` (degrees) of scalar-first quaternions ``(..., 4)``."""
+    def angles_from_quaternion(self, q: ArrayLike, continuous: bool = False,
+                               previous: Sequence[ArrayLike] | None = None) -> euler.Angles:
+        """:class:`Angles` (degrees) of scalar-first quaternions ``(..., 4)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 4)
+            Global->sensor quaternions (q0, q1, q2, q3) of this frame, scalar first, any sign and
+            any non-zero norm (normalised first).
+        continuous, previous
+            As for :meth:`angles`.
+
+        Returns
+        -------
+        Angles
+            As :meth:`angles` of the quaternions' matrices (degrees, this frame's ranges).
+        """
         return euler.angles_from_quaternion(self, q, continuous=continuous, previous=previous)
 
-    def alternate(self, angles) -> euler.Angles:
-        """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1)."""
+    def alternate(self, angles: Sequence[ArrayLike]) -> euler.Angles:
+        """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1).
+
+        Parameters
+        ----------
+        angles : Angles or sequence of array_like
+            (roll, pitch, yaw[, compass, tilt]) in degrees.
+
+        Returns
+        -------
+        Angles
+            Outer + 180, 180 - middle, yaw + 180 in the frame's own terms: NED and Windows 8
+            (roll + 180, 180 - pitch, yaw + 180), Android (180 - roll, pitch + 180, yaw + 180). Roll
+            and pitch in [-180, 180), yaw and compass in [0, 360), degrees; tilt unchanged.
+        """
         return euler.alternate(self, angles)
 
     # -- orientation from sensors (ecompass.py) --------------------------------------------------
-    def ecompass(self, accel, mag, **options) -> tuple[np.ndarray, np.ndarray]:
-        """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`ecompass.ecompass`."""
+    def ecompass(self, accel: ArrayLike, mag: ArrayLike, **options: float) -> tuple[np.ndarray, np.ndarray]:
+        """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`ecompass.ecompass`.
+
+        The reference's ``feCompassNED/Android/Win8`` (6-DOF), for any frame of the table. Both
+        outputs are NaN for a degenerate sample: a NaN or infinite element, ``|a| == 0`` or free
+        fall, ``|m| == 0``, or a field (anti)parallel to gravity. float32 is computed in float32.
+
+        Parameters
+        ----------
+        accel, mag : array_like, shape (..., 3)
+            Accelerometer and magnetometer readings in this frame's sensor axes, with this frame's
+            accelerometer sign (use :meth:`with_accelerometer` for the other); any consistent units
+            (e.g. g and uT); they broadcast against each other.
+        **options : float
+            ``g`` (default 1.0): one gravity in the units of ``accel`` (9.80665 for m/s²);
+            ``free_fall`` (default 0.1): ``|a| < free_fall * g`` is free fall; ``min_horizontal``
+            (default 1e-3): a horizontal field part below ``min_horizontal * |m|`` (within about
+            0.06 degrees of the vertical) gives no heading.
+
+        Returns
+        -------
+        R : numpy.ndarray, shape (..., 3, 3)
+            Global->sensor orientation (``v_sensor = R @ v_global``) relative to magnetic north;
+            its angles are ``self.angles(R)``.
+        inclination : numpy.ndarray, shape (...)
+            Geomagnetic inclination δ in degrees, [-90, 90], positive when the field points below
+            the horizon.
+        """
         return _ecompass.ecompass(self, accel, mag, **options)
 
-    def tilt(self, accel, **options) -> np.ndarray:
+    def tilt(self, accel: ArrayLike, **options: float) -> np.ndarray:
         """Accelerometer-only orientation matrix ``(..., 3, 3)`` (global->sensor, yaw 0), not an angle.
 
-        See :func:`ecompass.tilt`; the tilt angle from the vertical is ``self.angles(R).tilt`` (degrees).
+        See :func:`ecompass.tilt` (the reference's ``f3DOFTilt*``); the tilt angle from the vertical
+        is ``self.angles(R).tilt`` (degrees).
+
+        Parameters
+        ----------
+        accel : array_like, shape (..., 3)
+            Accelerometer readings in this frame's sensor axes and accelerometer sign, any units.
+        **options : float
+            ``g`` (default 1.0, one gravity in the units of ``accel``) and ``free_fall`` (default
+            0.1), as for :meth:`ecompass`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3, 3)
+            Global->sensor ``R`` whose z column is the vertical from the accelerometer; the
+            undetermined yaw is 0 in this frame's convention, roll and pitch are in its ranges
+            (Windows 8: restricted roll, -90 <= roll < 90). NaN for a NaN, infinite, zero or
+            free-fall reading.
         """
         return _ecompass.tilt(self, accel, **options)
 
-    def mag_compass(self, mag, **options) -> np.ndarray:
-        """Level magnetometer compass (device flat); see :func:`ecompass.mag_compass`."""
+    def mag_compass(self, mag: ArrayLike, **options: float) -> np.ndarray:
+        """Level magnetometer compass (device flat); see :func:`ecompass.mag_compass`.
+
+        The reference's ``f3DOFMagnetometerMatrix*``: :meth:`ecompass` with the accelerometer
+        reading of a flat device (sensor z vertical, as at the identity orientation).
+
+        Parameters
+        ----------
+        mag : array_like, shape (..., 3)
+            Magnetometer readings in this frame's sensor axes, any units.
+        **options : float
+            ``min_horizontal`` (default 1e-3), as for :meth:`ecompass`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3, 3)
+            Global->sensor ``R``, a pure yaw rotation about z pointing the frame's north axis along
+            the field's component in the sensor x-y plane. NaN for a field with no horizontal part
+            (below ``min_horizontal * |m|``), a zero field or a NaN/infinite element.
+        """
         return _ecompass.mag_compass(self, mag, **options)
 
-    def gravity_reading(self, R, g: float = 1.0) -> np.ndarray:
-        """What a still accelerometer reads at orientation R; see :func:`ecompass.gravity_reading`."""
+    def gravity_reading(self, R: ArrayLike, g: float = 1.0) -> np.ndarray:
+        """What a still accelerometer reads at orientation R; see :func:`ecompass.gravity_reading`.
+
+        Parameters
+        ----------
+        R : array_like, shape (..., 3, 3)
+            Global->sensor matrices (``v_sensor = R @ v_global``) of this frame.
+        g : float
+            One gravity in the output units: 1.0 for g, 9.80665 for m/s².
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3)
+            ``g * R @ d``, ``d`` the flat reading of the frame (section 1.2 table: NED and Android
+            z = +1 g, Windows 8 z = -1 g): +g on an axis pointing down for a gravity-positive
+            accelerometer, -g for an acceleration-positive one.
+        """
         return _ecompass.gravity_reading(self, R, g)
 
     # -- gyro-aided fusion (fusion.py) -----------------------------------------------------------
-    def fuse(self, gyro, accel, mag=None, **options) -> fusion.FusionResult:
+    def fuse(self, gyro: ArrayLike, accel: ArrayLike, mag: ArrayLike | None = None,
+             **options: Any) -> fusion.FusionResult:
         """Gyro-aided orientation (VQF or imufusion) in this frame's conventions; see :func:`fusion.fuse`.
 
-        Readings ``(N, 3)`` are in this frame's sensor axes and accelerometer sign; the result's
-        quaternions are global->sensor, scalar first, q0 >= 0, as :meth:`quaternion` means.
+        Parameters
+        ----------
+        gyro, accel : array_like, shape (N, 3)
+            Angular rate (right-hand rule about each sensor axis) and accelerometer, in this frame's
+            sensor axes and accelerometer sign.
+        mag : array_like, shape (N, 3), optional
+            Magnetometer, any unit; without it the fusion is 6-axis (yaw arbitrary and drifting).
+        **options
+            ``rate_hz`` (required, Hz, > 0), ``gyro_units`` ("deg/s" or "rad/s"), ``accel_units``
+            ("g" or "m/s^2"), ``method`` ("vqf" or "imufusion"), ``offline`` (VQF only, acausal),
+            ``params`` (engine parameters): see :func:`fusion.fuse`.
+
+        Returns
+        -------
+        FusionResult
+            ``quaternion`` (N, 4): global->sensor in this frame's earth axes, scalar first, q0 >= 0,
+            as :meth:`quaternion` means; plus the engine's gyroscope bias and rest/disturbance flags.
+
+        Raises
+        ------
+        ValueError
+            Bad shapes, units, method or rate, or a non-finite reading (the first bad row is named).
+        ImportError
+            The engine is not installed: ``pip install "sensorframes[fusion]"``.
         """
         return fusion.fuse(self, gyro, accel, mag, **options)
 
@@ -230,7 +451,23 @@ FRAMES: dict[str, Frame] = {f.name: f for f in (NED, ANDROID, WIN8)}
 
 
 def frame(name: str | Frame) -> Frame:
-    """The frame called ``name`` (``"ned"``, ``"android"``, ``"win8"``; case-insensitive)."""
+    """The frame called ``name`` (``"ned"``, ``"android"``, ``"win8"``; case-insensitive).
+
+    Parameters
+    ----------
+    name : str or Frame
+        A key of :data:`FRAMES` (a row added at run time too), any case; a Frame is returned as is.
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    ValueError
+        Unknown name, listing the frames; axis letters such as ``"ENU"`` are refused with a hint
+        (they name axes, not a frame: pass them to ``convert_vector``/``convert_matrix``).
+    """
     if isinstance(name, Frame):
         return name
     try:
