@@ -137,7 +137,24 @@ def remap_string(p: np.ndarray) -> str:
 
 
 def remap_matrix(text: str) -> np.ndarray:
-    """Inverse of `remap_string`: "y,x,-z" -> P with (x', y', z') = P @ (x, y, z) = (y, x, -z)."""
+    """Inverse of `remap_string`: "y,x,-z" -> P with (x', y', z') = P @ (x, y, z) = (y, x, -z).
+
+    Parameters
+    ----------
+    text : str
+        Three comma-separated signed axis names (``"x,y,z"``, ``"y,x,-z"``; case and spaces free,
+        ``+`` allowed): entry i is the input axis that becomes output axis i.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        Signed permutation P, float64, of either handedness (det +1 or -1), so ``v' = P @ v``.
+
+    Raises
+    ------
+    ValueError
+        Not three signed axis names, or an axis named twice.
+    """
     parts = [s.strip().lower() for s in text.split(",")]
     if len(parts) != 3 or any(s.lstrip("-+") not in ("x", "y", "z") for s in parts):
         raise ValueError(f"an axes remap is three signed axis names like 'y,x,-z', got {text!r}")

@@ -129,26 +129,74 @@ class MagCalibration:
             object.__setattr__(self, name, int(getattr(self, name)))
 
     def apply(self, mag: Any) -> np.ndarray:
-        """Calibrated readings ``W @ (m - V)`` for readings of any shape (..., 3), input units; a new array."""
+        """Calibrated readings ``W @ (m - V)`` for readings of any shape (..., 3), input units; a new array.
+
+        Parameters
+        ----------
+        mag : array_like, shape (..., 3)
+            Raw readings of the calibrated sensor, in its own axes and in :attr:`units`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., 3)
+            ``soft_iron @ (m - offset)``, float64, same axes and units; ``|result| ~= field``.
+
+        Raises
+        ------
+        ValueError
+            ``mag`` is not of shape (..., 3).
+        """
         m = np.asarray(mag, dtype=np.float64)
         if m.shape[-1:] != (3,):
             raise ValueError(f"magnetometer readings must have shape (..., 3), got {m.shape}")
         return (m - self.offset) @ self.soft_iron.T
 
     def as_fusion(self) -> tuple[np.ndarray, np.ndarray]:
-        """(S, h) for x-io Fusion's ``calibrated = S @ (uncalibrated - h)``."""
+        """(S, h) for x-io Fusion's ``calibrated = S @ (uncalibrated - h)``.
+
+        Returns
+        -------
+        S : numpy.ndarray, shape (3, 3)
+            Soft-iron matrix, :attr:`soft_iron` (W, det 1).
+        h : numpy.ndarray, shape (3,)
+            Hard-iron offset, :attr:`offset` (V), in :attr:`units`.
+        """
         return self.soft_iron.copy(), self.offset.copy()
 
     def as_magcal(self) -> tuple[np.ndarray, np.ndarray]:
-        """(A, b) for MATLAB magcal's row-vector ``C = (D - b) @ A`` (A = W.T, equal to W as W is symmetric)."""
+        """(A, b) for MATLAB magcal's row-vector ``C = (D - b) @ A`` (A = W.T, equal to W as W is symmetric).
+
+        Returns
+        -------
+        A : numpy.ndarray, shape (3, 3)
+            ``soft_iron.T``, for readings as rows ``D`` (N, 3).
+        b : numpy.ndarray, shape (3,)
+            Hard-iron offset, :attr:`offset`, in :attr:`units`.
+        """
         return self.soft_iron.T.copy(), self.offset.copy()
 
     def as_nxp(self) -> tuple[np.ndarray, np.ndarray]:
-        """(V, invW) for NXP's ``calibrated = invW @ (m - V)``."""
+        """(V, invW) for NXP's ``calibrated = invW @ (m - V)``.
+
+        Returns
+        -------
+        V : numpy.ndarray, shape (3,)
+            Hard-iron offset, :attr:`offset`, in :attr:`units`.
+        invW : numpy.ndarray, shape (3, 3)
+            :attr:`soft_iron` (NXP's own fW is ``inv(invW)``).
+        """
         return self.offset.copy(), self.soft_iron.copy()
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable dict (plain lists, floats, ints, str)."""
+        """JSON-serialisable dict (plain lists, floats, ints, str).
+
+        Returns
+        -------
+        dict
+            One key per attribute: ``offset`` (3 floats, in :attr:`units`), ``soft_iron`` (3 rows of
+            3, dimensionless), ``field`` (in :attr:`units`), ``fit_error`` (percent), ``coverage``
+            (0..1), ``model``, ``samples``, ``dropped``, ``outliers``, ``units``.
+        """
         return {
             "offset": self.offset.tolist(),
             "soft_iron": self.soft_iron.tolist(),
@@ -164,7 +212,24 @@ class MagCalibration:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> MagCalibration:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            As :meth:`to_dict` writes it; keys that are not attributes are ignored, and missing
+            ``dropped``, ``outliers``, ``units`` take their defaults (0, 0, ``"uT"``).
+
+        Returns
+        -------
+        MagCalibration
+
+        Raises
+        ------
+        TypeError
+            A required key (``offset``, ``soft_iron``, ``field``, ``fit_error``, ``coverage``,
+            ``model``, ``samples``) is missing.
+        """
         return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
 
 
@@ -173,6 +238,16 @@ def field_directions_coverage(vectors: Any) -> float:
 
     Cells: 12 bands of equal width in the unit vector's z component (equal area on the sphere) times
     24 azimuth sectors of 15 degrees.
+
+    Parameters
+    ----------
+    vectors : array_like, (N, 3)
+        Field vectors in any axes and units (only their directions count); zero rows are skipped.
+
+    Returns
+    -------
+    float
+        Visited cells / 288, in [0, 1].
     """
     v = np.asarray(vectors, dtype=np.float64).reshape(-1, 3)
     n = np.linalg.norm(v, axis=1)

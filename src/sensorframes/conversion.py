@@ -23,6 +23,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _arrays
 from .frames import FRAMES, AccelerometerSign, Frame, earth_axes, frame
@@ -60,14 +61,27 @@ def _missing_sign(label: str, given: str) -> str:
 
 
 def conversion_matrix(src: System, dst: System) -> np.ndarray:
-    """The 3x3 matrix C with ``v_dst = C @ v_src`` (``C[r, c]`` = dst axis r . src axis c)."""
+    """The 3x3 matrix C with ``v_dst = C @ v_src`` (``C[r, c]`` = dst axis r . src axis c).
+
+    Parameters
+    ----------
+    src, dst : Frame or str
+        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
+        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
+        longer frame name such as ``"android"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        A signed permutation (rotation, det +1); ``R_dst = C @ R_src @ C.T`` for orientations.
+    """
     e_src, _ = _resolve(src, "src")
     e_dst, _ = _resolve(dst, "dst")
     return e_dst @ e_src.T
 
 
 def convert_vector(
-    v,
+    v: ArrayLike,
     src: System,
     dst: System,
     kind: Kind,
@@ -86,6 +100,34 @@ def convert_vector(
     ``src_sign``/``dst_sign`` override; an axis name has none, so the sign must be given —
     there is no guess, a missing one raises ``ValueError``. For example x-io (NWU,
     acceleration-positive) ``(ax, ay, az)`` is ``(-ax, ay, az)`` in the note's NED.
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+        Readings along the ``src`` sensor axes, any units (kept: g stays g, uT stays uT).
+    src, dst : Frame or str
+        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
+        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
+        longer frame name such as ``"android"``.
+    kind : {"accelerometer", "magnetometer", "gyroscope"}
+    src_sign, dst_sign : {"gravity", "acceleration"}, optional
+        Accelerometer only: ``"gravity"`` (a still axis pointing down reads +1 g) or
+        ``"acceleration"`` (pointing up reads +1 g); override a Frame's own sign, required for
+        axis letters.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        The same readings along the ``dst`` axes (``C @ v``, negated for an accelerometer whose
+        sign changes); float32 stays float32.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``kind`` or axis letters; an accelerometer sign missing (never guessed) or invalid;
+        ``src_sign``/``dst_sign`` given for another kind.
+    TypeError
+        ``src`` or ``dst`` is neither a Frame nor a string.
     """
     if kind not in _KINDS:
         raise ValueError(f"kind must be one of {', '.join(_KINDS)}, got {kind!r}")
@@ -110,16 +152,52 @@ def convert_vector(
     return v[..., source] * C[np.arange(3), source].astype(v.dtype)
 
 
-def convert_matrix(R, src: System, dst: System) -> np.ndarray:
-    """Global->sensor matrices ``(..., 3, 3)`` of ``src`` as matrices of ``dst``: ``C @ R @ C.T``."""
+def convert_matrix(R: ArrayLike, src: System, dst: System) -> np.ndarray:
+    """Global->sensor matrices ``(..., 3, 3)`` of ``src`` as matrices of ``dst``: ``C @ R @ C.T``.
+
+    The same physical orientation with both sensor and global axes relabelled (NOTES:
+    ``R_enu = P @ R_ned @ P.T``); read its angles with ``dst.angles``, e.g. NED (roll 0, pitch 10,
+    yaw 30) is Android (0, -10, 30) and Windows 8 (0, 10, 330, compass 30).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Global->sensor matrices (``v_sensor = R @ v_global``) in ``src`` axes.
+    src, dst : Frame or str
+        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
+        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
+        longer frame name such as ``"android"``.
+        Accelerometer signs play no part here.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Global->sensor matrices in ``dst`` axes, ``C @ R @ C.T`` (C of :func:`conversion_matrix`).
+    """
     R = _arrays.as_matrices(R, "R")
     C = conversion_matrix(src, dst).astype(R.dtype)
     return np.einsum("ab,...bc,dc->...ad", C, R, C)
 
 
-def convert_quaternion(q, src: System, dst: System) -> np.ndarray:
+def convert_quaternion(q: ArrayLike, src: System, dst: System) -> np.ndarray:
     """Scalar-first quaternions ``(..., 4)`` of ``src`` as quaternions of ``dst`` (q0 >= 0).
 
     The quaternion of :func:`convert_matrix` of the quaternion's matrix; input is normalised.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Global->sensor quaternions (q0, q1, q2, q3), scalar first, in ``src`` axes; any sign,
+        any non-zero norm.
+    src, dst : Frame or str
+        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
+        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
+        longer frame name such as ``"android"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternions, scalar first, q0 >= 0, of the same orientation in ``dst`` axes; NaN for
+        a zero or non-finite quaternion.
     """
     return quaternion_from_matrix(convert_matrix(matrix_from_quaternion(q), src, dst))

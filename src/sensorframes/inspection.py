@@ -57,7 +57,15 @@ class Inspection:
     orientation: OrientationFinding | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-friendly dict: ``{rows, rate_hz, time, accelerometer, gyroscope, magnetometer, orientation}``."""
+        """JSON-friendly dict: ``{rows, rate_hz, time, accelerometer, gyroscope, magnetometer, orientation}``.
+
+        Returns
+        -------
+        dict
+            ``rows`` (int), ``rate_hz`` (Hz, or None), and per part the finding's ``to_dict()``
+            (its answers, ``confidence`` in [0, 1] and ``evidence``) or None where its columns were
+            not given; plain Python values only (NumPy scalars and arrays converted).
+        """
         out: dict[str, Any] = {"rows": self.rows, "rate_hz": jsonable(self.rate_hz)}
         for name in ("time", "accelerometer", "gyroscope", "magnetometer", "orientation"):
             part = getattr(self, name)
@@ -69,6 +77,19 @@ class Inspection:
 
         E.g. ``["--accel-units", "g", "--accel-sign", "acceleration", "--gyro-units", "deg/s",
         "--mag-units", "uT", "--mag-axes", "x,y,z", "--time-units", "s"]``.
+
+        Parameters
+        ----------
+        threshold : float
+            Confidence in [0, 1] a fact needs to become a flag; default ``STRONG`` (0.8). Facts
+            resting on an assumption (hemisphere, magnetometer axes) are capped below it.
+
+        Returns
+        -------
+        list of str
+            Flag, value, flag, value, ...: in this order ``--accel-units``, ``--accel-sign``,
+            ``--gyro-units``, ``--mag-units``, ``--mag-axes``, ``--time-units``, each only where
+            its answer is known and confident enough; empty when nothing is.
         """
         out: list[str] = []
         a, g, m, t = self.accelerometer, self.gyroscope, self.magnetometer, self.time

@@ -9,15 +9,27 @@ non-orthonormal matrix describes only *a* nearby rotation, not the nearest one.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _arrays
 
 
-def is_rotation(R, tol: float = 1e-6) -> np.ndarray:
+def is_rotation(R: ArrayLike, tol: float = 1e-6) -> np.ndarray:
     """True where ``R (..., 3, 3)`` is a proper rotation: ``max|R Rᵀ - I| <= tol`` and ``det R > 0``.
 
-    Non-finite samples are not rotations. ``tol`` of 1e-6 accepts float32 rounding; use ~1e-12 for
-    float64 matrices that should be exact.
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Matrices (any direction: R is a rotation exactly when R.T is).
+    tol : float
+        Largest element of ``|R Rᵀ - I|`` accepted (dimensionless). 1e-6 accepts float32 rounding;
+        use ~1e-12 for float64 matrices that should be exact.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (...)
+        True for an orthonormal matrix with det > 0 (not a reflection); False for a sample with a
+        NaN or infinite element.
     """
     R = _arrays.as_matrices(R, "R")
     with np.errstate(invalid="ignore", over="ignore"):
@@ -26,12 +38,23 @@ def is_rotation(R, tol: float = 1e-6) -> np.ndarray:
     return (err <= tol) & (det > 0) & _arrays.finite_rows(R, 2)
 
 
-def orthonormalize(R) -> np.ndarray:
+def orthonormalize(R: ArrayLike) -> np.ndarray:
     """The rotation nearest ``R (..., 3, 3)`` in the Frobenius norm (polar decomposition).
 
     ``R = U S Vᵀ`` (SVD) gives ``U Vᵀ``; where that is a reflection (det < 0) the axis of the smallest
-    singular value is flipped, which gives the nearest proper rotation. A sample with a NaN or
-    infinite element, or an all-zero matrix, gives NaN.
+    singular value is flipped, which gives the nearest proper rotation.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Nearly orthonormal matrices, e.g. global->sensor orientations that drifted.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Proper rotations (det +1), in the same direction as ``R`` (global->sensor stays
+        global->sensor); float32 stays float32. A sample with a NaN or infinite element, or an
+        all-zero matrix, gives NaN.
     """
     R = _arrays.as_matrices(R, "R")
     good = _arrays.finite_rows(R, 2) & (np.abs(R).max(axis=(-2, -1), initial=0.0) > 0)

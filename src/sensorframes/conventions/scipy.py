@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _arrays
 from ..frames import Frame
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
     from scipy.spatial.transform import Rotation
 
 
-def to_scipy(R) -> Rotation:
+def to_scipy(R: ArrayLike) -> Rotation:
     """``scipy.spatial.transform.Rotation`` of global->sensor matrices ``(..., 3, 3)``.
 
     (SciPy 1.17 takes any leading shape; older SciPy accepts ``(3, 3)`` or ``(N, 3, 3)`` only.)
@@ -28,6 +29,24 @@ def to_scipy(R) -> Rotation:
     ``Rotation.from_matrix(R.T)``: its ``apply`` maps sensor coordinates to global coordinates.
     Works for any frame (the matrix is the frame's own). SciPy must be installed
     (``pip install sensorframes[scipy]``).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Global->sensor matrices (``v_sensor = R @ v_global``) of any frame.
+
+    Returns
+    -------
+    scipy.spatial.transform.Rotation
+        The same orientation as an active rotation (sensor->global); ``as_quat()`` is scalar last
+        (x, y, z, w), the project's quaternion numbers reordered, up to sign.
+
+    Raises
+    ------
+    ImportError
+        SciPy is not installed.
+    ValueError
+        ``R`` is not of shape (..., 3, 3).
     """
     from scipy.spatial.transform import Rotation
 
@@ -36,7 +55,21 @@ def to_scipy(R) -> Rotation:
 
 
 def from_scipy(rotation: Rotation) -> np.ndarray:
-    """Global->sensor matrices ``(..., 3, 3)`` of a SciPy ``Rotation``: ``rotation.as_matrix()`` transposed."""
+    """Global->sensor matrices ``(..., 3, 3)`` of a SciPy ``Rotation``: ``rotation.as_matrix()`` transposed.
+
+    The inverse of :func:`to_scipy`.
+
+    Parameters
+    ----------
+    rotation : scipy.spatial.transform.Rotation
+        An active rotation mapping sensor coordinates to global coordinates (single or stacked).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Global->sensor matrices (``v_sensor = R @ v_global``), float64, in whichever frame's axes
+        the rotation was written.
+    """
     return np.swapaxes(rotation.as_matrix(), -1, -2)
 
 
@@ -60,6 +93,17 @@ def euler_sequence(frame: Frame) -> EulerSequence:
     rotations: intrinsic ``"Z" + middle + outer`` with (yaw, middle, outer) multiplied by the
     frame's rotation sign. NED: ``"ZYX"`` (yaw, pitch, roll); Android: ``"ZYX"`` with
     (-yaw, -roll, -pitch); Windows 8: ``"ZXY"`` (yaw, pitch, roll).
+
+    Parameters
+    ----------
+    frame : Frame
+        Any row of :data:`sensorframes.FRAMES` (read: ``sequence``, ``outer``, ``rotation``).
+
+    Returns
+    -------
+    EulerSequence
+        ``seq`` (intrinsic, upper case, for ``degrees=True`` use), ``order`` (the frame's angle
+        names in SciPy's order) and ``signs`` (+1 or -1 per angle).
     """
     middle = "roll" if frame.outer == "pitch" else "pitch"
     seq = "Z" + frame.sequence[1].upper() + frame.sequence[0].upper()
@@ -67,8 +111,26 @@ def euler_sequence(frame: Frame) -> EulerSequence:
     return EulerSequence(seq, ("yaw", middle, frame.outer), (s, s, s))
 
 
-def angles_to_scipy(frame: Frame, roll, pitch, yaw) -> Rotation:
-    """SciPy ``Rotation`` from a frame's Euler angles in degrees, via :func:`euler_sequence`."""
+def angles_to_scipy(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> Rotation:
+    """SciPy ``Rotation`` from a frame's Euler angles in degrees, via :func:`euler_sequence`.
+
+    Parameters
+    ----------
+    frame : Frame
+        The frame whose convention the angles are in.
+    roll, pitch, yaw : array_like
+        Euler angles in degrees (any values); they broadcast against each other.
+
+    Returns
+    -------
+    scipy.spatial.transform.Rotation
+        Equal to ``to_scipy(frame.matrix(roll, pitch, yaw))`` (sensor->global active rotation).
+
+    Raises
+    ------
+    ImportError
+        SciPy is not installed.
+    """
     from scipy.spatial.transform import Rotation
 
     es = euler_sequence(frame)
