@@ -2,7 +2,9 @@
 
 The contract (README, "Bad input"): a wrong shape raises ``ValueError`` naming the argument, the
 shape received and the shape expected; a non-numeric dtype raises ``TypeError``; float32 stays
-float32 and every other numeric input is computed in float64.
+float32 and every other numeric input is computed in float64. A NumPy masked array raises
+``TypeError``: its mask would otherwise be dropped silently by ``np.asarray``, and what a masked
+sample means (missing? to be skipped?) is the caller's to say, with ``np.ma.filled(a, np.nan)``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ def result_dtype(*values) -> np.dtype:
     Python scalars are "weak" under NumPy's promotion rules, so ``frame.matrix(roll32, 0.0, 0.0)``
     stays float32.
     """
+    for v in values:
+        refuse_masked(v, "an input")
     values = [v if isinstance(v, (int, float, np.generic, np.ndarray)) else np.asarray(v) for v in values]
     try:
         common = np.result_type(*values)
@@ -24,8 +28,17 @@ def result_dtype(*values) -> np.dtype:
     return np.dtype(np.float32) if common == np.float32 else np.dtype(np.float64)
 
 
+def refuse_masked(value, name: str) -> None:
+    """``TypeError`` for a ``numpy.ma.MaskedArray``, whose mask ``np.asarray`` would drop silently."""
+    if isinstance(value, np.ma.MaskedArray):
+        raise TypeError(f"{name} is a masked array (numpy.ma), whose mask would be ignored; pass "
+                        "np.ma.filled(array, np.nan) "
+                        "to make masked samples NaN (NaN in every output of that sample)")
+
+
 def as_real(value, name: str, dtype: np.dtype | None = None) -> np.ndarray:
     """``value`` as a real floating array (float32 kept, everything else float64)."""
+    refuse_masked(value, name)
     arr = np.asarray(value)
     if arr.dtype.kind not in "iuf":
         raise TypeError(f"{name} must hold real numbers, got dtype {arr.dtype}")

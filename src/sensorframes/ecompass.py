@@ -250,8 +250,12 @@ def gravity_reading(frame: Frame, R, g: float = 1.0) -> np.ndarray:
     ``g * R @ d`` where ``d`` is the flat reading of the frame (section 1.2 table: NED and Android
     z = +1 g, Windows 8 z = -1 g; gravity-positive frames read +g on an axis pointing down,
     acceleration-positive frames -g). ``g`` sets the units (1.0 for g, 9.80665 for m/s²).
+    A matrix with a NaN or infinite element gives NaN in all three components.
     """
     R = _arrays.as_matrices(R, "R")
     flat = frame.accelerometer_flat.astype(R.dtype) * R.dtype.type(g)
-    return np.einsum("...ij,j->...i", R, flat)
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.einsum("...ij,j->...i", R, flat)
+    out[~(_arrays.finite_rows(R, 2) & _arrays.finite_rows(out, 1))] = np.nan  # NaN in all three
+    return out
 

@@ -192,19 +192,24 @@ def alternate(frame: Frame, angles) -> Angles:
     the frame's ranges where the given one is inside them); tilt is unchanged. ``angles`` is an
     :class:`Angles` or any (roll, pitch, yaw[, ...]) sequence, in degrees.
     """
-    roll, pitch, yaw = (np.asarray(v) for v in tuple(angles)[:3])
+    roll, pitch, yaw = tuple(angles)[:3]
     dtype = _arrays.result_dtype(roll, pitch, yaw)
     roll, pitch, yaw = (_arrays.as_real(v, n, dtype) for v, n in zip((roll, pitch, yaw), ("roll", "pitch", "yaw")))
+    roll, pitch, yaw = np.broadcast_arrays(roll, pitch, yaw)
     outer, middle = (roll, pitch) if frame.outer == "roll" else (pitch, roll)
-    outer2, middle2, yaw2 = _angles.other_solution(outer, middle, yaw)
-    outer2, middle2, yaw2 = _angles.wrap180(outer2), _angles.wrap180(middle2), _angles.wrap360(yaw2)
+    with np.errstate(invalid="ignore"):  # inf input: NaN below, no warning
+        outer2, middle2, yaw2 = _angles.other_solution(outer, middle, yaw)
+        outer2, middle2, yaw2 = _angles.wrap180(outer2), _angles.wrap180(middle2), _angles.wrap360(yaw2)
     if len(tuple(angles)) >= 5:
         tilt = np.asarray(tuple(angles)[4], dtype=dtype)
     else:
         tilt = np.degrees(np.arccos(np.clip(matrix_from_angles(frame, roll, pitch, yaw)[..., 2, 2], -1, 1)))
     roll2, pitch2 = (outer2, middle2) if frame.outer == "roll" else (middle2, outer2)
-    out = (roll2, pitch2, yaw2, _angles.compass(frame, yaw2), tilt)
-    return Angles(*(np.asarray(v, dtype=dtype) for v in out))
+    out = [np.array(v, dtype=dtype) for v in (roll2, pitch2, yaw2, _angles.compass(frame, yaw2), tilt)]
+    bad = ~(np.isfinite(roll) & np.isfinite(pitch) & np.isfinite(yaw))
+    if bad.any():  # a non-finite angle: NaN in every output of that sample
+        out = [np.where(bad, np.nan, np.broadcast_to(v, bad.shape)).astype(dtype) for v in out]
+    return Angles(*out)
 
 
 def _continuous(frame: Frame, outer, middle, yaw, previous, bad):
@@ -217,14 +222,19 @@ def _continuous(frame: Frame, outer, middle, yaw, previous, bad):
     nat = np.stack(np.broadcast_arrays(outer, middle, yaw))  # (3, N, ...)
     if nat.ndim == 1:
         nat = nat[:, None]
+    if nat.shape[1] == 0:  # an empty chunk: nothing to continue
+        return outer, middle, yaw
     start = 0
     if previous is not None:
-        p_roll, p_pitch, p_yaw = (np.asarray(v, dtype=np.float64) for v in tuple(previous)[:3])
+        p_roll, p_pitch, p_yaw = (_arrays.as_real(v, "previous", np.dtype(np.float64)) for v in tuple(previous)[:3])
         p_outer, p_middle = (p_roll, p_pitch) if frame.outer == "roll" else (p_pitch, p_roll)
         prev = np.stack(np.broadcast_arrays(p_outer, p_middle, p_yaw, nat[0, 0]))[:3, None]
         nat = np.concatenate([prev, nat], axis=1)
-        if bad is not None:
-            bad = np.concatenate([np.zeros_like(bad[:1]), bad])
+        # a previous chunk that ended on an invalid sample: the trace restarts at the next valid one
+        chunk_shape = (nat.shape[1] - 1,) + nat.shape[2:]
+        chunk_bad = np.zeros(chunk_shape, dtype=bool) if bad is None else np.reshape(bad, chunk_shape)
+        bad = np.concatenate([~np.isfinite(prev[:, 0]).all(axis=0)[None], chunk_bad])
+        bad = bad if bad.any() else None
         start = 1
     if bad is not None:
         nat = _fill_gaps(nat, bad)

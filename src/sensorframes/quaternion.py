@@ -226,12 +226,15 @@ def quaternion_from_rotvec(v, scale: float = 1.0) -> np.ndarray:
     """Unit quaternions ``(..., 4)``, q0 >= 0, of rotation vectors ``(..., 3)`` in degrees.
 
     ``scale`` multiplies the vector first (the reference's ``fscaling``, e.g. a time step turning an
-    angular rate in deg/s into a rotation). Rotations beyond 180 degrees are right: the result is
-    the same rotation, with the sign of the whole quaternion chosen so that q0 >= 0.
+    angular rate in deg/s into a rotation): a real number, or an array of the vectors' leading shape
+    (one time step per sample); anything else (a string, a bool) is a ``TypeError``. Rotations
+    beyond 180 degrees are right: the result is the same rotation, with the sign of the whole
+    quaternion chosen so that q0 >= 0.
     """
     v = _arrays.as_vectors(v, "v", 3)
+    scale = _arrays.as_real(scale, "scale", v.dtype)  # a number (or array), never a string
     with np.errstate(over="ignore", invalid="ignore"):
-        v = v * (np.asarray(scale, dtype=v.dtype) * v.dtype.type(_arrays.DEG))
+        v = v * (scale[..., None] * v.dtype.type(_arrays.DEG))
         theta = np.sqrt(np.einsum("...i,...i->...", v, v))
         half = 0.5 * theta
         zero = theta == 0

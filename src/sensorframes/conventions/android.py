@@ -46,10 +46,12 @@ def get_rotation_matrix(gravity, geomagnetic) -> tuple[np.ndarray, np.ndarray]:
     E = _arrays.as_vectors(geomagnetic, "geomagnetic", 3).astype(np.float64, copy=False)
     shape = _arrays.broadcast_shape(gravity=A.shape[:-1], geomagnetic=E.shape[:-1])
     A, E = np.broadcast_to(A, shape + (3,)), np.broadcast_to(E, shape + (3,))
-    H = np.cross(E, A)
-    nh, na, ne = _arrays.norm(H), _arrays.norm(A), _arrays.norm(E)
-    bad = ~(na * na >= 0.01 * FREE_FALL_GRAVITY**2) | ~(nh >= MIN_FIELD_CROSS) | ~np.isfinite(ne)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # inf or huge input (products overflow): NaN, marked bad below, without RuntimeWarnings
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        H = np.cross(E, A)
+        nh, na, ne = _arrays.norm(H), _arrays.norm(A), _arrays.norm(E)
+        bad = ~(na * na >= 0.01 * FREE_FALL_GRAVITY**2) | ~(nh >= MIN_FIELD_CROSS) | ~np.isfinite(ne)
+        bad |= ~np.isfinite(nh) | ~np.isfinite(na)
         H = H / nh[..., None]
         A = A / na[..., None]
         M = np.cross(A, H)
@@ -62,6 +64,7 @@ def get_rotation_matrix(gravity, geomagnetic) -> tuple[np.ndarray, np.ndarray]:
     inc[..., 1, 2] = s
     inc[..., 2, 1] = -s
     inc[..., 2, 2] = c
+    bad |= ~(_arrays.finite_rows(R, 2) & _arrays.finite_rows(inc, 2))
     R[bad] = np.nan
     inc[bad] = np.nan
     return R.astype(dtype, copy=False), inc.astype(dtype, copy=False)
@@ -74,7 +77,7 @@ def get_inclination(I) -> np.ndarray:  # noqa: E741 (Android's name)
     opposite of the inclination δ of :meth:`Frame.ecompass`.
     """
     m = _arrays.as_matrices(I, "I")
-    return np.arctan2(m[..., 1, 2], m[..., 1, 1])
+    return np.where(_arrays.finite_rows(m, 2), np.arctan2(m[..., 1, 2], m[..., 1, 1]), np.nan).astype(m.dtype)
 
 
 def get_orientation(R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -85,10 +88,12 @@ def get_orientation(R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ``roll = atan2(-R[2, 0], R[2, 2])`` in (-π, π].
     """
     R = _arrays.as_matrices(R, "R")
-    azimuth = np.arctan2(R[..., 0, 1], R[..., 1, 1])
-    pitch = np.arcsin(np.clip(-R[..., 2, 1], -1.0, 1.0))
-    roll = np.arctan2(-R[..., 2, 0], R[..., 2, 2])
-    return azimuth, pitch, roll
+    bad = ~_arrays.finite_rows(R, 2)  # a non-finite element: NaN in all three angles
+    with np.errstate(invalid="ignore"):
+        azimuth = np.arctan2(R[..., 0, 1], R[..., 1, 1])
+        pitch = np.arcsin(np.clip(-R[..., 2, 1], -1.0, 1.0))
+        roll = np.arctan2(-R[..., 2, 0], R[..., 2, 2])
+    return tuple(np.where(bad, np.nan, v).astype(R.dtype) for v in (azimuth, pitch, roll))
 
 
 def quaternion_from_vector(rv) -> np.ndarray:
@@ -105,9 +110,12 @@ def quaternion_from_vector(rv) -> np.ndarray:
     if rv.shape[-1] >= 4:
         w = rv[..., 3]
     else:
-        w2 = 1.0 - np.einsum("...i,...i->...", v, v)
+        with np.errstate(over="ignore", invalid="ignore"):
+            w2 = 1.0 - np.einsum("...i,...i->...", v, v)
         w = np.sqrt(np.where(w2 > 0, w2, 0.0))
-    return np.concatenate([w[..., None], v], axis=-1).astype(rv.dtype, copy=False)
+    q = np.concatenate([w[..., None], v], axis=-1).astype(rv.dtype, copy=False)
+    q[~_arrays.finite_rows(q, 1)] = np.nan  # a non-finite component: NaN in all four
+    return q
 
 
 def rotation_matrix_from_vector(rv) -> np.ndarray:
@@ -116,8 +124,16 @@ def rotation_matrix_from_vector(rv) -> np.ndarray:
     The rotation matrix of the quaternion of :func:`quaternion_from_vector`, computed as Android
     does, without normalising it.
     """
-    w, x, y, z = np.moveaxis(quaternion_from_vector(rv), -1, 0)
+    w, x, y, z = np.moveaxis(quaternion_from_vector(rv), -1, 0)  # NaN rows stay NaN in every element
     R = np.empty(w.shape + (3, 3), dtype=w.dtype)
+    with np.errstate(over="ignore", invalid="ignore"):  # huge components: NaN below
+        _fill_matrix(R, w, x, y, z)
+    R[~_arrays.finite_rows(R, 2)] = np.nan
+    return R
+
+
+def _fill_matrix(R: np.ndarray, w, x, y, z) -> None:
+    """Android's rotation matrix of the (unnormalised) quaternion (w, x, y, z), element by element."""
     R[..., 0, 0] = 1 - 2 * y * y - 2 * z * z
     R[..., 0, 1] = 2 * x * y - 2 * z * w
     R[..., 0, 2] = 2 * x * z + 2 * y * w
@@ -127,7 +143,6 @@ def rotation_matrix_from_vector(rv) -> np.ndarray:
     R[..., 2, 0] = 2 * x * z - 2 * y * w
     R[..., 2, 1] = 2 * y * z + 2 * x * w
     R[..., 2, 2] = 1 - 2 * x * x - 2 * y * y
-    return R
 
 
 def remap_coordinate_system(R, x: str, y: str) -> np.ndarray:
@@ -152,7 +167,9 @@ def remap_coordinate_system(R, x: str, y: str) -> np.ndarray:
     T[1, iy] = sy
     T[2] = np.cross(T[0], T[1])  # right-handed: det T = +1, as Android's sign rule for Z
     # outR[:, new] = sum over old of inR[:, old] T[old, new]; T is the S of the docstring
-    return np.einsum("...ij,jk->...ik", R, T.astype(R.dtype))
+    out = np.einsum("...ij,jk->...ik", R, T.astype(R.dtype))
+    out[~_arrays.finite_rows(R, 2)] = np.nan  # a non-finite element: NaN in the whole matrix
+    return out
 
 
 def to_frame(R) -> np.ndarray:
