@@ -3,18 +3,22 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import shutil
 import sys
+import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from .convert import convert_layout
-from .errors import UsageError
-from .orient import orient_layout
+from .errors import DataError, UsageError
+from .orient import ORIENT_COLUMNS, orient_layout
 from .run import process_file
 from .summary import Summary
 from .tables.read import Reader
-from .tables.write import AtomicOutput, ErrorReport, check_output
+from .tables.write import AtomicOutput, ErrorReport, check_output, file_format, is_stream_target, remove_quietly
 
 PROG = "sensorframes"
 SAMPLE = "xio_sample.csv"
@@ -27,14 +31,40 @@ def sample_path() -> Path:
 
 
 def table_spec(args, names: Sequence[str], label: str):
-    if args.command == "orient":
-        return orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
-                                  accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
-                                  mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
-                                  label=label)
-    return convert_layout(names, src_repr=args.from_repr, columns=args.columns, src_convention=args.from_frame,
-                               src_order=args.order, dst_repr=args.to_repr, dst_convention=args.to_frame,
-                               dst_order=args.to_order, keep=args.keep, continuous=args.continuous, label=label)
+    """The spec of a table command; a bad ``--axes`` and a pass-through column that would be
+    replaced by a computed one (``--time roll``, ``--keep yaw``) are usage errors."""
+    try:
+        if args.command == "orient":
+            spec = orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
+                                 accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
+                                 mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
+                                 label=label)
+            computed = ORIENT_COLUMNS
+        else:
+            spec = convert_layout(names, src_repr=args.from_repr, columns=args.columns,
+                                  src_convention=args.from_frame, src_order=args.order, dst_repr=args.to_repr,
+                                  dst_convention=args.to_frame, dst_order=args.to_order, keep=args.keep,
+                                  continuous=args.continuous, label=label)
+            computed = spec.output_names()[len(spec.passthrough):]
+    except ValueError as exc:  # e.g. sensorframes.earth_axes on --axes XYZ, NNN, NE
+        raise UsageError(str(exc)) from None
+    _refuse_clashes(spec.passthrough, computed, label)
+    return spec
+
+
+def _refuse_clashes(passthrough: Sequence[str], computed: Sequence[str], label: str) -> None:
+    """A pass-through column whose name (ignoring case) is a computed one would be silently replaced."""
+    ours = {c.lower(): c for c in computed}
+    clash = [p for p in passthrough if p.lower() in ours]
+    if clash:
+        raise UsageError(f"{label}: column(s) {', '.join(repr(c) for c in clash)} would pass through under the "
+                         f"name of a computed column ({', '.join(ours[c.lower()] for c in clash)}); rename them "
+                         "in the input or do not pass them through")
+    lowered = [p.lower() for p in passthrough]
+    twice = sorted({p for p in passthrough if lowered.count(p.lower()) > 1})
+    if twice:
+        raise UsageError(f"{label}: column(s) {', '.join(repr(c) for c in twice)} would pass through twice "
+                         "(e.g. as time and as gyroscope)")
 
 
 def _progress_bar(total: int, unit: str, quiet: bool):
@@ -55,42 +85,130 @@ def _report_path(args) -> Path | None:
     return None
 
 
+STDIN = "-"
+"""The INPUT name that means standard input."""
+
+
+@contextlib.contextmanager
+def input_file(name: str) -> Iterator[tuple[Path, str]]:
+    """(a regular file to read, its name for messages) for INPUT.
+
+    ``-`` (stdin), a FIFO or a device (``/dev/stdin``) is first copied to a temporary spool file
+    (deleted afterwards), because the reader looks at a file's first bytes, then reads it, and may
+    read a block twice to locate a bad row: a pipe can be read only once.
+    """
+    if name != STDIN and not is_stream_target(name):
+        yield Path(name), name
+        return
+    label = "<stdin>" if name == STDIN else name
+    fd, tmp = tempfile.mkstemp(prefix="sensorframes-stdin-")
+    try:
+        with os.fdopen(fd, "wb") as dst:
+            if name == STDIN:
+                if sys.stdin is None:
+                    raise UsageError("stdin is closed; give INPUT as a file name")
+                shutil.copyfileobj(sys.stdin.buffer, dst, 1 << 20)
+            else:
+                with open(name, "rb") as src:
+                    shutil.copyfileobj(src, dst, 1 << 20)
+        yield Path(tmp), label
+    finally:
+        remove_quietly(tmp)
+
+
+def open_reader(path: Path, label: str, **kw) -> Reader:
+    """:class:`Reader` of ``path``, its messages naming ``label`` (stdin is read from a spool file)."""
+    if str(path) == label:
+        return Reader(path, **kw)
+    try:
+        reader = Reader(path, **kw)
+    except DataError as exc:
+        raise DataError(exc.message, label, exc.line, exc.column, exc.column_name) from None
+    except UsageError as exc:
+        raise UsageError(str(exc).replace(str(path), label)) from None
+    reader.label = label
+    return reader
+
+
+def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
+    """OUTPUT (atomic), a device or FIFO given as OUTPUT, or stdout (both spooled and copied at the end)."""
+    if args.output is None:
+        if sys.stdout is None:
+            raise UsageError("stdout is closed; give -o OUTPUT")
+        return AtomicOutput(None, stream=sys.stdout.buffer)
+    out = check_output(args.output, inputs, args.overwrite)
+    if not is_stream_target(out):
+        return AtomicOutput(out, overwrite=args.overwrite)
+    try:
+        fmt = file_format(out)
+    except UsageError:
+        fmt = "csv"
+    return AtomicOutput(None, stream=open(out, "wb"), fmt=fmt, stream_name=str(out), close_stream=True)  # noqa: SIM115
+
+
+def _report(args, inputs: Sequence[Path]) -> ErrorReport:
+    report_path = _report_path(args)
+    if report_path is None or args.on_error != "skip":
+        return ErrorReport(None)
+    if args.output is not None and Path(report_path).resolve() == Path(args.output).resolve():
+        raise UsageError(f"{report_path}: the error report cannot be OUTPUT itself; choose another name")
+    check_output(report_path, inputs, args.overwrite)
+    return ErrorReport(report_path, overwrite=args.overwrite)
+
+
 def run_local(args, check_stop: Callable[[], None]) -> int:
     demo = args.command == "orient" and args.input is None
-    inp = sample_path() if demo else Path(args.input)
-    if str(inp) == "-":
-        raise UsageError("reading stdin is not supported; give a file name")
-    if args.output is not None:
-        out = check_output(args.output, [inp], args.overwrite)
-        sink = AtomicOutput(out)
-    else:
-        sink = AtomicOutput(None, stream=sys.stdout.buffer)
-    report_path = _report_path(args)
-    if report_path is not None and args.on_error == "skip":
-        check_output(report_path, [inp], args.overwrite)
-    report = ErrorReport(report_path if args.on_error == "skip" else None)
+    name = str(sample_path()) if demo else str(args.input)
+    with input_file(name) as (inp, label):
+        return _run_local(args, check_stop, inp, label, demo)
+
+
+def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo: bool) -> int:
+    inputs = [inp] + ([Path(label)] if label not in (str(inp), "<stdin>") else [])
+    report = _report(args, inputs)
+    sink = _sink(args, inputs)
     started = time.perf_counter()
-    with Reader(inp, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
-        spec = table_spec(args, reader.names, str(inp))
-        bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
-        try:
-            summary = process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
-                                        progress=bar.update if bar else None,
-                                        limit_rows=DEMO_ROWS if demo and args.output is None else None,
-                                        threads=args.threads, check=check_stop)
-            sink.commit()
-            report.commit()
-        except BaseException:
-            sink.abort()
-            report.abort()
-            raise
-        finally:
-            if bar is not None:
-                bar.close()
+    try:
+        with open_reader(inp, label, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
+            spec = table_spec(args, reader.names, label)
+            bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
+            try:
+                summary = _process(args, spec, reader, sink, report, bar, demo, check_stop)
+                # finish both (where a full disk shows) before either appears
+                sink.finish()
+                report.finish()
+                report.publish()
+                sink.publish()
+            finally:
+                if bar is not None:
+                    bar.close()
+    except BaseException:
+        sink.abort()
+        report.abort()
+        raise
     elapsed = time.perf_counter() - started
     if not args.quiet:
-        _print_summary(args, inp, spec, summary, elapsed, report, demo)
+        _print_summary(args, label, spec, summary, elapsed, report, demo)
     return 0
+
+
+def _process(args, spec, reader: Reader, sink: AtomicOutput, report: ErrorReport, bar, demo: bool,
+             check_stop: Callable[[], None]) -> Summary:
+    """:func:`process_file`; when every data row was malformed, the error report is kept and named."""
+    try:
+        return process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
+                            progress=bar.update if bar else None,
+                            limit_rows=DEMO_ROWS if demo and args.output is None else None,
+                            threads=args.threads, check=check_stop)
+    except DataError:
+        if not (report.count and reader.rows_read == 0):
+            raise
+    where = f"; they are listed in {report.path}" if report.path is not None else ""
+    if report.path is not None:
+        report.commit()
+    first = report.examples[0].as_error() if report.examples else None
+    raise DataError(f"every data row is malformed ({report.count} skipped, none left to write){where}; "
+                    f"the first: {first}", reader.label)
 
 
 def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, demo: bool) -> None:

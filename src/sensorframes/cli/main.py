@@ -4,10 +4,11 @@ Subcommands: ``orient`` (6-DOF eCompass orientation of accelerometer + magnetome
 ``convert`` (re-express orientation columns in another frame, convention or representation),
 ``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
 
-Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file), 2 bad usage (unknown
-option or layout, missing input, refused output), 130 interrupted (SIGINT), 143 terminated
-(SIGTERM). Errors go to stderr and name the file, line and column. Outputs are written to a
-temporary file beside the destination and renamed only when complete.
+Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
+usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143
+terminated (SIGTERM), 141 stdout closed by its reader (broken pipe). Errors go to stderr as one line
+naming the file, line and column. Outputs are written to a temporary file beside the destination
+and renamed only when complete; stdout output is spooled and copied when complete.
 """
 
 from __future__ import annotations
@@ -102,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
         epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
                "  sensorframes figures -o figures/\n  sensorframes <command> --help")
+    parser.add_argument("--version", action="version", version=f"{PROG} {sf.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
 
@@ -153,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", metavar="ORIENTATION_FILE", help="an orient output (.csv, .csv.gz, .parquet)")
     p.add_argument("-o", "--output", metavar="PNG", help="output image (default: FILE with .png for its extension)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing PNG")
     return parser
 
 
@@ -160,17 +163,26 @@ def build_parser() -> argparse.ArgumentParser:
 # running
 
 
-_STOP: dict[str, int | None] = {"signal": None}
+_STOP: dict[str, int | None] = {"signal": None, "count": 0}
 
 
 def _on_signal(signum, frame) -> None:
     """SIGINT/SIGTERM: remember it, and raise at once (KeyboardInterrupt or :class:`Terminated`).
 
     An exception raised from a signal handler can be lost when it lands in a callback or a
-    destructor, so :func:`_check_stop` raises it again between chunks.
+    destructor, so :func:`_check_stop` raises it again between chunks. A second signal only
+    records itself, so that the cleanup (deleting temporaries) is not cut short; a third ends the
+    process at once (its temporaries are then removed by the next run writing the same OUTPUT).
     """
-    _STOP["signal"] = signum
-    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+    _STOP["count"] = (_STOP["count"] or 0) + 1
+    first = _STOP["signal"] is None
+    _STOP["signal"] = _STOP["signal"] or signum
+    if _STOP["count"] >= 3:
+        with contextlib.suppress(Exception):
+            os.write(2, f"{PROG}: interrupted again; stopped at once\n".encode())
+        os._exit(130 if signum == signal.SIGINT else 143)
+    if first:
+        raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
 
 
 def _check_stop() -> None:
@@ -178,9 +190,40 @@ def _check_stop() -> None:
         raise KeyboardInterrupt if _STOP["signal"] == signal.SIGINT else Terminated()
 
 
+def _preload(command: str, engine: str | None) -> None:
+    """Import what the command needs before the signal handlers are installed.
+
+    An interrupt raised inside a lazy ``import`` (e.g. ``pyarrow.parquet`` opening the output while
+    a worker thread imports ``pyarrow.csv``) can leave the import lock held and the process deaf to
+    signals; with everything imported first, the run imports nothing.
+    """
+    if command in ("orient", "convert"):
+        import pyarrow  # noqa: F401
+        import pyarrow.compute  # noqa: F401
+        import pyarrow.csv  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+
+        if engine == "dask":
+            from . import dask_engine  # noqa: F401
+
+            with contextlib.suppress(ImportError):  # the run says which extra to install
+                import dask.distributed  # noqa: F401
+        with contextlib.suppress(ImportError):
+            import tqdm  # noqa: F401
+    elif command in ("figures", "plot"):
+        with contextlib.suppress(ImportError):  # plots.py says which extra to install
+            import matplotlib.figure  # noqa: F401
+            import matplotlib.ticker  # noqa: F401
+        if command == "plot":
+            import pyarrow.compute  # noqa: F401
+            import pyarrow.csv  # noqa: F401
+            import pyarrow.parquet  # noqa: F401
+        from . import plots  # noqa: F401
+
+
 def _install_signal_handlers() -> dict:
     """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT; the previous ones."""
-    _STOP["signal"] = None
+    _STOP["signal"], _STOP["count"] = None, 0
     previous = {}
     try:
         import pyarrow
@@ -195,8 +238,29 @@ def _install_signal_handlers() -> dict:
     return previous
 
 
+def _guard_standard_streams() -> None:
+    """Keep file descriptors 0-2 taken (by /dev/null when closed, as in ``cmd >&-``).
+
+    Otherwise the next file opened gets descriptor 1 and anything written to "stdout" would land
+    in it. ``sys.stdout`` stays ``None`` then, which the table commands refuse; a closed stderr
+    becomes /dev/null, so that messages never fall back to stdout.
+    """
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            with contextlib.suppress(OSError):
+                null = os.open(os.devnull, os.O_RDWR)
+                if null != fd:
+                    os.dup2(null, fd)
+                    os.close(null)
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sensorframes`` command; returns the exit code."""
+    _guard_standard_streams()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -205,38 +269,73 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    previous = _install_signal_handlers()
     prog = f"{PROG} {args.command}"
+    try:
+        _preload(args.command, getattr(args, "engine", None))
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; no output written", file=sys.stderr)
+        return 130
+    previous = _install_signal_handlers()
+    try:
+        return _dispatch(args, prog)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _dispatch(args, prog: str) -> int:
+    """Run the command; every failure is one line on stderr and an exit code."""
     try:
         if args.command in ("orient", "convert"):
             return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
         if args.command == "figures":
             return commands.run_figures(args)
         return commands.run_plot(args)
-    except UsageError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+    except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
+        return _report_failure(exc, prog)
+
+
+def _report_failure(exc: BaseException, prog: str) -> int:
+    """The message and exit code of a failed run (after an interrupt, any exception is the interrupt)."""
+    if isinstance(exc, (SystemExit, GeneratorExit)):
+        raise exc
+    stopped = _STOP["signal"]
+    if isinstance(exc, KeyboardInterrupt) or (stopped == signal.SIGINT and not isinstance(exc, Terminated)):
+        _say(f"{prog}: interrupted; no output written")
+        return 130
+    if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
+        _say(f"{prog}: terminated; no output written")
+        return 143
+    if isinstance(exc, UsageError):
+        _say(f"{prog}: error: {exc}")
         return 2
-    except DataError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+    if isinstance(exc, DataError):
+        _say(f"{prog}: error: {exc}")
         return 1
-    except BrokenPipeError:
+    if isinstance(exc, BrokenPipeError):
         with contextlib.suppress(OSError):
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
         return 141
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; no output written", file=sys.stderr)
-        return 130
-    except Terminated:
-        print(f"{prog}: terminated; no output written", file=sys.stderr)
-        return 143
-    except OSError as exc:
+    if isinstance(exc, OSError):
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        _say(f"{prog}: error: {where}{exc.strerror or exc}")
         return 1
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+    if isinstance(exc, MemoryError):
+        _say(f"{prog}: error: out of memory (try a smaller --block-size or --batch-rows)")
+        return 1
+    if isinstance(exc, ImportError):
+        _say(f"{prog}: error: {exc}")
+        return 2
+    if not isinstance(exc, Exception):
+        raise exc
+    _say(f"{prog}: internal error: {type(exc).__name__}: {exc} (please report it, with the command)")
+    return 1
+
+
+def _say(line: str) -> None:
+    with contextlib.suppress(Exception):
+        print(line, file=sys.stderr)
 
 
 if __name__ == "__main__":

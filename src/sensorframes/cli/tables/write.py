@@ -1,20 +1,29 @@
 """The one atomic writer: every file the command line writes appears whole or not at all.
 
 A file is written to a temporary file beside its destination (same folder, so the final rename is
-atomic) named ``.NAME.sensorframes-PID.part``, and renamed over NAME only when complete. Table
-outputs (:class:`AtomicOutput`), error reports (:class:`ErrorReport`), PNG figures
-(:func:`write_atomically`) and the Dask engine's staging folder (:func:`staging_folder`) all go
-through :class:`AtomicFile`.
+atomic) named ``.NAME.sensorframes-PID-XXXXXXXX.part`` (PID: the writing process; X: random), and
+renamed over NAME only when complete. Without ``overwrite`` the rename never replaces a file that
+appeared at NAME during the run (a hard link, which fails if NAME exists). Each new temporary first
+removes the stale temporaries of the same NAME left by processes that are no longer alive (a run
+killed with SIGKILL). Table outputs (:class:`AtomicOutput`), error reports (:class:`ErrorReport`),
+PNG figures (:func:`write_atomically`) and the Dask engine's staging folder (:func:`staging_folder`)
+all go through :class:`AtomicFile`.
+
+Output to a stream (stdout, or an OUTPUT that is a device or a FIFO such as ``/dev/null``) is
+spooled: the whole table goes to a temporary spool first and is copied to the stream only when
+complete, with every write checked (a short or failed write is an ``OSError`` naming the stream).
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import gzip
 import io
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -25,6 +34,10 @@ TEMP_TAG = "sensorframes"
 """Part of every temporary name, so that a later run can tell its own leftovers from other files."""
 GZIP_LEVEL = 1
 """gzip compression level of ``.csv.gz`` outputs."""
+SPOOL_MEMORY = 8 << 20
+"""Bytes of a stream output kept in memory before its spool moves to a temporary file."""
+COPY_BYTES = 1 << 20
+"""Bytes per write when a spool is copied to its stream."""
 
 
 def file_format(path: str | os.PathLike) -> str:
@@ -46,17 +59,87 @@ def remove_quietly(path: str | os.PathLike | None) -> None:
             os.unlink(path)
 
 
+def temp_prefix(path: Path) -> str:
+    """The start of every temporary name of ``path`` written by this process."""
+    return f".{path.name}.{TEMP_TAG}-{os.getpid()}-"
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists (on this machine); unknown counts as alive."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # e.g. PermissionError: it exists, owned by someone else
+        return True
+    return True
+
+
+def remove_stale(path: str | os.PathLike) -> list[Path]:
+    """Delete the temporaries of ``path`` (files or staging folders) whose writing process is gone.
+
+    Only names ``.NAME.sensorframes-PID-XXXX.part`` of this very NAME are considered, and only when
+    no process PID exists; returns what was removed.
+    """
+    path = Path(path)
+    start = f".{path.name}.{TEMP_TAG}-"
+    removed = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not (entry.name.startswith(start) and entry.name.endswith(".part")):
+            continue
+        pid, sep, _ = entry.name[len(start):].partition("-")
+        if not (sep and pid.isdigit()) or pid_alive(int(pid)):
+            continue
+        with contextlib.suppress(OSError):
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            else:
+                os.unlink(entry.path)
+            removed.append(Path(entry.path))
+    return removed
+
+
+def _created_meanwhile(path: Path) -> UsageError:
+    return UsageError(f"{path}: appeared while the run was writing; left as it is (pass --overwrite to replace it)")
+
+
+def publish(tmp: str | os.PathLike, path: Path, overwrite: bool) -> None:
+    """Rename ``tmp`` to ``path``; without ``overwrite`` never replace a file that exists by then."""
+    if overwrite:
+        os.replace(tmp, path)
+        return
+    try:
+        os.link(tmp, path)  # fails if path exists: no window between a check and the rename
+    except FileExistsError:
+        raise _created_meanwhile(path) from None
+    except OSError:  # a file system without hard links
+        if os.path.lexists(path):
+            raise _created_meanwhile(path) from None
+        os.replace(tmp, path)
+        return
+    os.unlink(tmp)
+
+
 class AtomicFile:
     """A temporary file beside ``path``, renamed over it by :meth:`commit`, deleted by :meth:`abort`.
 
-    The temporary file gets the permissions a new file would get (not ``mkstemp``'s 0600).
+    The temporary file gets the permissions a new file would get (not ``mkstemp``'s 0600). A
+    symbolic link at ``path`` is kept: its target is written. Without ``overwrite``, :meth:`commit`
+    refuses (:class:`UsageError`) to replace a file that appeared at ``path`` meanwhile.
     """
 
-    def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)
+    def __init__(self, path: str | os.PathLike, overwrite: bool = True):
+        self.path = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
+        self.overwrite = overwrite
+        remove_stale(self.path)
         try:
-            fd, self.tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.{TEMP_TAG}-{os.getpid()}-",
-                                            suffix=".part")
+            fd, self.tmp = tempfile.mkstemp(dir=self.path.parent, prefix=temp_prefix(self.path), suffix=".part")
         except OSError as exc:
             raise UsageError(f"{self.path}: cannot write in folder {str(self.path.parent)!r}: {exc.strerror}") from None
         os.close(fd)
@@ -66,7 +149,7 @@ class AtomicFile:
 
     def commit(self) -> None:
         if self.tmp is not None:
-            os.replace(self.tmp, self.path)
+            publish(self.tmp, self.path, self.overwrite)
             self.tmp = None
 
     def abort(self) -> None:
@@ -74,9 +157,9 @@ class AtomicFile:
         self.tmp = None
 
 
-def write_atomically(path: str | os.PathLike, write: Callable[[object], None]) -> Path:
+def write_atomically(path: str | os.PathLike, write: Callable[[object], None], overwrite: bool = True) -> Path:
     """Call ``write(binary file)`` on a temporary file beside ``path``, then rename it over ``path``."""
-    target = AtomicFile(path)
+    target = AtomicFile(path, overwrite)
     try:
         with open(target.tmp, "wb") as fh:
             write(fh)
@@ -87,40 +170,106 @@ def write_atomically(path: str | os.PathLike, write: Callable[[object], None]) -
     return Path(path)
 
 
+def only_parquet_files(folder: Path) -> bool:
+    """Whether ``folder`` holds nothing but Parquet files (what ``--engine dask`` writes)."""
+    return all(p.is_file() and p.suffix.lower() in (".parquet", ".pq") for p in folder.iterdir())
+
+
 @contextlib.contextmanager
-def staging_folder(out: Path) -> Iterator[Path]:
-    """A temporary folder beside ``out`` to fill; renamed over ``out`` (replacing it) on success."""
+def staging_folder(out: Path, overwrite: bool = True) -> Iterator[Path]:
+    """A temporary folder beside ``out`` to fill; renamed to ``out`` on success.
+
+    An existing ``out`` (with ``overwrite``) is first renamed to a temporary name, then deleted,
+    so that ``out`` is always either the old folder or the new one. Without ``overwrite`` a folder
+    that appeared at ``out`` during the run is left alone (:class:`UsageError`).
+    """
+    remove_stale(out)
     try:
-        staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.{TEMP_TAG}-{os.getpid()}-",
-                                        suffix=".part"))
+        staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=temp_prefix(out), suffix=".part"))
     except OSError as exc:
         raise UsageError(f"{out}: cannot write in folder {str(out.parent)!r}: {exc.strerror}") from None
     try:
         yield staging
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(staging, out)
+        old = None
+        if os.path.lexists(out):
+            if not overwrite:
+                raise _created_meanwhile(out)
+            if not (out.is_dir() and not out.is_symlink() and only_parquet_files(out)):
+                raise UsageError(f"{out}: is not a folder of Parquet files any more; left as it is")
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=temp_prefix(out), suffix=".part"))
+            os.replace(out, old)  # an empty folder is replaced by a folder: atomic
+        os.rename(staging, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
 
 
+# ---------------------------------------------------------------------------------------------
+# streams
+
+
+def is_stream_target(path: str | os.PathLike) -> bool:
+    """Whether ``path`` exists and is not a regular file or folder (a device such as /dev/null, a FIFO)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def write_fully(stream, data, name: str) -> None:
+    """Write all of ``data`` to ``stream``, or raise ``OSError`` naming ``name`` (never a silent short write)."""
+    view = memoryview(data).cast("B")
+    while len(view):
+        try:
+            n = stream.write(view)
+        except OSError as exc:
+            raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
+        if n is None:  # a buffered stream that took everything
+            n = len(view)
+        if n <= 0:
+            raise OSError(errno.EIO, "short write (0 bytes accepted); the output is incomplete", name)
+        view = view[n:]
+
+
+def copy_to_stream(spool, stream, name: str) -> None:
+    """Copy a spool (from its start) to ``stream`` with checked writes, then flush it."""
+    spool.seek(0)
+    while True:
+        block = spool.read(COPY_BYTES)
+        if not block:
+            break
+        write_fully(stream, block, name)
+    try:
+        stream.flush()
+    except OSError as exc:
+        raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
+
+
 def check_output(output: str | os.PathLike, inputs: Sequence[str | os.PathLike], overwrite: bool) -> Path:
-    """Refuse OUTPUT equal to an INPUT, or existing without ``overwrite``; check its folder exists."""
+    """Refuse OUTPUT equal to an INPUT, or existing without ``overwrite``; check its folder exists.
+
+    A device or FIFO (e.g. ``/dev/null``, :func:`is_stream_target`) is accepted as it is: it is
+    written to, never renamed over.
+    """
     out = Path(output)
     for inp in inputs:
         same = out.exists() and Path(inp).exists() and os.path.samefile(out, inp)
         if same or out.resolve() == Path(inp).resolve():
             raise UsageError(f"{output}: output is the input file; choose another name")
-    if out.exists() and not overwrite:
-        raise UsageError(f"{output}: exists; pass --overwrite to replace it")
+    if is_stream_target(out):
+        return out
     if out.is_dir():
         raise UsageError(f"{output}: is a folder")
-    parent = out.parent
+    if os.path.lexists(out) and not overwrite:
+        raise UsageError(f"{output}: exists; pass --overwrite to replace it")
+    parent = Path(os.path.realpath(out)).parent
     if not parent.is_dir():
-        raise UsageError(f"{output}: folder {str(parent)!r} does not exist")
+        raise UsageError(f"{output}: folder {str(out.parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f"{output}: folder {str(parent)!r} is not writable")
+        raise UsageError(f"{output}: folder {str(out.parent)!r} is not writable")
     return out
 
 
@@ -142,14 +291,22 @@ def encode_csv_gzip_member(table) -> bytes:
 class AtomicOutput:
     """A table sink (CSV, CSV.gz or Parquet by extension, or CSV on a binary stream).
 
-    The data goes to an :class:`AtomicFile` beside ``path``; :meth:`commit` renames it over
-    ``path``; :meth:`abort` (also called when leaving a ``with`` block on an exception) deletes it.
+    The data goes to an :class:`AtomicFile` beside ``path`` (or, for a ``stream``, to a spool);
+    :meth:`commit` renames it over ``path`` (or copies the spool to the stream, every write
+    checked); :meth:`abort` (also called when leaving a ``with`` block on an exception) deletes it.
+    ``stream_name`` names the stream in errors; ``close_stream`` closes it at the end (a device
+    opened for this output, not stdout).
     """
 
-    def __init__(self, path: str | os.PathLike | None, stream=None, fmt: str | None = None):
+    def __init__(self, path: str | os.PathLike | None, stream=None, fmt: str | None = None,
+                 overwrite: bool = True, stream_name: str = "<stdout>", close_stream: bool = False):
         self.path = None if path is None else Path(path)
         self.format = fmt or ("csv" if path is None else file_format(path))
+        self.overwrite = overwrite
+        self.stream_name = stream_name
         self._stream = stream
+        self._close_stream = close_stream
+        self._spool = None
         self._file: AtomicFile | None = None
         self._writer = None
         self._sink = None
@@ -160,14 +317,17 @@ class AtomicOutput:
         import pyarrow.parquet as pq
 
         if self.path is not None:
-            self._file = AtomicFile(self.path)
-            if self.format == "parquet":
-                self._writer = pq.ParquetWriter(self._file.tmp, table.schema, compression="snappy",
-                                                use_dictionary=False)
-                return
-            self._sink = pa.OSFile(self._file.tmp, "wb")
+            self._file = AtomicFile(self.path, self.overwrite)
+            where = self._file.tmp
+            if self.format != "parquet":
+                self._sink = pa.OSFile(self._file.tmp, "wb")
         else:
-            self._sink = self._stream
+            self._spool = tempfile.SpooledTemporaryFile(max_size=SPOOL_MEMORY, mode="w+b")
+            where = pa.PythonFile(self._spool, mode="w")
+            self._sink = self._spool
+        if self.format == "parquet":
+            self._writer = pq.ParquetWriter(where, table.schema, compression="snappy", use_dictionary=False)
+            return
         header = io.StringIO()
         csv.writer(header, lineterminator="\n").writerow(table.schema.names)
         data = header.getvalue().encode()
@@ -198,28 +358,51 @@ class AtomicOutput:
         self.rows += table.num_rows
 
     def commit(self) -> None:
-        """Finish the file and move it into place."""
-        self._close()
+        """Finish the file and move it into place (:meth:`finish`, then :meth:`publish`)."""
+        self.finish()
+        self.publish()
+
+    def finish(self) -> None:
+        """Write the file to its end (where a full disk shows); nothing is visible at ``path`` yet."""
+        if self._writer is not None:
+            writer, self._writer = self._writer, None
+            if writer != "csv":
+                writer.close()
+        if self._sink is not None and self._sink is not self._spool:
+            sink, self._sink = self._sink, None
+            sink.close()
+
+    def publish(self) -> None:
+        """Rename the finished file over ``path``, or copy the spool to the stream."""
         if self._file is not None:
             self._file.commit()
+        elif self._spool is not None:
+            spool, self._spool, self._sink = self._spool, None, None
+            try:
+                copy_to_stream(spool, self._stream, self.stream_name)
+            finally:
+                spool.close()
+        self._release()
 
-    def _close(self) -> None:
-        if self._writer is not None:
-            if self._writer != "csv":
-                self._writer.close()
-            self._writer = None
-        if self._sink is not None and self._sink is not self._stream:
-            self._sink.close()
-        if self._sink is self._stream and self._stream is not None:
-            self._stream.flush()
-        self._sink = None
+    def _release(self) -> None:
+        if self._close_stream and self._stream is not None:
+            stream, self._stream = self._stream, None
+            with contextlib.suppress(OSError):
+                stream.close()
 
     def abort(self) -> None:
-        """Delete the temporary file; ``path`` is left as it was."""
-        with contextlib.suppress(Exception):
-            self._close()
-        if self._file is not None:
-            self._file.abort()
+        """Delete the temporary file (or the spool); ``path`` is left as it was."""
+        try:
+            with contextlib.suppress(Exception):
+                self.finish()
+        finally:
+            if self._file is not None:
+                self._file.abort()
+            if self._spool is not None:
+                with contextlib.suppress(Exception):
+                    self._spool.close()
+                self._spool = None
+            self._release()
 
     def __enter__(self) -> AtomicOutput:
         return self
@@ -236,8 +419,9 @@ class ErrorReport:
     ``examples`` for the summary.
     """
 
-    def __init__(self, path: str | os.PathLike | None):
+    def __init__(self, path: str | os.PathLike | None, overwrite: bool = True):
         self.path = None if path is None else Path(path)
+        self.overwrite = overwrite
         self.count = 0
         self.examples: list = []
         self._fh = None
@@ -251,22 +435,33 @@ class ErrorReport:
         if self.path is None:
             return
         if self._fh is None:
-            self._file = AtomicFile(self.path)
+            self._file = AtomicFile(self.path, self.overwrite)
             self._fh = open(self._file.tmp, "w", newline="", encoding="utf-8")
             self._csv = csv.writer(self._fh, lineterminator="\n")
             self._csv.writerow(["file", "line", "column", "column_name", "message", "text"])
         self._csv.writerow([err.path, err.line, err.column or "", err.column_name or "", err.message, err.text])
 
-    def commit(self) -> None:
+    def finish(self) -> None:
+        """Close the report file (where a full disk shows)."""
         if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+            fh, self._fh = self._fh, None
+            fh.close()
+
+    def publish(self) -> None:
+        if self._file is not None:
             self._file.commit()
 
+    def commit(self) -> None:
+        self.finish()
+        self.publish()
+
     def abort(self) -> None:
-        if self._fh is not None:
-            with contextlib.suppress(OSError):
-                self._fh.close()
-            self._fh = None
-        if self._file is not None:
-            self._file.abort()
+        """Delete the temporary report, even when closing it fails (a full disk)."""
+        fh, self._fh = self._fh, None
+        try:
+            if fh is not None:
+                with contextlib.suppress(Exception):
+                    fh.close()
+        finally:
+            if self._file is not None:
+                self._file.abort()
