@@ -246,7 +246,8 @@ def run_dask(args) -> int:
         spec = table_spec(args, first.names, str(files[0]))
     started = time.perf_counter()
     summary = dask_engine.run(args.command, spec, files, args.output, overwrite=args.overwrite,
-                              scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows)
+                              scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows,
+                              quiet=args.quiet)
     elapsed = time.perf_counter() - started
     if not args.quiet:
         _print_summary(args, args.input, spec, summary, elapsed, ErrorReport(None), False)
@@ -269,5 +270,9 @@ def run_plot(args) -> int:
     src = Path(args.file)
     if not src.is_file():
         raise UsageError(f"{src}: no such file")
-    print(plots.plot_orientation(src, Path(args.output) if args.output else None))
+    out = Path(args.output) if args.output else plots.default_png(src)
+    if out.suffix.lower() != ".png":
+        raise UsageError(f"{out}: the plot is a PNG image; give an output name ending in .png")
+    check_output(out, [src], args.overwrite)
+    print(plots.plot_orientation(src, out, overwrite=args.overwrite))
     return 0

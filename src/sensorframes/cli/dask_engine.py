@@ -14,8 +14,11 @@ input and write the output paths.
 
 from __future__ import annotations
 
+import contextlib
 import glob
+import logging
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -23,7 +26,7 @@ from .errors import DataError, UsageError
 from .run import process_file
 from .summary import Summary
 from .tables.read import BATCH_ROWS, Reader
-from .tables.write import AtomicOutput, staging_folder
+from .tables.write import AtomicOutput, only_parquet_files, staging_folder
 
 
 def dataset_files(dataset: str | os.PathLike) -> list[Path]:
@@ -58,23 +61,40 @@ def process_one(kind: str, spec, in_path: str, out_path: str, batch_rows: int = 
 
 
 def _check_destination(out: Path, files: Sequence[Path], overwrite: bool) -> None:
+    """Refuse an output folder that holds (at any depth) an input, or that holds other files than Parquet.
+
+    ``--overwrite`` replaces the whole folder, so it must not be, or contain, the inputs' folder,
+    and must look like an earlier output (Parquet files only): a folder with anything else in it
+    (a README, sub-folders) is never deleted.
+    """
     if out.suffix.lower() in (".csv", ".gz"):
         raise UsageError(f"{out}: --engine dask writes a Parquet dataset folder, not a single file")
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: exists and is not a folder")
     resolved = out.resolve()
     for f in files:
-        if f.resolve().parent == resolved:
-            raise UsageError(f"{out}: output folder is the input folder; choose another")
+        where = f.resolve()
+        if resolved == where or resolved in where.parents:
+            what = "the input folder" if where.parent == resolved else "a folder that holds the input files"
+            raise UsageError(f"{out}: output folder is {what} ({f}); choose another")
     if out.exists() and not overwrite:
         raise UsageError(f"{out}: exists; pass --overwrite to replace it")
+    if out.is_dir() and (out.is_symlink() or not only_parquet_files(out)):
+        others = sorted(p.name for p in out.iterdir() if not (p.is_file() and p.suffix.lower() in (".parquet", ".pq")))
+        raise UsageError(f"{out}: holds other things than Parquet files ({', '.join(others[:5]) or 'a link'}); "
+                         "--overwrite replaces only an earlier output folder: choose another or empty it yourself")
     if not out.parent.is_dir():
         raise UsageError(f"{out}: folder {str(out.parent)!r} does not exist")
 
 
 def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
-        scheduler: str | None = None, n_workers: int = 2, batch_rows: int = BATCH_ROWS) -> Summary:
-    """Process ``files`` on Dask into the folder ``output``; the merged :class:`~sensorframes.cli.summary.Summary`."""
+        scheduler: str | None = None, n_workers: int = 2, batch_rows: int = BATCH_ROWS,
+        quiet: bool = False) -> Summary:
+    """Process ``files`` on Dask into the folder ``output``; the merged :class:`~sensorframes.cli.summary.Summary`.
+
+    A task's failure is reported once, as a :class:`DataError`; the workers' own logs (with their
+    tracebacks) are silenced on a cluster started here, and kept at ``ERROR`` unless ``quiet``.
+    """
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
@@ -82,13 +102,15 @@ def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, ov
     out = Path(output)
     _check_destination(out, files, overwrite)
     cluster = None
-    with staging_folder(out) as staging:
+    with _quiet_logs(quiet), staging_folder(out, overwrite) as staging:
         try:
             if scheduler:
                 client = Client(scheduler)
             else:
-                cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                with warnings.catch_warnings():  # e.g. "Port 8787 is already in use": not the user's concern
+                    warnings.simplefilter("ignore")
+                    cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.CRITICAL)
                 client = Client(cluster)
             try:
                 results = _gather(client, kind, spec, files, staging, batch_rows)
@@ -101,6 +123,21 @@ def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, ov
     for r in results:
         summary.merge(r)
     return summary
+
+
+@contextlib.contextmanager
+def _quiet_logs(quiet: bool):
+    """The client side's ``distributed`` loggers at CRITICAL while ``quiet`` (restored afterwards)."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.worker", "distributed.scheduler",
+                                              "distributed.nanny", "distributed.client")] if quiet else []
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
 
 
 def _gather(client, kind: str, spec, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:

@@ -163,25 +163,27 @@ def build_parser() -> argparse.ArgumentParser:
 # running
 
 
-_STOP: dict[str, int | None] = {"signal": None, "count": 0}
+_STOP: dict[str, int | bool | None] = {"signal": None, "count": 0, "armed": False}
 
 
 def _on_signal(signum, frame) -> None:
-    """SIGINT/SIGTERM: remember it, and raise at once (KeyboardInterrupt or :class:`Terminated`).
+    """SIGINT/SIGTERM: remember it, and (once armed) raise at once (KeyboardInterrupt or :class:`Terminated`).
 
-    An exception raised from a signal handler can be lost when it lands in a callback or a
+    Until the command's imports are done the handler only records the signal (raising inside an
+    ``import`` can leave the import lock held); :func:`_main` then stops with the exit code. An
+    exception raised from a signal handler can be lost when it lands in a callback or a
     destructor, so :func:`_check_stop` raises it again between chunks. A second signal only
     records itself, so that the cleanup (deleting temporaries) is not cut short; a third ends the
     process at once (its temporaries are then removed by the next run writing the same OUTPUT).
     """
-    _STOP["count"] = (_STOP["count"] or 0) + 1
+    _STOP["count"] = int(_STOP["count"] or 0) + 1
     first = _STOP["signal"] is None
     _STOP["signal"] = _STOP["signal"] or signum
     if _STOP["count"] >= 3:
         with contextlib.suppress(Exception):
             os.write(2, f"{PROG}: interrupted again; stopped at once\n".encode())
         os._exit(130 if signum == signal.SIGINT else 143)
-    if first:
+    if first and _STOP["armed"]:
         raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
 
 
@@ -191,14 +193,16 @@ def _check_stop() -> None:
 
 
 def _preload(command: str, engine: str | None) -> None:
-    """Import what the command needs before the signal handlers are installed.
+    """Import what the command needs before the signal handlers are armed (they only record until then).
 
     An interrupt raised inside a lazy ``import`` (e.g. ``pyarrow.parquet`` opening the output while
     a worker thread imports ``pyarrow.csv``) can leave the import lock held and the process deaf to
     signals; with everything imported first, the run imports nothing.
     """
+    import pyarrow
+
+    pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
     if command in ("orient", "convert"):
-        import pyarrow  # noqa: F401
         import pyarrow.compute  # noqa: F401
         import pyarrow.csv  # noqa: F401
         import pyarrow.parquet  # noqa: F401
@@ -222,15 +226,9 @@ def _preload(command: str, engine: str | None) -> None:
 
 
 def _install_signal_handlers() -> dict:
-    """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT; the previous ones."""
-    _STOP["signal"], _STOP["count"] = None, 0
+    """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT, not armed yet; the previous ones."""
+    _STOP["signal"], _STOP["count"], _STOP["armed"] = None, 0, False
     previous = {}
-    try:
-        import pyarrow
-
-        pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
-    except ImportError:
-        pass
     with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
         previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -260,25 +258,34 @@ def _guard_standard_streams() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sensorframes`` command; returns the exit code."""
-    _guard_standard_streams()
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse: 2 on bad usage, 0 after --help
-        return int(exc.code or 0)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return 2
-    prog = f"{PROG} {args.command}"
-    try:
-        _preload(args.command, getattr(args, "engine", None))
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; no output written", file=sys.stderr)
+        return _main(argv)
+    except KeyboardInterrupt:  # before our handlers are installed (parsing, importing)
+        _say(f"{PROG}: interrupted; no output written")
         return 130
-    previous = _install_signal_handlers()
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    _guard_standard_streams()
+    previous = _install_signal_handlers()  # recording only, until the imports are done
     try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # argparse: 2 on bad usage, 0 after --help
+            return int(exc.code or 0)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return 2
+        prog = f"{PROG} {args.command}"
+        try:
+            _preload(args.command, getattr(args, "engine", None))
+        except ImportError:
+            pass  # the command itself names the extra to install
+        _STOP["armed"] = True
         return _dispatch(args, prog)
     finally:
+        _STOP["armed"] = False
         for signum, handler in previous.items():
             signal.signal(signum, handler)
 
@@ -286,6 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _dispatch(args, prog: str) -> int:
     """Run the command; every failure is one line on stderr and an exit code."""
     try:
+        _check_stop()  # a signal that came while importing
         if args.command in ("orient", "convert"):
             return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
         if args.command == "figures":

@@ -33,11 +33,14 @@ def _figure_class():
     return Figure
 
 
-def _save(fig, path: Path, dpi: int) -> Path:
-    """Write ``fig`` as PNG to ``path`` (its folder is created) through the atomic writer."""
+def _save(fig, path: Path, dpi: int, overwrite: bool = True) -> Path:
+    """Write ``fig`` as PNG to ``path`` (its folder is created) through the atomic writer.
+
+    Without ``overwrite`` a file that appears at ``path`` meanwhile is left alone (``UsageError``).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    return write_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+    return write_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), overwrite=overwrite)
 
 
 def _broken(x: np.ndarray, y: np.ndarray, threshold: float = JUMP_THRESHOLD):
@@ -160,6 +163,16 @@ def default_png(path: Path) -> Path:
     return path.with_name(name + ".png")
 
 
+PLOT_LIMIT = 1e12
+"""Values (degrees or time) beyond this magnitude are drawn as gaps: no axis can span them."""
+
+
+def _drawable(v: np.ndarray) -> np.ndarray:
+    """Finite and within :data:`PLOT_LIMIT` (an infinite or absurd value is a gap, like an invalid row)."""
+    with np.errstate(invalid="ignore"):
+        return np.abs(v) <= PLOT_LIMIT
+
+
 def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str, np.ndarray]]:
     """Read the columns :func:`plot_orientation` draws from an ``orient`` output file.
 
@@ -167,7 +180,8 @@ def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str
     Returns ``(x, x_label, columns)``: the time column (a name of
     :data:`~sensorframes.cli.layouts.TIME_NAMES`, matched case-insensitively) or the sample index
     when there is none, and float arrays of the present columns among ``roll, pitch, yaw, compass,
-    tilt, inclination`` (degrees), with rows whose ``valid`` flag is false (or 0) set to NaN, and
+    tilt, inclination`` (degrees), with rows whose ``valid`` flag is false (or 0) set to NaN (and
+    values that are not finite or beyond :data:`PLOT_LIMIT`), and
     ``columns["valid"]`` (bool; all true when the file has no ``valid`` column). Raises
     :class:`UsageError` for a missing file and :class:`DataError` naming the file and the columns
     found when no angle column is present, or for a malformed row.
@@ -191,14 +205,16 @@ def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str
     data = {c: np.concatenate(v) for c, v in parts.items()}
     n = len(next(iter(data.values())))
     valid = data[flags[0]] if flags else np.ones(n, dtype=bool)
-    out = {c: np.where(valid, data[lower[c]], np.nan) for c in PLOT_COLUMNS if c in lower}
+    out = {c: np.where(valid & _drawable(data[lower[c]]), data[lower[c]], np.nan) for c in PLOT_COLUMNS
+           if c in lower}
     out["valid"] = valid
     if time_col:
-        return data[time_col], time_col, out
+        return np.where(_drawable(data[time_col]), data[time_col], np.nan), time_col, out
     return np.arange(n, dtype=float), "sample", out
 
 
-def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None = None) -> Path:
+def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None = None,
+                     overwrite: bool = True) -> Path:
     """Draw roll, pitch, yaw/compass and inclination of an ``orient`` output file as a PNG.
 
     ``path``: ``.csv``, ``.csv.gz`` or ``.parquet`` with columns ``roll, pitch, yaw, compass, tilt,
@@ -207,7 +223,8 @@ def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None 
     differs, as in Windows 8); geomagnetic inclination. Rows flagged invalid are gaps; so are jumps
     of more than :data:`JUMP_THRESHOLD` degrees between consecutive rows (range wraps and Euler
     solution changes), so that no vertical line crosses the plot. ``out_png`` defaults to the input's
-    name with ``.png``. Returns the path written.
+    name with ``.png``; without ``overwrite`` a file that appears there during the drawing is
+    left alone (the command line checks an existing one first). Returns the path written.
     """
     Figure = _figure_class()
     path = Path(path)
@@ -245,7 +262,7 @@ def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None 
             lo, hi = ax.get_ylim()
             if lo >= -20.0 and hi <= 380.0:  # headings in [0, 360): show the whole circle
                 ax.set_ylim(-10.0, 370.0)
-            if hi - lo > 180.0:
+            if 180.0 < hi - lo < 90.0 * 40:  # a step of 90 degrees, while the ticks stay few
                 ax.yaxis.set_major_locator(MultipleLocator(90.0))
         ax.set_ylabel(f"{' / '.join(drawn) or title} (deg)")
         if len(drawn) > 1:
@@ -256,5 +273,5 @@ def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None 
     axes[-1].set_xlabel(xlabel)
     gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
     fig.suptitle(f"{path.name}: {n} rows, {gaps}", fontsize=11)
-    return _save(fig, out, dpi=100)
+    return _save(fig, out, dpi=100, overwrite=overwrite)
 
