@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import shutil
 import sys
@@ -118,13 +119,17 @@ def input_file(name: str) -> Iterator[tuple[Path, str]]:
 
 def open_reader(path: Path, label: str, **kw) -> Reader:
     """:class:`Reader` of ``path``, its messages naming ``label`` (stdin is read from a spool file)."""
-    if str(path) == label:
-        return Reader(path, **kw)
     try:
         reader = Reader(path, **kw)
+    except csv.Error as exc:  # a header the csv module cannot split (e.g. a bare carriage return)
+        raise DataError(f"malformed CSV header: {exc}", label, 1) from None
     except DataError as exc:
+        if str(path) == label:
+            raise
         raise DataError(exc.message, label, exc.line, exc.column, exc.column_name) from None
     except UsageError as exc:
+        if str(path) == label:
+            raise
         raise UsageError(str(exc).replace(str(path), label)) from None
     reader.label = label
     return reader
@@ -274,5 +279,9 @@ def run_plot(args) -> int:
     if out.suffix.lower() != ".png":
         raise UsageError(f"{out}: the plot is a PNG image; give an output name ending in .png")
     check_output(out, [src], args.overwrite)
-    print(plots.plot_orientation(src, out, overwrite=args.overwrite))
+    try:
+        written = plots.plot_orientation(src, out, overwrite=args.overwrite)
+    except csv.Error as exc:  # a header the csv module cannot split (e.g. a bare carriage return)
+        raise DataError(f"malformed CSV header: {exc}", str(src), 1) from None
+    print(written)
     return 0
