@@ -56,7 +56,8 @@ Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, incl
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
 With --engine dask each file is one task (--continuous traces restart at each file).
-Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
+Inputs are never written; OUTPUT appears whole or not at all (docs/contract.md).
+Exit codes: 0 ok, 1 bad data or a failed write, 2 bad usage, 130/143 interrupted.
 """
 
 _CONVERT_EPILOG = """\
@@ -77,9 +78,11 @@ Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet); CSV on stdout if absent; "
-                   "an output folder with --engine dask")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet; a device such as /dev/null is "
+                   "written to as it is); CSV on stdout if absent (sent when complete); an output folder with "
+                   "--engine dask")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing OUTPUT (with --engine dask: a folder of Parquet files only)")
     p.add_argument("--continuous", action="store_true",
                    help="continuous angle traces (no wrap-around jumps), carried across chunks")
     p.add_argument("--on-error", choices=("fail", "skip"), default="fail",
@@ -112,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     o.add_argument("input", nargs="?", metavar="INPUT",
-                   help="sensor log (.csv, .csv.gz, .parquet); the bundled x-io sample if absent")
+                   help="sensor log (.csv, .csv.gz, .parquet; - for stdin); the bundled x-io sample if absent")
     o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
     o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
     o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
@@ -129,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Re-express orientation columns (quaternion, matrix or Euler angles) in "
                        "another frame, convention or representation, row by row.", epilog=_CONVERT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet)")
+    c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet; - for stdin)")
     c.add_argument("--from-frame", default="ned", choices=conventions, help="input convention (default ned)")
     c.add_argument("--from-repr", choices=REPRESENTATIONS,
                    help="input representation (default: quaternion, else matrix, else euler, as found)")

@@ -66,7 +66,7 @@ def temp_prefix(path: Path) -> str:
 
 def pid_alive(pid: int) -> bool:
     """Whether a process ``pid`` exists (on this machine); unknown counts as alive."""
-    if pid == os.getpid():
+    if pid == os.getpid() or os.name == "nt":  # on Windows os.kill(pid, 0) would terminate it: never ask
         return True
     try:
         os.kill(pid, 0)
