@@ -400,6 +400,18 @@ def test_closed_stdout_is_a_usage_error(tmp_path):
     assert proc.returncode == 0 and pacsv.read_csv(str(tmp_path / "o.csv")).num_rows == 3000
 
 
+def test_dev_stdout_is_stdout_even_behind_a_file(tmp_path):
+    target = tmp_path / "log.txt"
+    target.write_bytes(b"earlier lines\n")
+    with open(target, "ab") as fh:  # the shell's ">>"
+        proc = cli_process(["orient", SAMPLE, "-q", "-o", "/dev/stdout"], stdout=fh, stderr=subprocess.PIPE,
+                           capture_output=False)
+    assert proc.returncode == 0, proc.stderr
+    assert cli_process(["orient", SAMPLE, "-q", "-o", tmp_path / "o.csv"]).returncode == 0
+    assert target.read_bytes() == b"earlier lines\n" + (tmp_path / "o.csv").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.txt", "o.csv"]
+
+
 def test_dev_null_version_and_an_unexpected_error(capsys, monkeypatch):
     assert run(["orient", SAMPLE, "-o", os.devnull, "-q"], capsys)[0] == 0  # issue 13: written to, not renamed
     assert Path(os.devnull).is_char_device()

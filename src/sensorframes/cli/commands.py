@@ -148,7 +148,8 @@ def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
         fmt = file_format(out)
     except UsageError:
         fmt = "csv"
-    return AtomicOutput(None, stream=open(out, "wb"), fmt=fmt, stream_name=str(out), close_stream=True)  # noqa: SIM115
+    # append mode: /dev/stdout behind ">>" keeps what the file held (a device or FIFO does not care)
+    return AtomicOutput(None, stream=open(out, "ab"), fmt=fmt, stream_name=str(out), close_stream=True)  # noqa: SIM115
 
 
 def _report(args, inputs: Sequence[Path]) -> ErrorReport:

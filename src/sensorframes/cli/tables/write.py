@@ -211,7 +211,11 @@ def staging_folder(out: Path, overwrite: bool = True) -> Iterator[Path]:
 
 
 def is_stream_target(path: str | os.PathLike) -> bool:
-    """Whether ``path`` exists and is not a regular file or folder (a device such as /dev/null, a FIFO)."""
+    """Whether ``path`` is written to as it is: a device such as /dev/null, a FIFO, or an open descriptor
+    (``/dev/stdout``, ``/dev/fd/N``), whatever it points at: never renamed over."""
+    name = str(path)
+    if name in ("/dev/stdout", "/dev/stderr") or name.startswith(("/dev/fd/", "/proc/self/fd/")):
+        return True
     try:
         mode = os.stat(path).st_mode
     except OSError:
