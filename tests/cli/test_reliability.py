@@ -398,6 +398,10 @@ def test_closed_stdout_is_a_usage_error(tmp_path):
     proc = cli_process(["orient", SAMPLE, "-q", "-o", tmp_path / "o.csv"], capture_output=False,
                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=lambda: os.close(1))
     assert proc.returncode == 0 and pacsv.read_csv(str(tmp_path / "o.csv")).num_rows == 3000
+    # a closed stderr: the table still goes to stdout whole, and the run still succeeds
+    proc = cli_process(["orient", SAMPLE], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, capture_output=False,
+                       preexec_fn=lambda: os.close(2))
+    assert proc.returncode == 0 and proc.stdout.count(b"\n") == 1 + 5
 
 
 def test_dev_stdout_is_stdout_even_behind_a_file(tmp_path):

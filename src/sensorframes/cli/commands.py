@@ -194,7 +194,8 @@ def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo
         raise
     elapsed = time.perf_counter() - started
     if not args.quiet:
-        _print_summary(args, label, spec, summary, elapsed, report, demo)
+        with contextlib.suppress(OSError):  # the output is complete: an unwritable stderr does not undo it
+            _print_summary(args, label, spec, summary, elapsed, report, demo)
     return 0
 
 
@@ -256,7 +257,8 @@ def run_dask(args) -> int:
                               quiet=args.quiet)
     elapsed = time.perf_counter() - started
     if not args.quiet:
-        _print_summary(args, args.input, spec, summary, elapsed, ErrorReport(None), False)
+        with contextlib.suppress(OSError):
+            _print_summary(args, args.input, spec, summary, elapsed, ErrorReport(None), False)
     return 0
 
 
