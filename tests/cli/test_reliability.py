@@ -401,7 +401,7 @@ def test_closed_stdout_is_a_usage_error(tmp_path):
     # a closed stderr: the table still goes to stdout whole, and the run still succeeds
     proc = cli_process(["orient", SAMPLE], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, capture_output=False,
                        preexec_fn=lambda: os.close(2))
-    assert proc.returncode == 0 and proc.stdout.count(b"\n") == 1 + 5
+    assert proc.returncode == 0 and proc.stdout.count(b"\n") == 1 + 3000
 
 
 def test_dev_stdout_is_stdout_even_behind_a_file(tmp_path):
