@@ -540,3 +540,12 @@ def test_quiet_dask_failure_is_one_line(tmp_path):
     assert proc.returncode == 1
     assert "b.parquet" in one_clean_line(proc.stderr)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("flag, value", [("--threads", "100000"), ("--threads", "0"), ("--block-size", str(1 << 40)),
+                                         ("--batch-rows", str(10**12)), ("--workers", "-1"), ("--threads", "x")])
+def test_sizes_that_would_unbound_memory_are_usage_errors(tmp_path, capsys, flag, value):
+    """``--threads 100000`` would read the whole file into memory before writing (threads + 1 chunks in flight)."""
+    code, _, err = run(["orient", SAMPLE, "-o", tmp_path / "o.csv", flag, value], capsys)
+    assert code == 2 and flag in err
+    assert not (tmp_path / "o.csv").exists()

@@ -77,6 +77,20 @@ Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
 """
 
 
+def _bounded(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi] (a usage error otherwise)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
+        return value
+
+    return parse
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet; a device such as /dev/null is "
                    "written to as it is); CSV on stdout if absent (sent when complete); an output folder with "
@@ -93,11 +107,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", choices=("local", "dask"), default="local",
                    help="local (default) or dask: a Parquet dataset (folder or glob) -> a Parquet folder")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: an existing Dask scheduler")
-    p.add_argument("--workers", type=int, default=2, help="with --engine dask: local worker processes (default 2)")
-    p.add_argument("--threads", type=int, default=default_threads(),
-                   help="local engine: compute threads (default: CPUs available, at most 4)")
-    p.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
-    p.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
+    p.add_argument("--workers", type=_bounded(1, 256), default=2,
+                   help="with --engine dask: local worker processes (default 2)")
+    p.add_argument("--threads", type=_bounded(1, 64), default=default_threads(),
+                   help="local engine: compute threads, 1-64 (default: CPUs available, at most 4)")
+    # bounded so that memory stays bounded: chunks in flight are threads + 1 blocks or batches
+    p.add_argument("--block-size", type=_bounded(64, 1 << 30), default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    p.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
 def build_parser() -> argparse.ArgumentParser:
