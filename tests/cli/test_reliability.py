@@ -549,3 +549,15 @@ def test_sizes_that_would_unbound_memory_are_usage_errors(tmp_path, capsys, flag
     code, _, err = run(["orient", SAMPLE, "-o", tmp_path / "o.csv", flag, value], capsys)
     assert code == 2 and flag in err
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("valid", [pa.array(["true", "false", "False", "1", None]), pa.array([1, 0, 0, 1, None]),
+                                   pa.array([True, False, False, True, None]), ["true", "false", "FALSE", "1", "0"]],
+                         ids=["arrow text", "arrow int", "arrow bool", "text"])
+def test_summary_reads_a_kept_valid_column_of_any_type(valid):
+    """A ``valid`` column passed through as text must not count every non-empty string as valid."""
+    from sensorframes.cli.summary import Summary
+
+    s = Summary()
+    s.update({"roll": [1.0, 2.0, 3.0, 4.0, 5.0], "valid": valid})
+    assert s.rows == 5 and s.invalid == 3

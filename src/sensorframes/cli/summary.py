@@ -7,6 +7,42 @@ import dataclasses
 import numpy as np
 
 
+def _flags(values, n: int) -> np.ndarray:
+    """A ``valid`` column as booleans: bool as it is, numbers != 0 (NaN false), text true/1 (any case), nulls false.
+
+    A kept ``valid`` column may arrive as Arrow booleans, numbers or text; ``np.asarray(text,
+    dtype=bool)`` would call every non-empty string true.
+    """
+    if hasattr(values, "to_pylist"):  # an Arrow array (passed through)
+        import pyarrow as pa
+
+        if pa.types.is_boolean(values.type):
+            values = values.fill_null(False).to_numpy(zero_copy_only=False)
+        elif pa.types.is_integer(values.type) or pa.types.is_floating(values.type):
+            values = values.cast(pa.float64()).fill_null(float("nan")).to_numpy(zero_copy_only=False)
+        else:
+            values = values.to_pylist()
+    arr = np.asarray(values)
+    if arr.dtype.kind in "iuf":
+        with np.errstate(invalid="ignore"):
+            arr = np.nan_to_num(arr.astype(np.float64), nan=0.0) != 0
+    elif arr.dtype.kind != "b":
+        arr = np.array([_truthy(v) for v in arr.tolist()], dtype=bool)
+    return np.broadcast_to(arr, (n,))
+
+
+def _truthy(v) -> bool:
+    if v is None:
+        return False
+    if isinstance(v, (str, bytes)):
+        text = v.decode(errors="replace") if isinstance(v, bytes) else v
+        return text.strip().lower() in ("true", "1")
+    try:
+        return bool(v == v and v != 0)  # NaN is not valid
+    except (TypeError, ValueError):
+        return False
+
+
 @dataclasses.dataclass
 class Summary:
     """Running statistics of a run (mergeable, for many files): rows, invalid rows, heading, inclination."""
@@ -31,7 +67,7 @@ class Summary:
         n = len(next(iter(out.values()))) if out else 0
         self.rows += n
         if "valid" in out:
-            ok = np.asarray(out["valid"], dtype=bool)
+            ok = _flags(out["valid"], n)
         else:
             body = [np.asarray(v) for k, v in out.items() if k in ("roll", "q0", "qw", "r11")]
             ok = np.isfinite(body[0]) if body else np.ones(n, dtype=bool)
