@@ -207,6 +207,11 @@ def test_full_file_system_leaves_no_output_and_no_temporary(tmp_path):
             assert proc.returncode == 1
             assert "No space left" in one_clean_line(proc.stderr)
             assert list(disk.iterdir()) == [] and not (tmp_path / "out.csv").exists()
+        with open(disk / "redirected.csv", "wb") as fh:  # the attack: orient xio.csv > full-disk/out.csv
+            proc = cli_process(["orient", inp, "--on-error", "skip", "-q"], stdout=fh, stderr=subprocess.PIPE,
+                               capture_output=False)
+        assert proc.returncode == 1
+        assert "<stdout>: No space left" in one_clean_line(proc.stderr)
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)
 
