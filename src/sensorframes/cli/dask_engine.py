@@ -15,6 +15,7 @@ input and write the output paths.
 from __future__ import annotations
 
 import contextlib
+import gc
 import glob
 import logging
 import os
@@ -22,6 +23,7 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+from . import interrupts
 from .errors import DataError, UsageError
 from .run import process_file
 from .summary import Summary
@@ -101,24 +103,27 @@ def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, ov
         raise UsageError("--engine dask needs dask and distributed: pip install 'sensorframes[dask]'") from None
     out = Path(output)
     _check_destination(out, files, overwrite)
-    cluster = None
+    cluster = client = None
     with _quiet_logs(quiet), staging_folder(out, overwrite) as staging:
         try:
-            if scheduler:
-                client = Client(scheduler)
-            else:
-                with warnings.catch_warnings():  # e.g. "Port 8787 is already in use": not the user's concern
-                    warnings.simplefilter("ignore")
-                    cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.CRITICAL)
-                client = Client(cluster)
-            try:
-                results = _gather(client, kind, spec, files, staging, batch_rows)
-            finally:
-                client.close()
+            # an interrupt while the cluster starts would leave it half made (and Dask's exit hook
+            # would print its traceback): the signal is raised once both exist, and closes them
+            with interrupts.deferred():
+                if scheduler:
+                    client = Client(scheduler)
+                else:
+                    with warnings.catch_warnings():  # e.g. "Port 8787 is already in use": not the user's concern
+                        warnings.simplefilter("ignore")
+                        cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
+                                               dashboard_address=None, silence_logs=logging.CRITICAL)
+                    client = Client(cluster)
+            results = _gather(client, kind, spec, files, staging, batch_rows)
         finally:
-            if cluster is not None:
-                cluster.close()
+            with interrupts.deferred():  # closing must finish too
+                if client is not None:
+                    client.close()
+                if cluster is not None:
+                    cluster.close()
     summary = Summary(files=0)
     for r in results:
         summary.merge(r)
@@ -127,15 +132,18 @@ def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, ov
 
 @contextlib.contextmanager
 def _quiet_logs(quiet: bool):
-    """The client side's ``distributed`` loggers at CRITICAL while ``quiet`` (restored afterwards)."""
-    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.worker", "distributed.scheduler",
-                                              "distributed.nanny", "distributed.client")] if quiet else []
+    """The client side's ``distributed`` loggers at CRITICAL while ``quiet``, and always asyncio's
+    ("Task exception was never retrieved" after an interrupt); restored afterwards."""
+    names = ["asyncio"] + (["distributed", "distributed.worker", "distributed.scheduler", "distributed.nanny",
+                            "distributed.client"] if quiet else [])
+    loggers = [logging.getLogger(n) for n in names]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL)
     try:
         yield
     finally:
+        gc.collect()  # the client's abandoned tasks report themselves when collected: while still quiet
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
 

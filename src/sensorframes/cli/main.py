@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import sensorframes as sf
 
-from . import commands
+from . import commands, interrupts
 from .convert import REPRESENTATIONS, convention_names
 from .errors import DataError, UsageError
 from .layouts import ACCEL_UNITS, MAG_UNITS
@@ -32,8 +32,7 @@ from .tables.read import BATCH_ROWS, BLOCK_BYTES
 PROG = commands.PROG
 
 
-class Terminated(BaseException):
-    """Raised in the main thread by SIGTERM, so that cleanup runs and the exit code is 143."""
+Terminated = interrupts.Terminated
 
 
 # ---------------------------------------------------------------------------------------------
@@ -182,33 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
 # running
 
 
-_STOP: dict[str, int | bool | None] = {"signal": None, "count": 0, "armed": False}
-
-
-def _on_signal(signum, frame) -> None:
-    """SIGINT/SIGTERM: remember it, and (once armed) raise at once (KeyboardInterrupt or :class:`Terminated`).
-
-    Until the command's imports are done the handler only records the signal (raising inside an
-    ``import`` can leave the import lock held); :func:`_main` then stops with the exit code. An
-    exception raised from a signal handler can be lost when it lands in a callback or a
-    destructor, so :func:`_check_stop` raises it again between chunks. A second signal only
-    records itself, so that the cleanup (deleting temporaries) is not cut short; a third ends the
-    process at once (its temporaries are then removed by the next run writing the same OUTPUT).
-    """
-    _STOP["count"] = int(_STOP["count"] or 0) + 1
-    first = _STOP["signal"] is None
-    _STOP["signal"] = _STOP["signal"] or signum
-    if _STOP["count"] >= 3:
-        with contextlib.suppress(Exception):
-            os.write(2, f"{PROG}: interrupted again; stopped at once\n".encode())
-        os._exit(130 if signum == signal.SIGINT else 143)
-    if first and _STOP["armed"]:
-        raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
-
-
-def _check_stop() -> None:
-    if _STOP["signal"] is not None:
-        raise KeyboardInterrupt if _STOP["signal"] == signal.SIGINT else Terminated()
+_STOP = interrupts.STATE  # the signal state (tests look at it here)
+_on_signal = interrupts.on_signal
+_check_stop = interrupts.check
 
 
 def _preload(command: str, engine: str | None) -> None:
@@ -246,7 +221,7 @@ def _preload(command: str, engine: str | None) -> None:
 
 def _install_signal_handlers() -> dict:
     """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT, not armed yet; the previous ones."""
-    _STOP["signal"], _STOP["count"], _STOP["armed"] = None, 0, False
+    interrupts.reset()
     previous = {}
     with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
         previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)

@@ -28,6 +28,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+from .. import interrupts
 from ..errors import UsageError
 
 TEMP_TAG = "sensorframes"
@@ -137,12 +138,15 @@ class AtomicFile:
     def __init__(self, path: str | os.PathLike, overwrite: bool = True):
         self.path = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
         self.overwrite = overwrite
+        self.tmp = None
         remove_stale(self.path)
-        try:
-            fd, self.tmp = tempfile.mkstemp(dir=self.path.parent, prefix=temp_prefix(self.path), suffix=".part")
-        except OSError as exc:
-            raise UsageError(f"{self.path}: cannot write in folder {str(self.path.parent)!r}: {exc.strerror}") from None
-        os.close(fd)
+        with interrupts.deferred():  # an interrupt here would leave a temporary nobody knows of
+            try:
+                fd, self.tmp = tempfile.mkstemp(dir=self.path.parent, prefix=temp_prefix(self.path), suffix=".part")
+            except OSError as exc:
+                raise UsageError(f"{self.path}: cannot write in folder {str(self.path.parent)!r}: "
+                                 f"{exc.strerror}") from None
+            os.close(fd)
         mask = os.umask(0)
         os.umask(mask)
         os.chmod(self.tmp, 0o666 & ~mask)
