@@ -566,3 +566,39 @@ def test_summary_reads_a_kept_valid_column_of_any_type(valid):
     s = Summary()
     s.update({"roll": [1.0, 2.0, 3.0, 4.0, 5.0], "valid": valid})
     assert s.rows == 5 and s.invalid == 3
+
+
+def _children(pid):
+    try:
+        return Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        return []
+
+
+@pytest.mark.skipif(not Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists(),
+                    reason="needs /proc/PID/task/PID/children to see the workers start")
+def test_interrupt_while_the_dask_cluster_starts_is_one_line(tmp_path):
+    pytest.importorskip("distributed")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    pq.write_table(pacsv.read_csv(str(SAMPLE)).slice(0, 100), logs / "a.parquet")
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen([sys.executable, "-m", "sensorframes.cli", "orient", str(logs), "--engine", "dask",
+                             "--workers", "1", "-o", str(out)], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        started = _wait_for(lambda: _children(proc.pid), proc)  # the first worker process is being made
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert started or proc.returncode == 0, err
+    if proc.returncode != 0:
+        assert proc.returncode == 130
+        assert "no output written" in one_clean_line(err)
+        assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
