@@ -13,13 +13,23 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+from . import interrupts
 from .convert import convert_layout
 from .errors import DataError, UsageError
 from .orient import ORIENT_COLUMNS, orient_layout
 from .run import process_file
 from .summary import Summary
 from .tables.read import Reader
-from .tables.write import AtomicOutput, ErrorReport, check_output, file_format, is_stream_target, remove_quietly
+from .tables.write import (
+    AtomicOutput,
+    ErrorReport,
+    check_output,
+    file_format,
+    is_stream_target,
+    remove_quietly,
+    remove_stale,
+    temp_prefix,
+)
 
 PROG = "sensorframes"
 SAMPLE = "xio_sample.csv"
@@ -94,15 +104,19 @@ STDIN = "-"
 def input_file(name: str) -> Iterator[tuple[Path, str]]:
     """(a regular file to read, its name for messages) for INPUT.
 
-    ``-`` (stdin), a FIFO or a device (``/dev/stdin``) is first copied to a temporary spool file
-    (deleted afterwards), because the reader looks at a file's first bytes, then reads it, and may
-    read a block twice to locate a bad row: a pipe can be read only once.
+    ``-`` (stdin), a FIFO or a device (``/dev/stdin``) is first copied to a temporary spool file in
+    the temporary folder (deleted afterwards; one left by a killed run is removed by the next),
+    because the reader looks at a file's first bytes, then reads it, and may read a block twice to
+    locate a bad row: a pipe can be read only once.
     """
     if name != STDIN and not is_stream_target(name):
         yield Path(name), name
         return
     label = "<stdin>" if name == STDIN else name
-    fd, tmp = tempfile.mkstemp(prefix="sensorframes-stdin-")
+    spool = Path(tempfile.gettempdir()) / "stdin"  # named like every temporary: .stdin.sensorframes-PID-X.part
+    remove_stale(spool)
+    with interrupts.deferred():
+        fd, tmp = tempfile.mkstemp(dir=spool.parent, prefix=temp_prefix(spool), suffix=".part")
     try:
         with os.fdopen(fd, "wb") as dst:
             if name == STDIN:
