@@ -4,10 +4,11 @@ Subcommands: ``orient`` (6-DOF eCompass orientation of accelerometer + magnetome
 ``convert`` (re-express orientation columns in another frame, convention or representation),
 ``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
 
-Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file), 2 bad usage (unknown
-option or layout, missing input, refused output), 130 interrupted (SIGINT), 143 terminated
-(SIGTERM). Errors go to stderr and name the file, line and column. Outputs are written to a
-temporary file beside the destination and renamed only when complete.
+Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
+usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143
+terminated (SIGTERM), 141 stdout closed by its reader (broken pipe). Errors go to stderr as one line
+naming the file, line and column. Outputs are written to a temporary file beside the destination
+and renamed only when complete; stdout output is spooled and copied when complete.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 
 import sensorframes as sf
 
-from . import commands
+from . import commands, interrupts
 from .convert import REPRESENTATIONS, convention_names
 from .errors import DataError, UsageError
 from .layouts import ACCEL_UNITS, MAG_UNITS
@@ -32,8 +33,7 @@ from .tables.read import BATCH_ROWS, BLOCK_BYTES
 PROG = commands.PROG
 
 
-class Terminated(BaseException):
-    """Raised in the main thread by SIGTERM, so that cleanup runs and the exit code is 143."""
+Terminated = interrupts.Terminated
 
 
 # ---------------------------------------------------------------------------------------------
@@ -59,7 +59,8 @@ Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, incl
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
 With --engine dask each file is one task (--continuous traces restart at each file).
-Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
+Inputs are never written; OUTPUT appears whole or not at all (docs/contract.md).
+Exit codes: 0 ok, 1 bad data or a failed write, 2 bad usage, 130/143 interrupted.
 """
 
 _CONVERT_EPILOG = """\
@@ -79,10 +80,26 @@ Exit codes: 0 ok, 1 bad data, 2 bad usage, 130/143 interrupted.
 """
 
 
+def _bounded(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi] (a usage error otherwise)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
+        return value
+
+    return parse
+
+
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet); CSV on stdout if absent; "
-                   "an output folder with --engine dask")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet; a device such as /dev/null is "
+                   "written to as it is); CSV on stdout if absent (sent when complete); an output folder with "
+                   "--engine dask")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing OUTPUT (with --engine dask: a folder of Parquet files only)")
     p.add_argument("--continuous", action="store_true",
                    help="continuous angle traces (no wrap-around jumps), carried across chunks")
     p.add_argument("--on-error", choices=("fail", "skip"), default="fail",
@@ -93,11 +110,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", choices=("local", "dask"), default="local",
                    help="local (default) or dask: a Parquet dataset (folder or glob) -> a Parquet folder")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: an existing Dask scheduler")
-    p.add_argument("--workers", type=int, default=2, help="with --engine dask: local worker processes (default 2)")
-    p.add_argument("--threads", type=int, default=default_threads(),
-                   help="local engine: compute threads (default: CPUs available, at most 4)")
-    p.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
-    p.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
+    p.add_argument("--workers", type=_bounded(1, 256), default=2,
+                   help="with --engine dask: local worker processes (default 2)")
+    p.add_argument("--threads", type=_bounded(1, 64), default=default_threads(),
+                   help="local engine: compute threads, 1-64 (default: CPUs available, at most 4)")
+    # bounded so that memory stays bounded: chunks in flight are threads + 1 blocks or batches
+    p.add_argument("--block-size", type=_bounded(64, 1 << 30), default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    p.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
 _INSPECT_EPILOG = """\
@@ -173,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
         epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
                "  sensorframes figures -o figures/\n  sensorframes <command> --help")
+    parser.add_argument("--version", action="version", version=f"{PROG} {sf.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
 
@@ -181,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     o.add_argument("input", nargs="?", metavar="INPUT",
-                   help="sensor log (.csv, .csv.gz, .parquet); the bundled x-io sample if absent")
+                   help="sensor log (.csv, .csv.gz, .parquet; - for stdin); the bundled x-io sample if absent")
     o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
     o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
     o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
@@ -218,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Re-express orientation columns (quaternion, matrix or Euler angles) in "
                        "another frame, convention or representation, row by row.", epilog=_CONVERT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet)")
+    c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet; - for stdin)")
     c.add_argument("--from-frame", default="ned", choices=conventions, help="input convention (default ned)")
     c.add_argument("--from-repr", choices=REPRESENTATIONS,
                    help="input representation (default: quaternion, else matrix, else euler, as found)")
@@ -247,6 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("file", metavar="ORIENTATION_FILE", help="an orient output (.csv, .csv.gz, .parquet)")
     p.add_argument("-o", "--output", metavar="PNG", help="output image (default: FILE with .png for its extension)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing PNG")
     return parser
 
 
@@ -254,34 +275,54 @@ def build_parser() -> argparse.ArgumentParser:
 # running
 
 
-_STOP: dict[str, int | None] = {"signal": None}
+_STOP = interrupts.STATE  # the signal state (tests look at it here)
+_on_signal = interrupts.on_signal
+_check_stop = interrupts.check
 
 
-def _on_signal(signum, frame) -> None:
-    """SIGINT/SIGTERM: remember it, and raise at once (KeyboardInterrupt or :class:`Terminated`).
+def _preload(command: str, engine: str | None) -> None:
+    """Import what the command needs before the signal handlers are armed (they only record until then).
 
-    An exception raised from a signal handler can be lost when it lands in a callback or a
-    destructor, so :func:`_check_stop` raises it again between chunks.
+    An interrupt raised inside a lazy ``import`` (e.g. ``pyarrow.parquet`` opening the output while
+    a worker thread imports ``pyarrow.csv``) can leave the import lock held and the process deaf to
+    signals; with everything imported first, the run imports nothing.
     """
-    _STOP["signal"] = signum
-    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+    import pyarrow
 
+    pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
+    if command in ("orient", "convert", "calibrate", "inspect"):
+        import pyarrow.compute  # noqa: F401
+        import pyarrow.csv  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
 
-def _check_stop() -> None:
-    if _STOP["signal"] is not None:
-        raise KeyboardInterrupt if _STOP["signal"] == signal.SIGINT else Terminated()
+        from . import calibrate, inspect, inspect_report  # noqa: F401  (imported lazily by the commands)
+
+        for engine_module in ("vqf", "wmm"):  # fusion and the geomagnetic model, when installed
+            with contextlib.suppress(ImportError):
+                __import__(engine_module)
+
+        if engine == "dask":
+            from . import dask_engine  # noqa: F401
+
+            with contextlib.suppress(ImportError):  # the run says which extra to install
+                import dask.distributed  # noqa: F401
+        with contextlib.suppress(ImportError):
+            import tqdm  # noqa: F401
+    elif command in ("figures", "plot"):
+        with contextlib.suppress(ImportError):  # plots.py says which extra to install
+            import matplotlib.figure  # noqa: F401
+            import matplotlib.ticker  # noqa: F401
+        if command == "plot":
+            import pyarrow.compute  # noqa: F401
+            import pyarrow.csv  # noqa: F401
+            import pyarrow.parquet  # noqa: F401
+        from . import plots  # noqa: F401
 
 
 def _install_signal_handlers() -> dict:
-    """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT; the previous ones."""
-    _STOP["signal"] = None
+    """Our handlers for SIGTERM and (unless the caller ignores it) SIGINT, not armed yet; the previous ones."""
+    interrupts.reset()
     previous = {}
-    try:
-        import pyarrow
-
-        pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
-    except ImportError:
-        pass
     with contextlib.suppress(ValueError):  # not in the main thread: leave signals alone
         previous[signal.SIGTERM] = signal.signal(signal.SIGTERM, _on_signal)
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
@@ -289,19 +330,64 @@ def _install_signal_handlers() -> dict:
     return previous
 
 
+def _guard_standard_streams() -> None:
+    """Keep file descriptors 0-2 taken (by /dev/null when closed, as in ``cmd >&-``).
+
+    Otherwise the next file opened gets descriptor 1 and anything written to "stdout" would land
+    in it. ``sys.stdout`` stays ``None`` then, which the table commands refuse; a closed stderr
+    becomes /dev/null, so that messages never fall back to stdout.
+    """
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            with contextlib.suppress(OSError):
+                null = os.open(os.devnull, os.O_RDWR)
+                if null != fd:
+                    os.dup2(null, fd)
+                    os.close(null)
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sensorframes`` command; returns the exit code."""
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse: 2 on bad usage, 0 after --help
-        return int(exc.code or 0)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return 2
-    previous = _install_signal_handlers()
-    prog = f"{PROG} {args.command}"
+        return _main(argv)
+    except KeyboardInterrupt:  # before our handlers are installed (parsing, importing)
+        _say(f"{PROG}: interrupted; no output written")
+        return 130
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    _guard_standard_streams()
+    previous = _install_signal_handlers()  # recording only, until the imports are done
     try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # argparse: 2 on bad usage, 0 after --help
+            return int(exc.code or 0)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return 2
+        prog = f"{PROG} {args.command}"
+        try:
+            _preload(args.command, getattr(args, "engine", None))
+        except ImportError:
+            pass  # the command itself names the extra to install
+        _STOP["armed"] = True
+        return _dispatch(args, prog)
+    finally:
+        _STOP["armed"] = False
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _dispatch(args, prog: str) -> int:
+    """Run the command; every failure is one line on stderr and an exit code."""
+    try:
+        _check_stop()  # a signal that came while importing
         if args.command in ("orient", "convert"):
             return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
         if args.command == "calibrate":
@@ -311,30 +397,51 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "inspect":
             return commands.run_inspect(args)
         return commands.run_plot(args)
-    except UsageError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+    except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
+        return _report_failure(exc, prog)
+
+
+def _report_failure(exc: BaseException, prog: str) -> int:
+    """The message and exit code of a failed run (after an interrupt, any exception is the interrupt)."""
+    if isinstance(exc, (SystemExit, GeneratorExit)):
+        raise exc
+    stopped = _STOP["signal"]
+    if isinstance(exc, KeyboardInterrupt) or (stopped == signal.SIGINT and not isinstance(exc, Terminated)):
+        _say(f"{prog}: interrupted; no output written")
+        return 130
+    if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
+        _say(f"{prog}: terminated; no output written")
+        return 143
+    if isinstance(exc, UsageError):
+        _say(f"{prog}: error: {exc}")
         return 2
-    except DataError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+    if isinstance(exc, DataError):
+        _say(f"{prog}: error: {exc}")
         return 1
-    except BrokenPipeError:
+    if isinstance(exc, BrokenPipeError):
         with contextlib.suppress(OSError):
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
         return 141
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; no output written", file=sys.stderr)
-        return 130
-    except Terminated:
-        print(f"{prog}: terminated; no output written", file=sys.stderr)
-        return 143
-    except OSError as exc:
+    if isinstance(exc, OSError):
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"{prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        _say(f"{prog}: error: {where}{exc.strerror or exc}")
         return 1
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+    if isinstance(exc, MemoryError):
+        _say(f"{prog}: error: out of memory (try a smaller --block-size or --batch-rows)")
+        return 1
+    if isinstance(exc, ImportError):
+        _say(f"{prog}: error: {exc}")
+        return 2
+    if not isinstance(exc, Exception):
+        raise exc
+    _say(f"{prog}: internal error: {type(exc).__name__}: {exc} (please report it, with the command)")
+    return 1
+
+
+def _say(line: str) -> None:
+    with contextlib.suppress(Exception):
+        print(line, file=sys.stderr)
 
 
 if __name__ == "__main__":
