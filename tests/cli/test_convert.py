@@ -144,3 +144,10 @@ def test_convert_round_trips_through_every_convention():
                 back, _ = convert_chunk(back_spec, mid)
                 qb = np.stack([back[f"q{k}"] for k in range(4)], axis=-1)
                 np.testing.assert_allclose(qb, q, atol=1e-9, err_msg=f"{conv} {rep} {order}")
+
+
+def test_case_variant_orientation_columns_are_refused():
+    with pytest.raises(UsageError, match="'q0' and 'Q0' differ only in case"):
+        convert_layout(["t", "q0", "q1", "q2", "q3", "Q0"])
+    spec = convert_layout(["t", "q0", "q1", "q2", "q3", "Q0"][:5] + ["x"], columns="q0,q1,q2,q3")
+    assert spec.src_columns == ("q0", "q1", "q2", "q3")

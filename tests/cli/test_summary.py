@@ -55,3 +55,10 @@ def test_summary_merges_like_one_run():
     np.testing.assert_allclose(parts.incl_sum, incl[valid].sum())
     np.testing.assert_allclose(parts.heading_sin, whole.heading_sin)
     assert sf.NED.name == "ned"
+
+
+def test_integer_time_stamps_are_reported_exactly():
+    s = Summary()
+    t = np.array([1_700_000_000_000_000_001, 1_700_000_000_010_000_001], dtype=np.int64)
+    s.update({"t": t, "compass": np.zeros(2), "valid": np.ones(2, bool)}, "t")
+    assert "time:            1700000000000000001 .. 1700000000010000001" in s.lines()

@@ -90,7 +90,13 @@ def _source(names, label, src_repr, columns, src_order) -> tuple[str, tuple[str,
         if rep is None or len(cols) != _SIZES[rep]:
             raise UsageError(f"--columns needs 4 (quaternion), 9 (matrix) or 3 (Euler) names, got {len(cols)}")
         return rep, cols, src_order or "wxyz"
-    found = _candidates({n.lower(): n for n in names})
+    lower: dict[str, str] = {}
+    for n in names:
+        if n.lower() in lower:  # 'q0' and 'Q0' (or one name twice): which one is meant is not ours to guess
+            raise UsageError(f"{label}: columns {lower[n.lower()]!r} and {n!r} differ only in case; name the "
+                             "orientation columns with --columns A,B,C[,D...]")
+        lower[n.lower()] = n
+    found = _candidates(lower)
     rep = src_repr or next((r for r in REPRESENTATIONS if r in found), None)
     if rep is None or rep not in found:
         raise UsageError(

@@ -93,8 +93,7 @@ class Summary:
         if time and time in out and n:
             tv = out[time]
             try:
-                first, last = float(tv[0].as_py() if hasattr(tv[0], "as_py") else tv[0]), None
-                last = float(tv[-1].as_py() if hasattr(tv[-1], "as_py") else tv[-1])
+                first, last = (_number(tv[k].as_py() if hasattr(tv[k], "as_py") else tv[k]) for k in (0, -1))
             except (TypeError, ValueError):
                 first = last = None
             if first is not None:
@@ -125,7 +124,7 @@ class Summary:
         if self.skipped:
             out.append(f"skipped rows:    {self.skipped} (malformed, --on-error skip)")
         if self.time_first is not None and self.time_last is not None:
-            out.append(f"time:            {self.time_first:g} .. {self.time_last:g}")
+            out.append(f"time:            {_when(self.time_first)} .. {_when(self.time_last)}")
         if self.heading_n:
             r = min(np.hypot(self.heading_cos, self.heading_sin) / self.heading_n, 1.0)
             mean = np.degrees(np.arctan2(self.heading_sin, self.heading_cos)) % 360.0
@@ -139,3 +138,14 @@ class Summary:
         if self.tilt_max > float("-inf"):
             out.append(f"tilt:            max {self.tilt_max:.1f} deg")
         return out
+
+
+def _number(value) -> float | int:
+    """A time stamp as a number: integers (epoch ns, us, ms) stay exact ints, the rest float."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return int(value)
+    return float(value)
+
+
+def _when(t: float | int) -> str:
+    return str(t) if isinstance(t, int) else f"{t:g}"
