@@ -93,18 +93,14 @@ class Inspection:
         """
         out: list[str] = []
         a, g, m, t = self.accelerometer, self.gyroscope, self.magnetometer, self.time
-        if a is not None and a.units and a.units_confidence >= threshold:
-            out += ["--accel-units", a.units]
-        if a is not None and a.sign and a.sign_confidence >= threshold:
-            out += ["--accel-sign", a.sign]
-        if g is not None and g.units and g.confidence >= threshold:
-            out += ["--gyro-units", g.units]
-        if m is not None and m.units and m.units_confidence >= threshold:
-            out += ["--mag-units", m.units]
-        if m is not None and m.remap and m.remap_confidence >= threshold:
-            out += ["--mag-axes", m.remap]
-        if t is not None and t.unit and t.confidence >= threshold:
-            out += ["--time-units", t.unit]
+        for finding, answer, confidence, flag in ((a, "units", "units_confidence", "--accel-units"),
+                                                  (a, "sign", "sign_confidence", "--accel-sign"),
+                                                  (g, "units", "confidence", "--gyro-units"),
+                                                  (m, "units", "units_confidence", "--mag-units"),
+                                                  (m, "remap", "remap_confidence", "--mag-axes"),
+                                                  (t, "unit", "confidence", "--time-units")):
+            if finding is not None and getattr(finding, answer) and getattr(finding, confidence) >= threshold:
+                out += [flag, getattr(finding, answer)]
         return out
 
 

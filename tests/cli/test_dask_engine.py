@@ -12,9 +12,9 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
 from conftest import xio_recording
+from logtools import run_cli
 
 import sensorframes as sf
-from sensorframes import cli
 from sensorframes.cli import commands
 
 distributed = pytest.importorskip("distributed")
@@ -48,12 +48,7 @@ def dataset(tmp_path_factory):
 
 
 def run(args, capsys):
-    args = [str(a) for a in args]
-    if args[:1] == ["orient"] and "--method" not in args:  # these tests check the eCompass path
-        args += ["--method", "ecompass"]
-    code = cli.main(args)
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=True)
 
 
 def assert_tables_identical(a, b):

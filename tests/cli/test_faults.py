@@ -19,8 +19,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
-
-from sensorframes import cli
+from logtools import run_cli
 
 HEADER = ("Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),"
           "Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)")
@@ -41,12 +40,7 @@ def write(path, lines, gz=False):
 
 
 def run(args, capsys):
-    args = [str(a) for a in args]
-    if args[:1] == ["orient"] and "--method" not in args:  # these tests check the eCompass path
-        args += ["--method", "ecompass"]
-    code = cli.main(args)
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=True)
 
 
 def leftovers(folder):

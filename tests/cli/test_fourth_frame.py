@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pyarrow.csv as pacsv
 import pytest
+from logtools import run_cli
 
 import sensorframes as sf
-from sensorframes import cli
 from sensorframes.cli import commands
 
 SAMPLE = commands.sample_path()
@@ -26,9 +26,7 @@ def nwu(monkeypatch):
 
 
 def run(args, capsys):
-    code = cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=False)
 
 
 def test_orient_and_convert_accept_the_new_frame(nwu, tmp_path, capsys):

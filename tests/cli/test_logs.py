@@ -20,9 +20,9 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
+from logtools import run_cli
 
 import sensorframes as sf
-from sensorframes.cli.main import main
 from sensorframes.cli.tables.read import Reader
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,13 +34,8 @@ N_EXAMPLE = 150  # rows of the excerpt in each example file
 BRISTOL = "51.45,-2.59"  # any place in the northern magnetic hemisphere (the recording's dip is positive)
 
 
-def run(argv, capsys):
-    argv = [str(a) for a in argv]
-    if argv[:1] == ["orient"] and "--method" not in argv:  # these tests check the layouts through the eCompass
-        argv += ["--method", "ecompass"]
-    code = main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
+def run(args, capsys):
+    return run_cli(args, capsys, ecompass=True)
 
 
 def excerpt(n: int | None = None) -> dict:

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.csv as pacsv
 import pytest
+from logtools import run_cli
 
-from sensorframes import cli
 from sensorframes.cli import commands
 
 SAMPLE = commands.sample_path()  # 30 s of mostly flat turns: too few orientations for a calibration
@@ -24,9 +24,7 @@ MAG = [f"Magnetometer {a} (uT)" for a in "XYZ"]
 
 
 def run(args, capsys):
-    code = cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=False)
 
 
 def columns(path):

@@ -17,6 +17,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
 from conftest import xio_recording
+from logtools import run_cli
 
 import sensorframes as sf
 from sensorframes import cli
@@ -63,12 +64,7 @@ def circular_diff(a, b):
 
 
 def run(args, capsys):
-    args = [str(a) for a in args]
-    if args[:1] == ["orient"] and "--method" not in args:  # these tests check the eCompass path
-        args += ["--method", "ecompass"]
-    code = cli.main(args)
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=True)
 
 
 # -- the README's first command -----------------------------------------------------------------

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pyarrow.csv as pacsv
 import pytest
+from logtools import run_cli
 
 import sensorframes as sf
 from sensorframes import cli
@@ -25,9 +26,7 @@ NED_TO_ENU = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 
 
 def run(args, capsys):
-    code = cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(args, capsys, ecompass=False)
 
 
 def columns(path):

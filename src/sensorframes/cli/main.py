@@ -412,12 +412,10 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
         _say(f"{prog}: terminated; no output written")
         return 143
-    if isinstance(exc, UsageError):
-        _say(f"{prog}: error: {exc}")
-        return 2
-    if isinstance(exc, DataError):
-        _say(f"{prog}: error: {exc}")
-        return 1
+    for kind, code in ((UsageError, 2), (DataError, 1), (ImportError, 2)):  # the message says it all
+        if isinstance(exc, kind):
+            _say(f"{prog}: error: {exc}")
+            return code
     if isinstance(exc, BrokenPipeError):
         with contextlib.suppress(OSError):
             devnull = os.open(os.devnull, os.O_WRONLY)
@@ -430,9 +428,6 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     if isinstance(exc, MemoryError):
         _say(f"{prog}: error: out of memory (try a smaller --block-size or --batch-rows)")
         return 1
-    if isinstance(exc, ImportError):
-        _say(f"{prog}: error: {exc}")
-        return 2
     if not isinstance(exc, Exception):
         raise exc
     _say(f"{prog}: internal error: {type(exc).__name__}: {exc} (please report it, with the command)")

@@ -6,40 +6,16 @@ examples, never from the code under test.
 
 from __future__ import annotations
 
-import csv
 import gzip
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from logtools import random_rows, read_all, write_csv
 
 from sensorframes.cli.errors import DataError, UsageError
 from sensorframes.cli.tables.read import Reader
-
-XIO_HEADER = ["Time (s)", "Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)",
-              "Accelerometer X (g)", "Accelerometer Y (g)", "Accelerometer Z (g)",
-              "Magnetometer X (uT)", "Magnetometer Y (uT)", "Magnetometer Z (uT)"]
-
-
-def write_csv(path, header, rows, newline="\n"):
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh, lineterminator=newline)
-        w.writerow(header)
-        w.writerows(rows)
-
-
-def random_rows(n, seed=0):
-    rng = np.random.default_rng(seed)
-    data = rng.normal(size=(n, 6))
-    return [[f"{v:.17g}" for v in row] for row in data]
-
-
-def read_all(reader, numeric, **kw):
-    chunks = list(reader.chunks(numeric, **kw))
-    return {c: np.concatenate([ch.columns[c] for ch in chunks]) for c in numeric}, chunks
-
-
 
 
 @pytest.mark.parametrize("block", [64, 333, 4096, 1 << 22])

@@ -13,22 +13,17 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
+from logtools import run_cli
 
 from sensorframes.cli.errors import DataError
-from sensorframes.cli.main import main
 from sensorframes.cli.tables.read import MAX_LINE_BYTES, Reader
 
 FLAGS = ["--accel-sign", "gravity", "--mag-axes", "x,y,z", "--accel-units", "g", "--mag-units", "uT"]
 ROWS = ["0,0,1,20,0,40", "0.1,0,0.99,20,1,40", "0,0.1,0.99,21,0,40"]
 
 
-def run(argv, capsys):
-    argv = [str(a) for a in argv]
-    if argv[:1] == ["orient"] and "--method" not in argv:  # these tests check the layouts through the eCompass
-        argv += ["--method", "ecompass"]
-    code = main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
+def run(args, capsys):
+    return run_cli(args, capsys, ecompass=True)
 
 
 def one_clean_line(err: str) -> bool:
