@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import warnings
 
 import numpy as np
 
@@ -74,8 +75,10 @@ def run_logs(n: int, repeats: int, rng) -> list[dict]:
                      median_time(lambda: sf.calibrate_magnetometer(raw, model=10), max(3, repeats // 2))))
     if importlib.util.find_spec("wmm"):
         lat, lon = rng.uniform(-60, 60, n), rng.uniform(-180, 180, n)
-        rows.append(_row("declination WMM2025", n, median_time(lambda: sf.declination(lat, lon, 0.0, 2026.5),
-                                                                  max(3, repeats // 2))))
+        with warnings.catch_warnings():  # a few points lie in WMM's caution zone: that is not the benchmark
+            warnings.simplefilter("ignore", sf.geomag.GeomagWarning)
+            rows.append(_row("declination WMM2025", n, median_time(lambda: sf.declination(lat, lon, 0.0, 2026.5),
+                                                                      max(3, repeats // 2))))
     t = (1_700_000_000 * 10**9 + (m["t"] * 1e9).astype(np.int64)).astype(np.int64)
     rows.append(_row("inspect_arrays", n, median_time(
         lambda: sf.inspect_arrays(t, -m["accel"] * G, np.radians(m["gyro"]), m["mag"]), max(3, repeats // 2))))
