@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _arrays
 from .quaternion import quat_conj_multiply, quat_multiply, quat_normalize, rotvec_from_quaternion
@@ -19,13 +20,13 @@ _NAN3 = (math.nan,) * 3
 _ZERO3 = (0.0, 0.0, 0.0)
 
 
-def lpf_orientation(q, lpf: float, dt: float, initial=None) -> tuple[np.ndarray, np.ndarray]:
+def lpf_orientation(
+    q: ArrayLike, lpf: float, dt: float, initial: ArrayLike | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Low-pass filter an orientation quaternion stream: ``(q_filtered, omega)``.
 
-    The reference's ``fLPFOrientationQuaternion``, exactly. ``q`` is ``(N, ..., 4)``, scalar first
-    (normalised first); axis 0 is time and any further leading axes are independent streams.
-    ``lpf`` in (0, 1] is the filter coefficient, ``dt`` > 0 the sample interval in seconds. For
-    each sample n >= 1, with ``p = q_filtered[n-1]``:
+    The reference's ``fLPFOrientationQuaternion``, exactly. For each sample n >= 1, with
+    ``p = q_filtered[n-1]``:
 
     1. the step ``d = conj(p) q[n]`` (the rotation from the filtered orientation to the new one),
        with its sign chosen so that d0 >= 0 (the shorter way round, the same rotation);
@@ -33,16 +34,41 @@ def lpf_orientation(q, lpf: float, dt: float, initial=None) -> tuple[np.ndarray,
        ``1 - d0`` to 1 (all pass) for large ones;
     3. the applied step ``d'`` has vector part ``k (d1, d2, d3)`` and scalar part
        ``sqrt(1 - k² |(d1, d2, d3)|²)``, or 0 where rounding makes the square negative;
-    4. ``omega[n]`` = rotation vector of ``d'`` (degrees, :func:`rotvec_from_quaternion`) / ``dt``:
-       the "virtual gyro" angular rate in deg/s, in the sensor axes of ``p``;
+    4. ``omega[n]`` = rotation vector of ``d'`` (degrees, :func:`rotvec_from_quaternion`) / ``dt``;
     5. ``q_filtered[n] = p d'``, normalised with q0 >= 0.
 
-    ``q_filtered[0]`` is ``q[0]`` normalised and ``omega[0]`` is 0, unless ``initial`` (the last
-    filtered quaternion of an earlier chunk, ``(..., 4)``) is given, in which case sample 0 is
-    filtered from it too. A sample that is zero or not finite gives NaN in both outputs and leaves
-    the filter state unchanged; a stream whose state is not set yet starts at its first good
-    sample. One stream ``(N, 4)`` runs a scalar loop (a few microseconds a sample); several
-    streams ``(N, S, ..., 4)`` are vectorised across streams. Empty input gives empty outputs.
+    One stream ``(N, 4)`` runs a scalar loop (a few microseconds a sample); several streams
+    ``(N, S, ..., 4)`` are vectorised across streams. A sample that is zero or not finite gives NaN
+    in both outputs and leaves the filter state unchanged; a stream whose state is not set yet
+    starts at its first good sample. Empty input gives empty outputs. float32 stays float32
+    (computed in float64).
+
+    Parameters
+    ----------
+    q : array_like, shape (N, ..., 4)
+        Global->sensor orientation quaternions, scalar first, any sign and non-zero norm (normalised
+        first); axis 0 is time and any further leading axes are independent streams.
+    lpf : float
+        Filter coefficient in (0, 1] (1: no filtering).
+    dt : float
+        Sample interval in seconds, > 0.
+    initial : array_like, shape (..., 4), optional
+        The last filtered quaternion of an earlier chunk: sample 0 is then filtered from it too, so
+        that chunks give the whole stream's result.
+
+    Returns
+    -------
+    q_filtered : numpy.ndarray, shape (N, ..., 4)
+        Filtered unit quaternions, scalar first, q0 >= 0. Without ``initial``, ``q_filtered[0]`` is
+        ``q[0]`` normalised.
+    omega : numpy.ndarray, shape (N, ..., 3)
+        The "virtual gyro" angular rate in deg/s, in the sensor axes of ``p``; ``omega[0]`` is 0
+        without ``initial``.
+
+    Raises
+    ------
+    ValueError
+        ``q`` not of shape (N, ..., 4), ``lpf`` outside (0, 1], or ``dt`` not positive.
     """
     q = _arrays.as_vectors(q, "q", 4)
     if q.ndim < 2:

@@ -21,6 +21,7 @@ infinite element, gives NaN in that sample's outputs.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _arrays
 from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
@@ -32,10 +33,20 @@ def _nan_where(out: np.ndarray, bad: np.ndarray, trailing: int) -> np.ndarray:
     return out
 
 
-def quat_normalize(q) -> np.ndarray:
+def quat_normalize(q: ArrayLike) -> np.ndarray:
     """Unit quaternions ``(..., 4)`` with q0 >= 0 (the same rotations). Zero or non-finite -> NaN.
 
-    Works for any finite non-zero magnitude, from subnormal to near the float maximum.
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Scalar-first quaternions (q0, q1, q2, q3) of any finite non-zero magnitude, from subnormal to
+        near the float maximum.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        ``±q / |q|`` with the sign making q0 >= 0; NaN in all four for a zero quaternion or a NaN or
+        infinite element. float32 stays float32.
     """
     q = _arrays.as_vectors(q, "q", 4)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
@@ -66,14 +77,38 @@ def _multiply(a: np.ndarray, b: np.ndarray, conj_a: bool) -> np.ndarray:
     return _nan_where(out, bad, 1)
 
 
-def quat_multiply(a, b) -> np.ndarray:
-    """Hamilton product ``a b`` of scalar-first quaternions ``(..., 4)`` (broadcasting)."""
+def quat_multiply(a: ArrayLike, b: ArrayLike) -> np.ndarray:
+    """Hamilton product ``a b`` of scalar-first quaternions ``(..., 4)`` (broadcasting).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 4)
+        Scalar-first quaternions, any norm (not normalised); they broadcast.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        ``a b``, scalar first, sign as computed (q0 may be negative); NaN in all four where ``a`` or
+        ``b`` has a non-finite element.
+    """
     dtype = _arrays.result_dtype(a, b)
     return _multiply(_arrays.as_vectors(a, "a", 4, dtype), _arrays.as_vectors(b, "b", 4, dtype), False)
 
 
-def quat_conj_multiply(a, b) -> np.ndarray:
-    """``conj(a) b``: the rotation from orientation ``a`` to orientation ``b`` (reference ``qconjgAxB``)."""
+def quat_conj_multiply(a: ArrayLike, b: ArrayLike) -> np.ndarray:
+    """``conj(a) b``: the rotation from orientation ``a`` to orientation ``b`` (reference ``qconjgAxB``).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 4)
+        Scalar-first quaternions, any norm (not normalised); they broadcast.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        ``conj(a) b``, scalar first, sign as computed (q0 may be negative); NaN in all four where
+        ``a`` or ``b`` has a non-finite element.
+    """
     dtype = _arrays.result_dtype(a, b)
     return _multiply(_arrays.as_vectors(a, "a", 4, dtype), _arrays.as_vectors(b, "b", 4, dtype), True)
 
@@ -120,11 +155,22 @@ def _matrix_block(q: np.ndarray, R: np.ndarray) -> None:
         np.multiply(t, s2, out=R[:, m, n])
 
 
-def matrix_from_quaternion(q) -> np.ndarray:
+def matrix_from_quaternion(q: ArrayLike) -> np.ndarray:
     """Global->sensor matrices ``(..., 3, 3)`` of quaternions ``(..., 4)`` of any non-zero norm.
 
-    The matrix of the module docstring for ``q / |q|``; a zero or non-finite quaternion gives a
-    NaN matrix. Computed block by block (no full-length temporaries).
+    Computed block by block (no full-length temporaries).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Scalar-first quaternions (q0, q1, q2, q3), any sign and non-zero norm.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        ``R`` with ``v_sensor = R @ v_global``: the matrix of the module docstring (NOTES rule) for
+        ``q / |q|``, the transpose of the usual active rotation matrix. A zero or non-finite
+        quaternion gives a NaN matrix.
     """
     q = _arrays.as_vectors(q, "q", 4)
     lead = q.shape[:-1]
@@ -185,13 +231,24 @@ def _shepperd_block(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def quaternion_from_matrix(R) -> np.ndarray:
+def quaternion_from_matrix(R: ArrayLike) -> np.ndarray:
     """Unit quaternions ``(..., 4)``, q0 >= 0, of global->sensor matrices ``(..., 3, 3)``.
 
     Shepperd's method: of the four products 4 q_c q_n that the matrix gives linearly, take the row
-    with the largest diagonal term 4 q_c², which is never small, and normalise it. A matrix that is
-    not quite orthonormal gives the quaternion of a nearby rotation. A matrix with a NaN or
-    infinite element gives NaN. Computed block by block (no full-length temporaries).
+    with the largest diagonal term 4 q_c², which is never small, and normalise it. Computed block by
+    block (no full-length temporaries).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Global->sensor rotation matrices (``v_sensor = R @ v_global``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternions, scalar first, q0 >= 0; for a rotation R, ``matrix_from_quaternion(q)`` is
+        R to rounding. A matrix that is not quite orthonormal gives the quaternion of a nearby
+        rotation. A matrix with a NaN or infinite element gives NaN.
     """
     R = _arrays.as_matrices(R, "R")
     lead = R.shape[:-2]
@@ -206,8 +263,21 @@ def quaternion_from_matrix(R) -> np.ndarray:
     return q.reshape(lead + (4,))
 
 
-def rotvec_from_quaternion(q) -> np.ndarray:
-    """Rotation vectors ``(..., 3)`` in degrees, angle in [0, 180], of quaternions ``(..., 4)``."""
+def rotvec_from_quaternion(q: ArrayLike) -> np.ndarray:
+    """Rotation vectors ``(..., 3)`` in degrees, angle in [0, 180], of quaternions ``(..., 4)``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Scalar-first quaternions, any sign and non-zero norm (normalised first).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        Angle (degrees, in [0, 180]) times unit axis, in the quaternion's sense: SciPy's
+        ``as_rotvec`` (in degrees) of the active rotation ``R.T``. Zero for the identity; NaN for a
+        zero or non-finite quaternion.
+    """
     q = quat_normalize(q)
     v = q[..., 1:]
     s = np.sqrt(np.einsum("...i,...i->...", v, v))
@@ -217,19 +287,47 @@ def rotvec_from_quaternion(q) -> np.ndarray:
     return v * scale[..., None].astype(q.dtype)
 
 
-def rotvec_from_matrix(R) -> np.ndarray:
-    """Rotation vectors ``(..., 3)`` in degrees of global->sensor matrices ``(..., 3, 3)``."""
+def rotvec_from_matrix(R: ArrayLike) -> np.ndarray:
+    """Rotation vectors ``(..., 3)`` in degrees of global->sensor matrices ``(..., 3, 3)``.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Global->sensor rotation matrices (``v_sensor = R @ v_global``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``rotvec_from_quaternion(quaternion_from_matrix(R))``: angle in [0, 180] degrees times unit
+        axis; NaN where R has a NaN or infinite element.
+    """
     return rotvec_from_quaternion(quaternion_from_matrix(R))
 
 
-def quaternion_from_rotvec(v, scale: float = 1.0) -> np.ndarray:
+def quaternion_from_rotvec(v: ArrayLike, scale: float = 1.0) -> np.ndarray:
     """Unit quaternions ``(..., 4)``, q0 >= 0, of rotation vectors ``(..., 3)`` in degrees.
 
-    ``scale`` multiplies the vector first (the reference's ``fscaling``, e.g. a time step turning an
-    angular rate in deg/s into a rotation): a real number, or an array of the vectors' leading shape
-    (one time step per sample); anything else (a string, a bool) is a ``TypeError``. Rotations
-    beyond 180 degrees are right: the result is the same rotation, with the sign of the whole
-    quaternion chosen so that q0 >= 0.
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+        Rotation vectors: angle in degrees times unit axis, any length (rotations beyond 180 degrees
+        are right).
+    scale : float or array_like, optional
+        Multiplies the vector first (the reference's ``fscaling``, e.g. a time step in s turning an
+        angular rate in deg/s into a rotation): a real number, or an array of the vectors' leading
+        shape (one time step per sample); default 1.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternions, scalar first, of the rotation ``scale * v``, with the sign of the whole
+        quaternion chosen so that q0 >= 0 (the same rotation); NaN where ``v`` has a non-finite
+        element.
+
+    Raises
+    ------
+    TypeError
+        ``scale`` is not a real number or array (a string, a bool).
     """
     v = _arrays.as_vectors(v, "v", 3)
     scale = _arrays.as_real(scale, "scale", v.dtype)  # a number (or array), never a string
