@@ -31,6 +31,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _arrays
 
@@ -146,8 +147,8 @@ def _ecompass_block(
 
 def ecompass(
     frame: Frame,
-    accel,
-    mag,
+    accel: ArrayLike,
+    mag: ArrayLike,
     *,
     g: float = 1.0,
     free_fall: float = FREE_FALL,
@@ -155,21 +156,37 @@ def ecompass(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tilt-compensated 6-DOF eCompass: ``(R, inclination)`` from accelerometer and magnetometer.
 
-    The reference's ``feCompassNED/Android/Win8``. ``accel`` and ``mag`` are sensor readings
-    ``(..., 3)`` in the frame's axes, with the frame's accelerometer sign (``frame.accelerometer``;
-    use ``frame.with_accelerometer`` for data of the other sign), and broadcast against each other.
+    The reference's ``feCompassNED/Android/Win8``. Degenerate samples give NaN in both outputs: any
+    NaN or infinite element, ``|a| == 0`` or ``|a| < free_fall * g`` (free fall), ``|m| == 0``, or
+    a horizontal field part below ``min_horizontal * |m|`` (field parallel or antiparallel to
+    gravity, no heading). Computed block by block, in place (:func:`_ecompass_block`), in the
+    dtype of the result: float32 readings are computed in float32 (headings within about 1e-4
+    degrees of float64).
 
-    Returns the global->sensor orientation matrix ``(..., 3, 3)`` of ``frame`` (its angles are
-    ``frame.angles(R)``, sections 2.6, 3.6, 4.6) and the geomagnetic inclination δ in degrees,
-    ``atan2(m.D, |m_horizontal|)`` in [-90, 90], positive when the field points below the horizon.
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system of the readings and of the result.
+    accel, mag : array_like, shape (..., 3)
+        Accelerometer and magnetometer readings in the frame's sensor axes, the accelerometer with
+        the frame's sign (``frame.accelerometer``; use ``frame.with_accelerometer`` for data of the
+        other sign); any consistent units (e.g. g and uT); they broadcast against each other.
+    g : float
+        One gravity in the units of ``accel``, e.g. 1.0 (default) for g, 9.80665 for m/s².
+    free_fall : float
+        ``|a| < free_fall * g`` is free fall (default :data:`FREE_FALL`, 0.1).
+    min_horizontal : float
+        A horizontal field part below ``min_horizontal * |m|`` gives no heading (default
+        :data:`MIN_HORIZONTAL`, 1e-3: within about 0.06 degrees of the vertical).
 
-    Degenerate samples give NaN in both outputs: any NaN or infinite element, ``|a| == 0`` or
-    ``|a| < free_fall * g`` (free fall; ``g`` is one gravity in the units of ``accel``, e.g.
-    9.80665 for m/s²), ``|m| == 0``, or a horizontal field part below ``min_horizontal * |m|``
-    (field parallel or antiparallel to gravity, no heading).
-
-    Computed block by block, in place (:func:`_ecompass_block`), in the dtype of the result:
-    float32 readings are computed in float32 (headings within about 1e-4 degrees of float64).
+    Returns
+    -------
+    R : numpy.ndarray, shape (..., 3, 3)
+        Global->sensor orientation matrix (``v_sensor = R @ v_global``) of ``frame``, relative to
+        magnetic north; its angles are ``frame.angles(R)`` (sections 2.6, 3.6, 4.6).
+    inclination : numpy.ndarray, shape (...)
+        Geomagnetic inclination δ in degrees, ``atan2(m.D, |m_horizontal|)`` in [-90, 90], positive
+        when the field points below the horizon.
     """
     dtype = _arrays.result_dtype(accel, mag)
     a = _arrays.as_vectors(accel, "accel", 3, dtype)
@@ -199,15 +216,30 @@ def ecompass(
     return R.reshape(shape + (3, 3)), inclination.reshape(shape)
 
 
-def tilt(frame: Frame, accel, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
+def tilt(frame: Frame, accel: ArrayLike, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
     """Accelerometer-only orientation matrix ``R`` ``(..., 3, 3)``, not an angle (the reference's ``f3DOFTilt*``).
 
-    The accelerometer fixes the vertical only, so R's z column (the frame's global z axis seen
-    from the sensor) comes from it and the undetermined yaw is set to 0 in the frame's own
-    convention: ``frame.angles(tilt(a))`` has yaw 0 and roll and pitch in the frame's ranges (the
-    Windows 8 result uses its restricted roll branch, -90 <= roll < 90). Readings with the
-    frame's accelerometer sign, in any units; ``g`` and ``free_fall`` as in :func:`ecompass`.
-    A NaN, infinite, zero or free-fall reading gives NaN.
+    The accelerometer fixes the vertical only, so R's z column (the frame's global z axis seen from
+    the sensor) comes from it and the undetermined yaw is set to 0 in the frame's own convention.
+    The tilt angle from the vertical is ``frame.angles(R).tilt`` (degrees).
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system of the reading and of the result.
+    accel : array_like, shape (..., 3)
+        Accelerometer readings in the frame's sensor axes, with the frame's accelerometer sign, in
+        any units.
+    g, free_fall : float
+        As in :func:`ecompass`: one gravity in the units of ``accel`` (default 1.0) and the
+        free-fall fraction (default 0.1).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Global->sensor ``R`` (``v_sensor = R @ v_global``): ``frame.angles(tilt(a))`` has yaw 0 and
+        roll and pitch in the frame's ranges (the Windows 8 result uses its restricted roll branch,
+        -90 <= roll < 90). A NaN, infinite, zero or free-fall reading gives NaN.
     """
     dtype = _arrays.result_dtype(accel)
     a = _arrays.as_vectors(accel, "accel", 3).astype(np.float64, copy=False)
@@ -229,14 +261,28 @@ def tilt(frame: Frame, accel, *, g: float = 1.0, free_fall: float = FREE_FALL) -
     return R.astype(dtype, copy=False)
 
 
-def mag_compass(frame: Frame, mag, *, min_horizontal: float = MIN_HORIZONTAL) -> np.ndarray:
+def mag_compass(frame: Frame, mag: ArrayLike, *, min_horizontal: float = MIN_HORIZONTAL) -> np.ndarray:
     """Level (flat) magnetometer eCompass ``(..., 3, 3)`` (the reference's ``f3DOFMagnetometerMatrix*``).
 
-    The device is assumed to lie flat (sensor z vertical, as at the identity orientation), so the
-    result is a pure yaw rotation about z that points the frame's global north axis along the
-    field's component in the sensor x-y plane: :func:`ecompass` with the accelerometer reading of
-    a flat device. A field with no horizontal part (below ``min_horizontal * |m|``), a zero field
-    or a NaN/infinite element gives NaN.
+    The device is assumed to lie flat (sensor z vertical, as at the identity orientation):
+    :func:`ecompass` with the accelerometer reading of a flat device.
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system of the reading and of the result.
+    mag : array_like, shape (..., 3)
+        Magnetometer readings in the frame's sensor axes, any units.
+    min_horizontal : float
+        As in :func:`ecompass` (default :data:`MIN_HORIZONTAL`, 1e-3).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Global->sensor ``R`` (``v_sensor = R @ v_global``), a pure yaw rotation about z that points
+        the frame's global north axis along the field's component in the sensor x-y plane. A field
+        with no horizontal part (below ``min_horizontal * |m|``), a zero field or a NaN/infinite
+        element gives NaN.
     """
     m = _arrays.as_vectors(mag, "mag", 3)
     flat = frame.accelerometer_flat.astype(m.dtype)
@@ -244,13 +290,25 @@ def mag_compass(frame: Frame, mag, *, min_horizontal: float = MIN_HORIZONTAL) ->
     return R
 
 
-def gravity_reading(frame: Frame, R, g: float = 1.0) -> np.ndarray:
+def gravity_reading(frame: Frame, R: ArrayLike, g: float = 1.0) -> np.ndarray:
     """What a still accelerometer reads ``(..., 3)`` at global->sensor orientation ``R`` ``(..., 3, 3)``.
 
-    ``g * R @ d`` where ``d`` is the flat reading of the frame (section 1.2 table: NED and Android
-    z = +1 g, Windows 8 z = -1 g; gravity-positive frames read +g on an axis pointing down,
-    acceleration-positive frames -g). ``g`` sets the units (1.0 for g, 9.80665 for m/s²).
-    A matrix with a NaN or infinite element gives NaN in all three components.
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system (its flat accelerometer reading).
+    R : array_like, shape (..., 3, 3)
+        Global->sensor matrices (``v_sensor = R @ v_global``) of ``frame``.
+    g : float
+        Sets the units: one gravity, 1.0 (default) for g, 9.80665 for m/s².
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``g * R @ d`` where ``d`` is the flat reading of the frame (section 1.2 table: NED and
+        Android z = +1 g, Windows 8 z = -1 g; gravity-positive frames read +g on an axis pointing
+        down, acceleration-positive frames -g). A matrix with a NaN or infinite element gives NaN in
+        all three components.
     """
     R = _arrays.as_matrices(R, "R")
     flat = frame.accelerometer_flat.astype(R.dtype) * R.dtype.type(g)

@@ -25,9 +25,11 @@ The batch work is done by the block kernels of ``_euler_kernels`` (each with a p
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _angles, _arrays
 from . import _euler_kernels as _kernels
@@ -39,9 +41,16 @@ if TYPE_CHECKING:
 class Angles(NamedTuple):
     """Euler angles, compass heading and tilt, in degrees, arrays of the input's leading shape.
 
-    ``roll``, ``pitch``, ``yaw`` are in the frame's ranges (NOTES table) unless computed with
-    ``continuous=True``; ``compass`` is the heading ρ in [0, 360) (ψ or 360-ψ by frame); ``tilt`` is
-    the angle χ between the sensor z axis and the vertical, in [0, 180] (Eq 2.6.7, 3.6.7, 4.6.9).
+    Attributes
+    ----------
+    roll, pitch, yaw : numpy.ndarray
+        Euler angles in the frame's convention and ranges (NOTES table: NED roll [-180, 180), pitch
+        [-90, 90]; Android roll [-90, 90], pitch [-180, 180); Windows 8 roll [-90, 90), pitch
+        [-180, 180); yaw [0, 360)) unless computed with ``continuous=True``.
+    compass : numpy.ndarray
+        Heading ρ in [0, 360) (ψ or 360-ψ by frame).
+    tilt : numpy.ndarray
+        Angle χ between the sensor z axis and the vertical, in [0, 180] (Eq 2.6.7, 3.6.7, 4.6.9).
     """
 
     roll: np.ndarray
@@ -66,12 +75,25 @@ def _internal_angles(frame: Frame, roll, pitch, yaw, dtype):
     return outer * scale, middle * scale, yaw * scale
 
 
-def matrix_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
+def matrix_from_angles(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> np.ndarray:
     """Global->sensor orientation matrix of ``frame`` from Euler angles in degrees.
 
     Eq 2.2.5 (NED), 3.2.5 (Android, with the NOTES erratum for element zy), 4.2.5 (Windows 8).
-    The angles broadcast against each other; the result has shape ``(..., 3, 3)``. A sample with
-    a NaN or infinite angle gives a NaN matrix. Computed block by block, in place.
+    Computed block by block, in place.
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system (its rotation sense, Euler sequence and outer angle).
+    roll, pitch, yaw : array_like
+        Degrees, in ``frame``'s convention; any real values (no range is enforced); they broadcast
+        against each other.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        ``R`` with ``v_sensor = R @ v_global`` (global axes: ``frame.axes``). float32 in gives
+        float32, else float64. A sample with a NaN or infinite angle gives a NaN matrix.
     """
     dtype = _arrays.result_dtype(roll, pitch, yaw)
     roll = _arrays.as_real(roll, "roll", dtype)
@@ -103,12 +125,25 @@ def _nan_where_not_finite(out: np.ndarray, a, b, c) -> np.ndarray:
     return out
 
 
-def quaternion_from_angles(frame: Frame, roll, pitch, yaw) -> np.ndarray:
+def quaternion_from_angles(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike) -> np.ndarray:
     """Scalar-first orientation quaternion of ``frame`` from Euler angles in degrees, q0 >= 0.
 
     ``q = q_z(c) q_j(b) q_i(a)``: Eq 2.3.6-9 (NED), 3.3.6-9 (Android), 4.3.6-9 (Windows 8), up to
-    the overall sign, which is chosen so that q0 >= 0 (the same orientation). Its matrix
-    (:func:`sensorframes.matrix_from_quaternion`) is :func:`matrix_from_angles`.
+    the overall sign, which is chosen so that q0 >= 0 (the same orientation).
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system.
+    roll, pitch, yaw : array_like
+        Degrees, in ``frame``'s convention; they broadcast against each other.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternion (q0, q1, q2, q3), q0 >= 0, of the global->sensor orientation: its matrix
+        (:func:`sensorframes.matrix_from_quaternion`) is :func:`matrix_from_angles`. NaN where an
+        angle is NaN or infinite.
     """
     dtype = _arrays.result_dtype(roll, pitch, yaw)
     a, b, c = _internal_angles(frame, roll, pitch, yaw, dtype)
@@ -147,22 +182,37 @@ def _finish(frame: Frame, outs, dtype, continuous: bool, previous) -> Angles:
     return Angles(roll, pitch, yaw, compass, tilt)
 
 
-def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None) -> Angles:
+def angles_from_matrix(
+    frame: Frame, R: ArrayLike, continuous: bool = False, previous: Sequence[ArrayLike] | None = None
+) -> Angles:
     """Roll, pitch, yaw, compass and tilt (degrees) from global->sensor matrices ``(..., 3, 3)``.
 
-    Sections 2.6, 3.6 and 4.6: the result is the Euler solution in the frame's ranges (NOTES
-    table). ``frame.matrix(*angles[:3])`` gives ``R`` back to rounding, also at and near gimbal
-    lock, where the outer angle (NED and Windows 8 roll, Android pitch) is 0 at exact lock and yaw
-    carries the free rotation. Works on slightly non-orthonormal input (no ``asin``): the angles
-    stay finite and in range. A sample with a NaN or infinite element gives NaN in all five outputs.
-    float32 input is computed in float32 (angles to ~1e-5 degree-consistent rounding), everything
-    else in float64.
+    Sections 2.6, 3.6 and 4.6. ``frame.matrix(*angles[:3])`` gives ``R`` back to rounding, also at
+    and near gimbal lock, where the outer angle (NED and Windows 8 roll, Android pitch) is 0 at exact
+    lock and yaw carries the free rotation. Works on slightly non-orthonormal input (no ``asin``):
+    the angles stay finite and in range.
 
-    With ``continuous=True`` axis 0 is time: each sample takes whichever of its two Euler solutions
-    (:func:`alternate`) is nearer the previous sample, and 360-degree jumps are unwrapped, so the
-    traces have no jumps (the ranges then no longer apply, and compass follows yaw the same way).
-    ``previous`` is the last (roll, pitch, yaw) of an earlier chunk of the same series, so that a
-    long series processed in chunks gives the same traces as in one piece.
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system whose convention and ranges the angles are read in.
+    R : array_like, shape (..., 3, 3)
+        Global->sensor matrices (``v_sensor = R @ v_global``) of ``frame``.
+    continuous : bool
+        False: the Euler solution in the frame's ranges (NOTES table). True: axis 0 is time; each
+        sample takes whichever of its two Euler solutions (:func:`alternate`) is nearer the previous
+        sample, and 360-degree jumps are unwrapped, so the traces have no jumps (the ranges then no
+        longer apply, and compass follows yaw the same way).
+    previous : sequence of array_like, optional
+        With ``continuous``: the last (roll, pitch, yaw) of an earlier chunk of the same series, so
+        that a long series processed in chunks gives the same traces as in one piece.
+
+    Returns
+    -------
+    Angles
+        ``(roll, pitch, yaw, compass, tilt)`` in degrees, each of shape ``(...)``. A sample with a
+        NaN or infinite element gives NaN in all five outputs. float32 input is computed in float32
+        (angles to ~1e-5 degree-consistent rounding), everything else in float64.
     """
     R = _arrays.as_matrices(R, "R")
     if R.ndim == 2 and R.dtype == np.float64 and not continuous:
@@ -171,10 +221,26 @@ def angles_from_matrix(frame: Frame, R, continuous: bool = False, previous=None)
     return _finish(frame, outs, R.dtype, continuous, previous)
 
 
-def angles_from_quaternion(frame: Frame, q, continuous: bool = False, previous=None) -> Angles:
+def angles_from_quaternion(
+    frame: Frame, q: ArrayLike, continuous: bool = False, previous: Sequence[ArrayLike] | None = None
+) -> Angles:
     """:func:`angles_from_matrix` of the quaternions ``(..., 4)`` (scalar first, normalised first).
 
     The matrix elements the angles need are built block by block and never held in full.
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system whose convention and ranges the angles are read in.
+    q : array_like, shape (..., 4)
+        Global->sensor quaternions of ``frame``, scalar first, any sign and non-zero norm.
+    continuous, previous
+        As for :func:`angles_from_matrix`.
+
+    Returns
+    -------
+    Angles
+        As :func:`angles_from_matrix` of ``matrix_from_quaternion(q)``, degrees.
     """
     q = _arrays.as_vectors(q, "q", 4)
     if q.ndim == 1:
@@ -183,14 +249,25 @@ def angles_from_quaternion(frame: Frame, q, continuous: bool = False, previous=N
     return _finish(frame, outs, q.dtype, continuous, previous)
 
 
-def alternate(frame: Frame, angles) -> Angles:
+def alternate(frame: Frame, angles: Sequence[ArrayLike]) -> Angles:
     """The other Euler solution of the same orientation (Eq 2.5.1, 3.5.1, 4.5.1).
 
     In the frame's own terms: outer + 180, 180 - middle, yaw + 180, i.e. NED and Windows 8
-    (roll + 180, 180 - pitch, yaw + 180), Android (180 - roll, pitch + 180, yaw + 180). Roll and
-    pitch are returned in [-180, 180), yaw and compass in [0, 360) (the other solution is outside
-    the frame's ranges where the given one is inside them); tilt is unchanged. ``angles`` is an
-    :class:`Angles` or any (roll, pitch, yaw[, ...]) sequence, in degrees.
+    (roll + 180, 180 - pitch, yaw + 180), Android (180 - roll, pitch + 180, yaw + 180).
+
+    Parameters
+    ----------
+    frame : Frame
+        The coordinate system.
+    angles : Angles or sequence of array_like
+        (roll, pitch, yaw[, compass, tilt]) in degrees; they broadcast.
+
+    Returns
+    -------
+    Angles
+        Roll and pitch in [-180, 180), yaw and compass in [0, 360), degrees (the other solution is
+        outside the frame's ranges where the given one is inside them); tilt is unchanged (computed
+        from the angles when not given). A non-finite angle gives NaN in every output of that sample.
     """
     roll, pitch, yaw = tuple(angles)[:3]
     dtype = _arrays.result_dtype(roll, pitch, yaw)

@@ -123,6 +123,12 @@ def decimal_year(date: Any) -> np.ndarray:
     -------
     numpy.ndarray
         Decimal years, float64, the shape of ``date``.
+
+    Raises
+    ------
+    ValueError
+        ``date`` is None (the field drifts: the recording's date is required), contains NaT, or is
+        of a dtype that is no date.
     """
     if date is None:
         raise ValueError("date is required: the field drifts by up to ~0.2 deg/year; pass the recording's date")
@@ -245,7 +251,23 @@ def field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> GeomagFiel
 def declination(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> np.ndarray:
     """WMM2025 magnetic declination, degrees, east positive (true heading = magnetic heading + D).
 
-    Parameters and refusals are those of :func:`field`; the result has the broadcast shape of the
-    inputs and is NaN (with a ``BlackoutZoneWarning``) where the horizontal field is below 2000 nT.
+    Parameters
+    ----------
+    lat, lon, alt_km, date : array_like
+        As for :func:`field` (geodetic latitude in degrees [-90, 90], longitude in degrees east,
+        height above the WGS-84 ellipsoid in km, default 0; date in [2025.0, 2030.0), required);
+        broadcast together.
+
+    Returns
+    -------
+    numpy.ndarray
+        Declination D in degrees, in (-180, 180], east positive (magnetic north east of true
+        north), of the broadcast shape of the inputs; NaN (with a ``BlackoutZoneWarning``) where
+        the horizontal field is below 2000 nT.
+
+    Raises
+    ------
+    ValueError
+        The refusals of :func:`field`.
     """
     return _evaluate(lat, lon, alt_km, date, stacklevel=3).declination
