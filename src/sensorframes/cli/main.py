@@ -280,7 +280,7 @@ _on_signal = interrupts.on_signal
 _check_stop = interrupts.check
 
 
-def _preload(command: str, engine: str | None) -> None:
+def _preload(args) -> None:
     """Import what the command needs before the signal handlers are armed (they only record until then).
 
     An interrupt raised inside a lazy ``import`` (e.g. ``pyarrow.parquet`` opening the output while
@@ -289,6 +289,7 @@ def _preload(command: str, engine: str | None) -> None:
     """
     import pyarrow
 
+    command, engine = args.command, getattr(args, "engine", None)
     pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
     if command in ("orient", "convert", "calibrate", "inspect"):
         import pyarrow.compute  # noqa: F401
@@ -297,7 +298,12 @@ def _preload(command: str, engine: str | None) -> None:
 
         from . import calibrate, inspect, inspect_report  # noqa: F401  (imported lazily by the commands)
 
-        for engine_module in ("vqf", "wmm"):  # fusion and the geomagnetic model, when installed
+        wanted = []  # the engines this run may call (each costs 50-100 ms to import)
+        if command == "orient" and getattr(args, "method", None) != "ecompass":
+            wanted.append("vqf")
+        if command == "orient" and (getattr(args, "location", None) or getattr(args, "date", None)):
+            wanted.append("wmm")
+        for engine_module in wanted:
             with contextlib.suppress(ImportError):
                 __import__(engine_module)
 
@@ -373,7 +379,7 @@ def _main(argv: Sequence[str] | None) -> int:
             return 2
         prog = f"{PROG} {args.command}"
         try:
-            _preload(args.command, getattr(args, "engine", None))
+            _preload(args)
         except ImportError:
             pass  # the command itself names the extra to install
         _STOP["armed"] = True

@@ -229,9 +229,11 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
             raise UsageError(f"{label}: units {unit!r} not known; give {flag} {'|'.join(known)}")
     given_axes = _check_mag_axes(mag_axes) if mag_axes is not None else None
     implied_axes = None if accel is not None or mag is not None else found.get("mag_axes")
+    method = options.pop("method", None) or ("vqf" if gyro_cols else "ecompass")
     ev = None
-    if evidence is not None:
-        ev = evidence(tuple(accel_cols), tuple(mag_cols), tuple(gyro_cols), time, given_axes or implied_axes)
+    if evidence is not None:  # the gyroscope's units matter to fusion only (and cost most of the inspection)
+        fused_gyro = tuple(gyro_cols) if method != "ecompass" else ()
+        ev = evidence(tuple(accel_cols), tuple(mag_cols), fused_gyro, time, given_axes or implied_axes)
     state: dict = {"notes": list(notes), "warnings": [], "unknown": []}
     a_units = _settle("accelerometer units", accel_units, header_a, ev and ev.accel_units, "--accel-units",
                       "|".join(ACCEL_UNITS), state)
@@ -250,7 +252,6 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
     implied_sign = found.get("accel_sign") if axes is None else None
     sign = _settle("accelerometer sign", accel_sign, implied_sign, ev and ev.accel_sign, "--accel-sign",
                    "gravity|acceleration", state)
-    method = options.pop("method", None) or ("vqf" if gyro_cols else "ecompass")
     if method != "ecompass" and gyro_cols:  # fusion needs the gyroscope's units: never assumed
         header_g = _header_unit(found, "gyro_units", "gyroscope", "--gyro-units", label, gyro is not None)
         gyro_units = _settle("gyroscope units", gyro_units, header_g, ev and ev.gyro_units, "--gyro-units",
