@@ -177,12 +177,15 @@ def test_offline_refuses_more_rows_than_it_holds(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o.csv").exists()
 
 
-@pytest.mark.parametrize("method", ["vqf", "vqf-offline"])
-def test_a_phone_style_plain_log_fuses_to_the_same_orientation(tmp_path, capsys, method):
+@pytest.mark.parametrize("method, mag_scale", [("vqf", 1.0), ("vqf-offline", 1.0), ("vqf", 1 / 43.6)],
+                         ids=["vqf", "vqf-offline", "vqf-mag-in-no-known-unit"])
+def test_a_phone_style_plain_log_fuses_to_the_same_orientation(tmp_path, capsys, method, mag_scale):
     """The sample rewritten as a plain ENU log (m/s², rad/s, acceleration-positive) gives the same NED
-    orientation as the x-io original: the conventions are the flags', not guessed."""
+    orientation as the x-io original: the conventions are the flags', not guessed. A magnetometer in no
+    known unit (here normalised) is fine: the orientation reads only the field's direction."""
     c = columns(SAMPLE)
     gyr, acc, mag = enu_readings(c)  # ENU sensor axes, rad/s, m/s² specific force, uT
+    mag = mag * mag_scale
     cols = {"t": c["Time (s)"]}
     for k, a in enumerate("xyz"):
         cols[f"a{a}"], cols[f"g{a}"], cols[f"m{a}"] = acc[:, k], gyr[:, k], mag[:, k]

@@ -87,8 +87,9 @@ class OrientSpec:
 
     def describe(self) -> str:
         gyro = f", gyroscope in {self.gyro_units}" if self.gyro and self.method != "ecompass" else ""
+        mag = "unknown units" if self.mag_units == "unknown" else self.mag_units
         return (f"{self.layout} layout, axes {self.axes}, accelerometer {self.accel_sign}-positive in "
-                f"{self.accel_units}, magnetometer in {self.mag_units}{gyro} -> frame {self.frame}")
+                f"{self.accel_units}, magnetometer in {mag}{gyro} -> frame {self.frame}")
 
 
 def split_names(cols: str | Sequence[str] | None, n: int, flag: str) -> tuple[str, ...] | None:
@@ -237,8 +238,16 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
     state: dict = {"notes": list(notes), "warnings": [], "unknown": []}
     a_units = _settle("accelerometer units", accel_units, header_a, ev and ev.accel_units, "--accel-units",
                       "|".join(ACCEL_UNITS), state)
+    unit_state: dict = {"notes": state["notes"], "warnings": state["warnings"], "unknown": []}
     m_units = _settle("magnetometer units", mag_units, header_m, ev and ev.mag_units, "--mag-units",
-                      "|".join(MAG_UNITS), state)
+                      "|".join(MAG_UNITS), unit_state)
+    if unit_state["unknown"] and options.get("mag_cal") is None:
+        # the orientation reads only the field's direction: its units cannot change the answer
+        m_units = "unknown"
+        state["notes"].append("magnetometer units: not known from the header or the data; the orientation "
+                              "does not depend on them (--mag-units to state them)")
+    else:
+        state["unknown"] += unit_state["unknown"]
     told_axes = ev and ev.mag_axes
     if given_axes is None and implied_axes is None and axes is not None and not (
             told_axes and told_axes[0] is not None and told_axes[1] >= sf.inspection.STRONG):
@@ -322,7 +331,7 @@ def readings(spec: OrientSpec, columns: dict[str, object], frame: sf.Frame):
         mag = spec.mag_cal.apply(mag)  # in the log's own axes and units, as it was fitted
     if spec.accel_units != "g":
         accel = accel * ACCEL_UNITS[spec.accel_units]
-    if spec.mag_units != "uT":
+    if spec.mag_units not in ("uT", "unknown"):  # unknown units: the direction is all the eCompass and VQF read
         mag = mag * MAG_UNITS[spec.mag_units]
     mag = apply_mag_axes(mag, spec)  # --mag-axes: the magnetometer in the accelerometer's axes
     a = sf.convert_vector(accel, spec.axes, frame, "accelerometer", src_sign=spec.accel_sign)
