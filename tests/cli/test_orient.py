@@ -34,8 +34,9 @@ def test_plain_layout_defaults_to_the_output_frame(name, axes, sign):
     header = ["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
     with pytest.raises(DataError) as exc:
         orient_layout(header, frame=name)
-    for flag in ("--accel-sign", "--accel-units", "--mag-units", "--mag-axes", "--gyro-units"):
+    for flag in ("--accel-sign", "--accel-units", "--mag-axes", "--gyro-units"):
         assert flag in str(exc.value)
+    assert "--mag-units" not in str(exc.value)  # the orientation reads only the field's direction
     spec = orient_layout(header, frame=name, accel_sign=sign, accel_units="g", mag_units="uT", mag_axes="x,y,z",
                          method="ecompass")
     assert (spec.layout, spec.axes, spec.accel_sign, spec.time) == ("plain", axes, sign, "t")
