@@ -122,7 +122,10 @@ def test_location_and_date_use_wmm2025(tmp_path, capsys):
     year = 2026 + (31 + 28 + 31 + 30 + 31 + 30 + 1) / 365  # 2 July 2026: 182 days into a 365-day year
     np.testing.assert_allclose(d, pygeomag_declination(51.45, -2.59, year), atol=1e-3)
     assert "WMM2025 at 51.45, -2.59" in err
-    assert run(["orient", SAMPLE, "--location", "51.45,-2.59", "-o", tmp_path / "x.csv"], capsys)[0] == 2  # no date
+    code, _, err = run(["orient", SAMPLE, "--method", "ecompass", "--location", "51.45,-2.59", "-o",
+                        tmp_path / "x.csv"], capsys)  # no date: the hemisphere only, no true heading
+    assert code == 0 and "true_heading:    not computed: --location without --date" in err
+    assert "true_heading" not in (tmp_path / "x.csv").read_text().splitlines()[0]
     code, _, err = run(["orient", SAMPLE, "--location", "51,-2", "--date", "2031-01-01", "-o", tmp_path / "y.csv"],
                        capsys)
     assert code == 2 and "WMM2025" in err  # outside the model's validity: refused, not extrapolated

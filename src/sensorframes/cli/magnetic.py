@@ -157,6 +157,9 @@ def resolve_declination(spec) -> tuple[float | None, str | None]:
     """A fixed declination (deg) from ``--declination`` or ``--location`` + ``--date``, and its summary line."""
     if spec.declination is not None:
         return spec.declination, f"true_heading:    compass + {spec.declination:g} deg (--declination): true north"
+    if spec.location is not None and spec.date is None:
+        return None, ("true_heading:    not computed: --location without --date (the field changes from year to "
+                      "year); give --date YYYY-MM-DD")
     if spec.location is not None:
         lat, lon, alt = spec.location
         d = float(wmm(lat, lon, alt, parse_date(spec.date)))

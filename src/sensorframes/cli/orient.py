@@ -299,12 +299,9 @@ def method_options(names: Sequence[str], gyro: tuple[str, ...], *, method: str |
             raise UsageError(f"--lpf takes a coefficient in (0, 1], got {lpf:g}")
     if rate_hz is not None and not (np.isfinite(rate_hz) and rate_hz > 0):
         raise UsageError(f"--rate takes a sample rate in Hz > 0, got {rate_hz:g}")
-    if declination is not None and location is not None:
-        raise UsageError("give either --declination DEG or --location LAT,LON with --date, not both")
+    # --location also tells the magnetic hemisphere (the accelerometer's sign); a given --declination wins
     position = magnetic.position_columns(names) if declination is None and location is None else None
-    if (location is not None or position) and date is None and declination is None:
-        if location is not None:
-            raise UsageError("--location needs --date YYYY-MM-DD (the field changes from year to year)")
+    if position and date is None:
         position = None  # latitude/longitude columns but no date: no true heading, said in the summary
     if date is not None:
         magnetic.parse_date(date)
