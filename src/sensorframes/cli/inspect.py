@@ -19,6 +19,7 @@ import numpy as np
 
 import sensorframes as sf
 
+from . import magnetic
 from .errors import DataError, UsageError
 from .layouts import AmbiguousColumns, quaternion_columns, recognise, time_column, time_unit
 from .orient import split_names
@@ -144,15 +145,8 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
 
 
 def parse_location(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(v) for v in text.split(",")[:2])  # an altitude (orient's LAT,LON,ALT_KM) does not matter
-    except ValueError:
-        raise UsageError(f"--location takes LAT,LON in degrees, got {text!r}") from None
-    if not (-90 <= lat <= 90 and -180 <= lon <= 360):
-        raise UsageError(f"--location {text!r}: latitude must be in [-90, 90], longitude in [-180, 360]")
-    return lat, lon
+    """``--location`` as (lat, lon) for the hemisphere (:func:`.magnetic.parse_location` reads it)."""
+    return None if text is None else magnetic.parse_location(text)[:2]
 
 
 def _sample_location(data: dict, cols: LogColumns) -> tuple[float, float] | None:

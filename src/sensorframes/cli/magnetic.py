@@ -111,6 +111,8 @@ def parse_location(text: str) -> tuple[float, float, float]:
         parts = []
     if len(parts) not in (2, 3) or not all(np.isfinite(parts)):
         raise UsageError(f"--location takes LAT,LON[,ALT_KM] in degrees (and km), got {text!r}")
+    if not (-90 <= parts[0] <= 90 and -180 <= parts[1] <= 360):
+        raise UsageError(f"--location {text!r}: latitude must be in [-90, 90], longitude in [-180, 360]")
     return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0
 
 
