@@ -90,25 +90,26 @@ def _find(rows, op):
 
 
 def evaluate(rows, target) -> list[dict]:
-    """The targets of the real-log issues (``target`` is :func:`benchmarks.suite._target`)."""
+    """The targets of the real-log issues (``target`` is :func:`benchmarks.targets.target`)."""
     out = []
     for op in ("fuse vqf", "fuse vqf offline"):
         r = _find(rows, op)
         out.append(target(f"{op} <= 1.3x VQF called directly", r and r["ours_s"] / r["peer_s"], 1.3, False,
-                          where=f"N={r['N']}" if r else ""))
+                          where=f"N={r['N']}" if r else "", n=r and r["N"]))
     r = _find(rows, "lpf_orientation one stream")
     out.append(target("lpf_orientation >= 200,000 samples/s on one stream", r and r["N"] / r["ours_s"], 200_000,
-                      True, unit="samples/s", where=f"N={r['N']}" if r else ""))
+                      True, unit="samples/s", where=f"N={r['N']}" if r else "", n=r and r["N"], min_n=200_000))
     r = _find(rows, "calibrate_magnetometer model 10")
     out.append(target("calibrate_magnetometer of 1e6 samples < 2 s", r and r["ours_s"] * 1e6 / r["N"], 2.0, False,
-                      unit="s", where=f"N={r['N']}, scaled to 1e6" if r else ""))
+                      unit="s", where=f"N={r['N']}, scaled to 1e6" if r else "", n=r and r["N"]))
     r = _find(rows, "inspect_arrays")
     out.append(target("inspect_arrays of 1e6 rows < 5 s", r and r["ours_s"] * 1e6 / r["N"], 5.0, False, unit="s",
-                      where=f"N={r['N']}, scaled to 1e6" if r else ""))
+                      where=f"N={r['N']}, scaled to 1e6" if r else "", n=r and r["N"]))
     for kind, thr in (("csv", 250_000), ("parquet", 500_000)):
         r = _find(rows, f"cli orient {kind} vqf")
         out.append(target(f"cli orient --method vqf from {kind.upper()} >= {thr:,} rows/s",
-                          r and r["rows_per_s"], thr, True, unit="rows/s", where=f"N={r['N']}" if r else ""))
+                          r and r["rows_per_s"], thr, True, unit="rows/s", where=f"N={r['N']}" if r else "",
+                          n=r and r["N"]))
     return out
 
 

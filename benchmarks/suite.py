@@ -1,32 +1,35 @@
 """The benchmark: every operation of issue 5 on the same data, side by side, with its targets.
 
-Method. For each operation, size N and dtype, the same input arrays go to this project and to
-each peer. Every timed call runs once as a warm-up, then ``--repeats`` (>= 5) times; the median
-is reported (calls faster than ~20 ms are looped and averaged inside each repeat). The memory
-bound is the time of one ``np.copy`` of the operation's input arrays, timed the same way.
-Per-sample peers (``imufusion.compass``, ``ahrs``' ``ecompass``) are Python loops whose cost is
-strictly linear in N: they are timed on the first ``--loop-cap`` samples and scaled to N (the
-table says so). Peak extra memory of a batch call is measured with ``tracemalloc`` (NumPy reports
-its allocations to it) in a separate, untimed call, and given as a multiple of the output size.
+Method. For each operation, size N and dtype, the same input arrays go to this project, to each
+peer and to one ``np.copy`` of the operation's inputs (the memory bound). They are timed in turns:
+one warm-up call each, then ``--repeats`` (>= 5) rounds in which every contender runs once (calls
+faster than ~20 ms are looped and averaged inside a round), and the median of each is reported, so
+that a change in the machine's load during the run reaches all of them alike. Per-sample peers
+(``imufusion.compass``, ``ahrs``' ``ecompass``) are Python loops whose cost is strictly linear in N:
+they are timed on the first ``--loop-cap`` samples and scaled to N (the table says so). Peak extra
+memory of a batch call is measured with ``tracemalloc`` (NumPy reports its allocations to it) in a
+separate, untimed call, and given as a multiple of the output size. N = 1e7 (``--full``) times this
+project and the copy only, to show that the time stays linear in N; the peers are timed up to 1e6.
 
 SciPy equivalents (global->sensor matrix ``R`` of this project is SciPy's active ``R.T``):
 NED ``from_euler("ZYX", [yaw, pitch, roll])``, Android ``"ZYX"`` with ``[-yaw, -roll, -pitch]``,
 Windows 8 ``"ZXY"`` with ``[yaw, pitch, roll]``; quaternions are scalar-last in SciPy. The
 mapping is checked numerically before timing.
+
+Every table is printed under the processor, NumPy's SIMD extensions and the libm in use
+(:mod:`benchmarks.environment`): NumPy's float64 ``arctan2`` and ``sin`` are vectorised only with
+AVX-512.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib.util
 import json
 import math
-import os
-import platform
 import statistics
-import subprocess
 import sys
-import tempfile
 import time
 import tracemalloc
 from pathlib import Path
@@ -35,16 +38,12 @@ import numpy as np
 
 import sensorframes as sf
 
+from . import environment
+from .targets import TARGET_N, evaluate, format_targets, target
+
 SEQ = {"ned": "ZYX", "android": "ZYX", "win8": "ZXY"}
 FRAMES = ("ned", "android", "win8")
 DEFAULT_SIZES = (1_000, 100_000, 1_000_000)
-TARGET_N = 1_000_000
-STATUS = ("met", "NOT met", "not available")
-CSV_HEADER = (
-    "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),"
-    "Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),"
-    "Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)"
-)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -94,19 +93,34 @@ def check_scipy_mapping(Rotation, rng) -> dict:
 # timing
 
 
-def median_time(fn, repeats: int, min_time: float = 0.02) -> float:
-    """Median seconds per call of ``fn`` over ``repeats`` repeats, after one warm-up call."""
+def _calls_per_sample(fn, min_time: float) -> int:
     t0 = time.perf_counter()
     fn()  # warm-up
     one = time.perf_counter() - t0
-    number = 1 if one >= min_time else max(1, int(min_time / max(one, 1e-7)))
-    samples = []
+    return 1 if one >= min_time else max(1, int(min_time / max(one, 1e-7)))
+
+
+def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
+    """Median seconds per call of each of ``fns`` (name -> callable), timed in turns.
+
+    After one warm-up call each, every round runs each callable once (looped ``number`` times if
+    one call is shorter than ``min_time``); the median over ``repeats`` rounds is reported.
+    """
+    numbers = {k: _calls_per_sample(fn, min_time) for k, fn in fns.items()}
+    samples: dict = {k: [] for k in fns}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter() - t0) / number)
-    return statistics.median(samples)
+        for k, fn in fns.items():
+            number = numbers[k]
+            t0 = time.perf_counter()
+            for _ in range(number):
+                fn()
+            samples[k].append((time.perf_counter() - t0) / number)
+    return {k: statistics.median(v) for k, v in samples.items()}
+
+
+def median_time(fn, repeats: int, min_time: float = 0.02) -> float:
+    """Median seconds per call of ``fn`` over ``repeats`` repeats, after one warm-up call."""
+    return side_by_side({"fn": fn}, repeats, min_time)["fn"]
 
 
 def _nbytes(result) -> int:
@@ -139,32 +153,22 @@ def copy_fn(*arrays):
 # data
 
 
-def make_data(n: int, dtype, rng) -> dict:
-    """Random orientations (uniform), as quaternions, matrices and per-frame angles, plus sensors."""
+def orientations(n: int, rng) -> np.ndarray:
+    """Uniformly random unit quaternions (n, 4), float64, q0 >= 0."""
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 0] < 0] *= -1
-    R = sf.matrix_from_quaternion(q)
-    data = {"q": q.astype(dtype), "R": R.astype(dtype), "RT": np.ascontiguousarray(np.swapaxes(R, -1, -2))}
-    data["q_scipy"] = np.ascontiguousarray(q[:, [1, 2, 3, 0]])
-    angles = {}
-    for name in FRAMES:
-        a = sf.frame(name).angles(R)
-        angles[name] = tuple(np.ascontiguousarray(v.astype(dtype)) for v in a[:3])
-    data["angles"] = angles
-    data["scipy_angles"] = {name: scipy_triple(name, *(v.astype(np.float64) for v in angles[name])) for name in FRAMES}
-    # sensors for ecompass: field 50 uT, 60 degrees inclination, in each frame's global axes
+    return q
+
+
+def sensors(R: np.ndarray, rng, dtype) -> tuple[np.ndarray, np.ndarray]:
+    """NED accelerometer (g) and magnetometer (uT) readings at orientations ``R``: 50 uT at 60 degrees of dip."""
     b_ned = 50.0 * np.array([math.cos(math.radians(60)), 0.0, math.sin(math.radians(60))])
-    sensors = {}
-    for name in FRAMES:
-        f = sf.frame(name)
-        g_flat = f.accelerometer_flat
-        m_global = f.earth @ b_ned
-        accel = R @ g_flat + rng.normal(scale=0.01, size=(n, 3))
-        mag = R @ m_global + rng.normal(scale=0.5, size=(n, 3))
-        sensors[name] = (accel.astype(dtype), mag.astype(dtype))
-    data["sensors"] = sensors
-    return data
+    accel = R @ sf.NED.accelerometer_flat
+    accel += rng.normal(scale=0.01, size=accel.shape)
+    mag = R @ b_ned
+    mag += rng.normal(scale=0.5, size=mag.shape)
+    return accel.astype(dtype, copy=False), mag.astype(dtype, copy=False)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -189,12 +193,6 @@ def available() -> dict:
     }
 
 
-def _loop_time(loop, n: int, cap: int, repeats: int) -> tuple[float, int]:
-    m = min(n, cap)
-    t = median_time(lambda: loop(m), max(3, repeats // 2 + 1))
-    return t * n / m, m
-
-
 def run_batch(sizes, dtypes, repeats: int, loop_cap: int, rng, with_memory: bool) -> list[dict]:
     rows = []
     for n in sizes:
@@ -202,84 +200,111 @@ def run_batch(sizes, dtypes, repeats: int, loop_cap: int, rng, with_memory: bool
             if n > TARGET_N and np.dtype(dtype) != np.float64:
                 continue  # N = 1e7 once (float64), to show the growth stays linear
             memory = with_memory and np.dtype(dtype) == np.float64 and n == max(sizes)
-            rows += _run_case(n, dtype, repeats, loop_cap, rng, memory)
+            rows += Case(n, dtype, repeats, loop_cap, rng, memory).run()
+            gc.collect()
     return rows
 
 
-def _run_case(n: int, dtype, repeats: int, loop_cap: int, rng, memory: bool) -> list[dict]:
-    Rotation = _scipy()
-    avail = available()
-    rows = []
-    dname = np.dtype(dtype).name
-    d = make_data(n, dtype, rng)
+class Case:
+    """The operations at one size and dtype. Each builds its inputs, is timed and drops them again,
+    so that the peak memory of the run stays a few copies of the largest input (N = 1e7: ~2 GB)."""
 
-    def add(op, ours, ours_mem=None, peers=None, copy_of=(), note="", frame=""):
-        row = {"operation": op, "frame": frame, "N": n, "dtype": dname, "note": note}
-        row["ours_s"] = median_time(ours, repeats) if ours is not None else None
+    def __init__(self, n: int, dtype, repeats: int, loop_cap: int, rng, memory: bool):
+        self.n, self.dtype, self.repeats, self.loop_cap = n, dtype, repeats, loop_cap
+        self.rng, self.memory = rng, memory
+        self.peers = n <= TARGET_N  # SciPy and the loops up to 1e6
+        self.Rotation = _scipy() if self.peers else None
+        self.rows: list[dict] = []
+
+    def add(self, op, ours, peers=None, copy_of=(), note="", frame=""):
+        """Time ``ours``, the peers (callables, or ``(loop(m), cap)`` per-sample loops) and the copy in turns."""
+        n = self.n
+        row = {"operation": op, "frame": frame, "N": n, "dtype": np.dtype(self.dtype).name, "note": note}
+        fns, scale = {}, {}
+        if ours is not None:
+            fns["ours"] = ours
         for peer, fn in (peers or {}).items():
-            if fn is None:
-                row[peer + "_s"] = None
-            elif isinstance(fn, tuple):  # per-sample loop: (loop, ...)
-                row[peer + "_s"], m = _loop_time(fn[0], n, fn[1], repeats)
+            if isinstance(fn, tuple):  # per-sample loop: timed on m samples, scaled to n
+                m = min(n, fn[1])
+                fns[peer] = (lambda loop=fn[0], m=m: loop(m))
+                scale[peer] = n / m
                 if m < n:
                     row["note"] = (row["note"] + f" {peer} loop timed on {m} samples, scaled").strip()
-            else:
-                row[peer + "_s"] = median_time(fn, repeats)
-        row["copy_s"] = median_time(copy_fn(*copy_of), repeats) if copy_of else None
-        if memory and ours is not None:
-            row["peak_bytes"], row["peak_over_output"] = peak_memory_ratio(ours_mem or ours)
-        rows.append(row)
+            elif fn is not None:
+                fns[peer] = fn
+            row[peer + "_s"] = None
+        if copy_of:
+            fns["copy"] = copy_fn(*copy_of)
+        times = side_by_side(fns, self.repeats)
+        row["ours_s"] = times.get("ours")
+        row["copy_s"] = times.get("copy")
+        for peer in peers or {}:
+            if peer in times:
+                row[peer + "_s"] = times[peer] * scale.get(peer, 1.0)
+        if self.memory and ours is not None:
+            row["peak_bytes"], row["peak_over_output"] = peak_memory_ratio(ours)
+        self.rows.append(row)
         print(_format_row(row), flush=True)
 
-    R, q = d["R"], d["q"]
-    for name in FRAMES:
-        f = sf.frame(name)
-        seq = SEQ[name]
-        RT = d["RT"]
-        add("angles(R)", lambda f=f: f.angles(R), frame=name, copy_of=(R,),
-            peers={"scipy": (lambda RT=RT, seq=seq: Rotation.from_matrix(RT).as_euler(seq, degrees=True))
-                   if Rotation else None})
-    for name in FRAMES:
-        f = sf.frame(name)
-        seq = SEQ[name]
-        roll, pitch, yaw = d["angles"][name]
-        trip = d["scipy_angles"][name]
-        add("matrix(roll, pitch, yaw)", lambda f=f, r=roll, p=pitch, y=yaw: f.matrix(r, p, y), frame=name,
-            copy_of=(roll, pitch, yaw),
-            peers={"scipy": (lambda seq=seq, trip=trip: Rotation.from_euler(seq, trip, degrees=True).as_matrix())
-                   if Rotation else None})
-    for name in FRAMES:
-        f = sf.frame(name)
-        seq = SEQ[name]
-        qs = d["q_scipy"]
-        add("angles_from_quaternion(q)", lambda f=f: f.angles_from_quaternion(q), frame=name, copy_of=(q,),
-            peers={"scipy": (lambda qs=qs, seq=seq: Rotation.from_quat(qs).as_euler(seq, degrees=True))
-                   if Rotation else None})
-    RT = d["RT"]
-    add("quaternion_from_matrix(R)", lambda: sf.quaternion_from_matrix(R), copy_of=(R,),
-        peers={"scipy": (lambda: Rotation.from_matrix(RT).as_quat()) if Rotation else None})
-    # ecompass (NED data; the peers are per-sample loops)
-    accel, mag = d["sensors"]["ned"]
-    ours = _ecompass_fn("ned")
-    peers = {}
-    if avail["imufusion"]:
-        import imufusion
+    def scipy(self, fn):
+        return fn if self.Rotation is not None else None
 
-        a64, m64 = accel.astype(np.float64), mag.astype(np.float64)
-        peers["imufusion"] = (lambda m, a=a64, g=m64: [imufusion.compass(a[k], g[k]) for k in range(m)], loop_cap)
-    else:
-        peers["imufusion"] = None
-    if avail["ahrs"]:
-        from ahrs.common.orientation import ecompass as ahrs_ecompass
+    def run(self) -> list[dict]:
+        n, dtype, rot = self.n, self.dtype, self.Rotation
+        q64 = orientations(n, self.rng)
+        R64 = sf.matrix_from_quaternion(q64)
+        R = R64.astype(dtype, copy=False)
+        RT = np.ascontiguousarray(np.swapaxes(R64, -1, -2)) if rot else None
+        for name in FRAMES:
+            f, seq = sf.frame(name), SEQ[name]
+            self.add("angles(R)", lambda f=f, R=R: f.angles(R), frame=name, copy_of=(R,),
+                     peers={"scipy": self.scipy(lambda s=seq, RT=RT: rot.from_matrix(RT).as_euler(s, degrees=True))})
+        for name in FRAMES:
+            f, seq = sf.frame(name), SEQ[name]
+            roll, pitch, yaw = (np.ascontiguousarray(v.astype(dtype)) for v in f.angles(R64)[:3])
+            trip = scipy_triple(name, *(v.astype(np.float64) for v in (roll, pitch, yaw))) if rot else None
+            self.add("matrix(roll, pitch, yaw)", lambda f=f, r=roll, p=pitch, y=yaw: f.matrix(r, p, y), frame=name,
+                     copy_of=(roll, pitch, yaw),
+                     peers={"scipy": self.scipy(lambda s=seq, t=trip: rot.from_euler(s, t, degrees=True).as_matrix())})
+            del roll, pitch, yaw, trip
+        q = q64.astype(dtype, copy=False)
+        qs = np.ascontiguousarray(q64[:, [1, 2, 3, 0]]) if rot else None
+        for name in FRAMES:
+            f, seq = sf.frame(name), SEQ[name]
+            self.add("angles_from_quaternion(q)", lambda f=f, q=q: f.angles_from_quaternion(q), frame=name,
+                     copy_of=(q,),
+                     peers={"scipy": self.scipy(lambda s=seq, qs=qs: rot.from_quat(qs).as_euler(s, degrees=True))})
+        del q, qs, q64
+        self.add("quaternion_from_matrix(R)", lambda R=R: sf.quaternion_from_matrix(R), copy_of=(R,),
+                 peers={"scipy": self.scipy(lambda RT=RT: rot.from_matrix(RT).as_quat())})
+        del RT
+        accel, mag = sensors(R64, self.rng, dtype)
+        del R, R64
+        self.add("ecompass(accel, mag)", self._ecompass(accel, mag), frame="ned", copy_of=(accel, mag),
+                 peers=self._ecompass_loops(accel, mag), note="" if _ecompass_fn("ned") else "ecompass not available")
+        return self.rows
 
-        a64, m64 = accel.astype(np.float64), mag.astype(np.float64)
-        peers["ahrs"] = (lambda m, a=a64, g=m64: [ahrs_ecompass(a[k], g[k], frame="NED") for k in range(m)],
-                         max(1, loop_cap // 10))
-    else:
-        peers["ahrs"] = None
-    add("ecompass(accel, mag)", (lambda: ours(accel, mag)) if ours else None, frame="ned",
-        copy_of=(accel, mag), peers=peers, note="" if ours else "ecompass not available")
-    return rows
+    def _ecompass(self, accel, mag):
+        ours = _ecompass_fn("ned")
+        return (lambda: ours(accel, mag)) if ours else None
+
+    def _ecompass_loops(self, accel, mag) -> dict:
+        if not self.peers:
+            return {}
+        avail, peers = available(), {"imufusion": None, "ahrs": None}
+        m = min(self.n, self.loop_cap)
+        a64, m64 = accel[:m].astype(np.float64), mag[:m].astype(np.float64)
+        if avail["imufusion"]:
+            import imufusion
+
+            peers["imufusion"] = (lambda k, a=a64, g=m64: [imufusion.compass(a[i], g[i]) for i in range(k)],
+                                  self.loop_cap)
+        if avail["ahrs"]:
+            from ahrs.common.orientation import ecompass as ahrs_ecompass
+
+            peers["ahrs"] = (lambda k, a=a64, g=m64: [ahrs_ecompass(a[i], g[i], frame="NED") for i in range(k)],
+                             max(1, self.loop_cap // 10))
+        return peers
 
 
 def run_single(repeats: int, rng) -> list[dict]:
@@ -293,175 +318,14 @@ def run_single(repeats: int, rng) -> list[dict]:
         f = sf.frame(name)
         seq = SEQ[name]
         row = {"operation": "angles(R) one 3x3", "frame": name, "N": 1, "dtype": "float64", "note": ""}
-        row["ours_s"] = median_time(lambda f=f: f.angles(R), repeats, min_time=0.05)
-        row["scipy_s"] = (median_time(lambda seq=seq: Rotation.from_matrix(RT).as_euler(seq, degrees=True), repeats,
-                                      min_time=0.05) if Rotation else None)
-        row["copy_s"] = median_time(copy_fn(R), repeats, min_time=0.05)
+        fns = {"ours": lambda f=f: f.angles(R), "copy": copy_fn(R)}
+        if Rotation:
+            fns["scipy"] = lambda seq=seq: Rotation.from_matrix(RT).as_euler(seq, degrees=True)
+        times = side_by_side(fns, repeats, min_time=0.05)
+        row["ours_s"], row["copy_s"], row["scipy_s"] = times["ours"], times["copy"], times.get("scipy")
         rows.append(row)
         print(_format_row(row), flush=True)
     return rows
-
-
-# ---------------------------------------------------------------------------------------------
-# the command line
-
-
-def write_inputs(folder: Path, n: int, rng) -> tuple[Path, Path | None]:
-    """An x-io-layout CSV of ``n`` rows and the same table as Parquet (if pyarrow is there)."""
-    csv_path, pq_path = folder / f"bench_{n}.csv", folder / f"bench_{n}.parquet"
-    names = CSV_HEADER.split(",")
-    chunk = 500_000
-    try:
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
-        import pyarrow.parquet as pq
-    except ImportError:
-        pa = None
-    writer = None
-    with open(csv_path, "w", encoding="ascii") as fh:
-        fh.write(CSV_HEADER + "\n")
-        for start in range(0, n, chunk):
-            m = min(chunk, n - start)
-            t = (start + np.arange(m)) * 0.01
-            R = sf.matrix_from_quaternion(rng.normal(size=(m, 4)))
-            accel = -(R @ np.array([0.0, 0.0, -1.0])) + rng.normal(scale=0.01, size=(m, 3))  # NWU, accel-positive
-            mag = R @ np.array([20.0, 0.0, -40.0]) + rng.normal(scale=0.5, size=(m, 3))
-            gyro = rng.normal(scale=5.0, size=(m, 3))
-            cols = np.column_stack([t, gyro, accel, mag])
-            if pa is not None:
-                table = pa.table({nm: cols[:, c] for c, nm in enumerate(names)})
-                buf = pa.BufferOutputStream()
-                pacsv.write_csv(table, buf, pacsv.WriteOptions(include_header=False))
-                fh.write(buf.getvalue().to_pybytes().decode("ascii"))
-                if writer is None:
-                    writer = pq.ParquetWriter(pq_path, table.schema)
-                writer.write_table(table)
-            else:
-                np.savetxt(fh, cols, delimiter=",", fmt="%.7g")
-    if writer is not None:
-        writer.close()
-    return csv_path, (pq_path if pa is not None else None)
-
-
-def run_cli_once(path: Path, out: Path, extra: list[str]) -> dict:
-    """Wall time and peak resident memory of one ``sensorframes orient`` subprocess.
-
-    The peak RSS comes from GNU ``time -f %M`` where it exists: Linux starts a forked child's
-    ``ru_maxrss`` at its parent's resident size, so ``wait4`` from this (large) process would
-    report this process's memory, not the command's. Without GNU time, ``wait4`` is used.
-    """
-    cmd = [sys.executable, "-m", "sensorframes.cli", "orient", str(path), "-o", str(out), "--overwrite", "-q", *extra]
-    gnu_time = Path("/usr/bin/time")
-    if gnu_time.exists():
-        cmd = [str(gnu_time), "-f", "MAXRSS_KB=%M", *cmd]
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    err_bytes = proc.stderr.read() if proc.stderr else b""
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    err = err_bytes.decode(errors="replace")
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}): {err[-2000:]}")
-    rss = usage.ru_maxrss * 1024
-    for line in err.splitlines():
-        if line.startswith("MAXRSS_KB="):
-            rss = int(line.split("=", 1)[1]) * 1024
-    return {"wall_s": wall, "peak_rss_bytes": rss}
-
-
-def run_cli(n: int, repeats: int, rng, extra: list[str], methods=("ecompass", "vqf")) -> list[dict]:
-    rows = []
-    with tempfile.TemporaryDirectory(prefix="sensorframes-bench-") as tmp:
-        folder = Path(tmp)
-        t0 = time.perf_counter()
-        csv_path, pq_path = write_inputs(folder, n, rng)
-        print(f"# generated {n} rows as CSV and Parquet in {time.perf_counter() - t0:.1f} s", flush=True)
-        for method in methods:
-            for kind, path in (("csv", csv_path), ("parquet", pq_path)):
-                if path is None:
-                    continue
-                out = folder / ("out.parquet" if kind == "parquet" else "out.csv")
-                runs = [run_cli_once(path, out, [*extra, "--method", method]) for _ in range(repeats)]
-                wall = statistics.median(r["wall_s"] for r in runs)
-                rss = max(r["peak_rss_bytes"] for r in runs)
-                op = f"cli orient {kind}" + ("" if method == "ecompass" else f" {method}")
-                row = {"operation": op, "frame": "", "N": n, "dtype": "", "ours_s": wall,
-                       "rows_per_s": n / wall, "peak_rss_bytes": rss, "file_bytes": path.stat().st_size,
-                       "note": f"--method {method}, median of {repeats} subprocess runs, output {out.suffix[1:]}"}
-                rows.append(row)
-                print(_format_row(row), flush=True)
-    return rows
-
-
-# ---------------------------------------------------------------------------------------------
-# targets
-
-
-def _pick(rows, op, n=None, dtype="float64", frame=None):
-    cands = [r for r in rows if r["operation"] == op and (dtype is None or r["dtype"] == dtype)
-             and (frame is None or r["frame"] == frame)]
-    if not cands:
-        return []
-    size = n if n is not None and any(r["N"] == n for r in cands) else max(r["N"] for r in cands)
-    return [r for r in cands if r["N"] == size]
-
-
-def _target(name, value, threshold, higher_is_better, unit="x", where=""):
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return {"target": name, "status": "not available", "measured": None, "threshold": threshold, "where": where}
-    ok = value >= threshold if higher_is_better else value <= threshold
-    return {"target": name, "status": "met" if ok else "NOT met", "measured": value, "threshold": threshold,
-            "unit": unit, "where": where}
-
-
-def _ratio(a, b):
-    return None if a is None or b is None or b == 0 else a / b
-
-
-def evaluate_targets(rows) -> list[dict]:
-    out = []
-    specs = [("angles(R)", 8.0), ("matrix(roll, pitch, yaw)", 10.0), ("angles_from_quaternion(q)", 1.5),
-             ("quaternion_from_matrix(R)", 4.0)]
-    for op, thr in specs:
-        picked = _pick(rows, op, TARGET_N)
-        if not picked:
-            out.append(_target(f"{op} >= {thr}x faster than SciPy", None, thr, True))
-        for r in picked:
-            label = f"{op}{' ' + r['frame'] if r['frame'] else ''} >= {thr:g}x faster than SciPy"
-            out.append(_target(label, _ratio(r.get("scipy_s"), r["ours_s"]), thr, True, where=f"N={r['N']}"))
-    for r in _pick(rows, "angles(R)", TARGET_N):
-        out.append(_target(f"angles(R) {r['frame']} <= 2.5x one np.copy of R", _ratio(r["ours_s"], r["copy_s"]), 2.5,
-                           False, where=f"N={r['N']}"))
-    picked = _pick(rows, "ecompass(accel, mag)", TARGET_N)
-    for r in picked or [{"N": None, "ours_s": None}]:
-        out.append(_target("ecompass >= 20x faster than the imufusion loop", _ratio(r.get("imufusion_s"), r["ours_s"]),
-                           20.0, True, where=f"N={r['N']}"))
-    for op in ("angles(R)", "ecompass(accel, mag)"):
-        r64, r32 = _pick(rows, op, TARGET_N, "float64"), _pick(rows, op, TARGET_N, "float32")
-        if not r64 or not r32:
-            out.append(_target(f"{op} float32 >= 1.3x faster than float64", None, 1.3, True))
-        for a, b in zip(r64, r32):
-            label = f"{op}{' ' + a['frame'] if a['frame'] else ''} float32 >= 1.3x faster than float64"
-            out.append(_target(label, _ratio(a["ours_s"], b["ours_s"]), 1.3, True, where=f"N={a['N']}"))
-    singles = [r for r in rows if r["operation"] == "angles(R) one 3x3"]
-    for r in singles or [{"frame": "", "ours_s": None}]:
-        out.append(_target(f"one sample angles(R) {r['frame']} >= 4x faster than SciPy",
-                           _ratio(r.get("scipy_s"), r["ours_s"]), 4.0, True))
-    mem = [r for r in rows if "peak_over_output" in r]
-    if not mem:
-        out.append(_target("peak extra memory <= 4x output", None, 4.0, False))
-    for r in mem:
-        label = f"peak extra memory {r['operation']}{' ' + r['frame'] if r['frame'] else ''} <= 4x output"
-        out.append(_target(label, r["peak_over_output"], 4.0, False, where=f"N={r['N']}"))
-    for kind, thr in (("csv", 300_000), ("parquet", 2_000_000)):
-        r = [x for x in rows if x["operation"] == f"cli orient {kind}"]
-        out.append(_target(f"cli orient from {kind.upper()} >= {thr:,} rows/s", r[0]["rows_per_s"] if r else None,
-                           thr, True, unit="rows/s", where=f"N={r[0]['N']}" if r else ""))
-        out.append(_target(f"cli orient from {kind.upper()} peak RSS < 300 MB",
-                           r[0]["peak_rss_bytes"] / 1e6 if r else None, 300.0, False, unit="MB",
-                           where=f"N={r[0]['N']}" if r else ""))
-    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -473,7 +337,7 @@ def _ms(s):
 
 
 def _x(a, b):
-    r = _ratio(a, b)
+    r = None if a is None or b is None or b == 0 else a / b
     return "-" if r is None else f"{r:.2f}"
 
 
@@ -482,9 +346,6 @@ HEAD = (f"{'operation':<28}{'frame':<8}{'N':>9} {'dtype':<8}{'ours ms':>10}{'sci
 
 
 def _format_row(r) -> str:
-    if r["operation"].startswith("cli"):
-        return (f"{r['operation']:<28}{'':<8}{r['N']:>9} {'':<8}{_ms(r['ours_s']):>10}  "
-                f"{r['rows_per_s']:,.0f} rows/s, peak RSS {r['peak_rss_bytes'] / 1e6:.0f} MB  {r['note']}")
     peak = r.get("peak_over_output")
     return (f"{r['operation']:<28}{r['frame']:<8}{r['N']:>9} {r['dtype']:<8}{_ms(r['ours_s']):>10}"
             f"{_ms(r.get('scipy_s')):>10}{_x(r.get('scipy_s'), r['ours_s']):>7}"
@@ -494,34 +355,9 @@ def _format_row(r) -> str:
             f"{'-' if peak is None else f'{peak:.2f}':>9}  {r['note']}")
 
 
-def format_targets(targets) -> str:
-    lines = ["", "targets (ratios from this run; x = peer time / ours, /copy = ours / np.copy):"]
-    for t in targets:
-        m = t["measured"]
-        rate = t.get("unit") in ("rows/s", "samples/s")
-        val = "-" if m is None else f"{m:,.0f} {t['unit']}" if rate else f"{m:.2f} {t['unit']}"
-        where = f" ({t['where']})" if t.get("where") else ""
-        lines.append(f"  [{t['status']:>13}] {t['target']}: measured {val}{where}")
-    return "\n".join(lines)
-
-
-def machine() -> dict:
-    model = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        model = platform.processor()
-    try:
-        load = os.getloadavg()
-    except OSError:
-        load = None
-    import scipy  # noqa: F401 - version only
-
-    return {"cpu": model, "nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-            "sensorframes": sf.__version__, "platform": platform.platform(), "loadavg": load}
+def _header(info: dict, title: str) -> None:
+    """A table's title under the lines that say where its figures come from."""
+    print("", *environment.describe(info), title, sep="\n", flush=True)
 
 
 def main(argv=None) -> int:
@@ -543,29 +379,34 @@ def main(argv=None) -> int:
     sizes = args.sizes or ([1_000] if args.quick else list(DEFAULT_SIZES) + ([10_000_000] if args.full else []))
     dtypes = [np.dtype(d).type for d in args.dtypes.split(",")]
     rng = np.random.default_rng(args.seed)
-    info = machine()
+    info = environment.machine()
     avail = available()
-    print(f"# {info['cpu']}, {info['nproc']} CPUs, load {info['loadavg']}, Python {info['python']}, "
-          f"NumPy {info['numpy']}; available: " + ", ".join(k for k, v in avail.items() if v), flush=True)
+    t_start = time.perf_counter()
     Rotation = _scipy()
     mapping = check_scipy_mapping(Rotation, rng) if Rotation else {}
-    print(HEAD, flush=True)
+    _header(info, "# available: " + ", ".join(k for k, v in avail.items() if v) + "\n" + HEAD)
     rows = run_batch(sizes, dtypes, max(1, args.repeats), args.loop_cap, rng, with_memory=True)
     rows += run_single(max(1, args.repeats), rng)
     from . import logs
 
+    _header(environment.machine(), "# the real-log features (NED, float64)")
     log_rows = logs.run_logs(1_000 if args.quick else TARGET_N, max(1, args.repeats), rng)
     for r in log_rows:
         print(logs.format_row(r), flush=True)
     rows += log_rows
     if (args.cli or args.full) and not args.quick:
         if avail["cli"]:
+            from .cli import run_cli
+
+            _header(environment.machine(), "# the command line, one subprocess a run")
             rows += run_cli(args.cli_rows, max(1, min(args.repeats, 3)), rng, args.cli_args.split())
         else:
             print("# command line not available (sensorframes.cli missing)", flush=True)
-    targets = evaluate_targets(rows) + logs.evaluate(rows, _target)
-    print(format_targets(targets), flush=True)
-    info["loadavg_end"] = os.getloadavg()
+    targets = evaluate(rows) + logs.evaluate(rows, target)
+    info["loadavg_end"] = environment.machine()["loadavg"]
+    _header(info, format_targets(targets, quick=args.quick).lstrip("\n"))
+    info["wall_s"] = time.perf_counter() - t_start
+    print(f"# whole run: {info['wall_s']:.0f} s", flush=True)
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "available": avail, "scipy_mapping_check": mapping,
                                          "argv": sys.argv[1:] if argv is None else list(argv), "rows": rows,

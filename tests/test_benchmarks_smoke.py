@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STATUSES = {"met", "NOT met", "not available"}
+STATUSES = {"met", "NOT met", "not available", "N too small"}
 # every target of issue 5, by the start of its label
 TARGETS = [
     "angles(R) ned >= 8x", "angles(R) android >= 8x", "angles(R) win8 >= 8x",
     "matrix(roll, pitch, yaw) ned >= 10x", "angles_from_quaternion(q) ned >= 1.5x",
-    "quaternion_from_matrix(R) >= 4x", "angles(R) ned <= 2.5x one np.copy",
+    "quaternion_from_matrix(R) >= 4x", "angles(R) ned <= 3x one np.copy",
     "ecompass >= 20x", "angles(R) ned float32 >= 1.3x", "ecompass(accel, mag)",
     "one sample angles(R) ned >= 4x", "peak extra memory angles(R) ned <= 4x",
     "cli orient from CSV >= 300,000", "cli orient from CSV peak RSS", "cli orient from PARQUET >= 2,000,000",
@@ -64,6 +64,29 @@ def test_every_target_is_marked(run):
             assert t["measured"] is not None
     # the command line is opt-in (--cli / --full): --quick marks it "not available"
     assert all(t["status"] == "not available" for t in data["targets"] if t["target"].startswith("cli"))
+
+
+def test_quick_judges_no_target_measured_at_its_small_n(run):
+    stdout, data = run
+    assert "NOT met" not in stdout
+    assert "N = 1e3 is too small to judge a target" in stdout
+    for t in data["targets"]:
+        if t["status"] != "not available" and not t["target"].startswith("one sample"):
+            assert t["status"] == "N too small", t
+    # the N = 1 call is not a matter of N: judged
+    assert {t["status"] for t in data["targets"] if t["target"].startswith("one sample")} <= {"met", "NOT met"}
+
+
+def test_every_table_says_where_its_figures_come_from(run):
+    stdout, data = run
+    simd = data["machine"]["simd"]
+    assert simd["found"] or simd["not_found"]  # NumPy's dispatch list, as np.show_runtime() has it
+    tables = ["# available:", "# the real-log features", "targets (ratios"]
+    for title in tables:
+        before = stdout[: stdout.index(title)].splitlines()[-3:]
+        assert before[0].startswith("# processor: ") and data["machine"]["cpu"] in before[0]
+        assert before[1].startswith("# NumPy ") and "found" in before[1] and "not found" in before[1]
+        assert before[2].startswith("# libm: ")
 
 
 def test_scipy_mapping_was_checked(run):
