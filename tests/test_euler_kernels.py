@@ -87,3 +87,54 @@ def test_angles_one_is_the_ranges_and_compass_rule():
     # Windows 8 (restricted outer roll, compass 360 - yaw): a pure yaw of 30 is compass 330
     assert kernels.angles_one(sf.WIN8, sf.WIN8.matrix(0.0, 0.0, 30.0)) == pytest.approx((0.0, 0.0, 30.0, 330.0, 0.0))
     assert all(math.isnan(v) for v in kernels.angles_one(sf.NED, np.full((3, 3), np.nan)))
+
+
+def _degenerate_rows(huge: bool = True):
+    """Finite matrices where an atan2 meets (0, 0): exact gimbal lock with integer entries, a zero
+    column, zero rows, the zero matrix, multiples so small their squares underflow and (``huge``)
+    so large their products overflow (where the contract allows NaN)."""
+    lock = np.array([[[0.0, 0, -1], [0, 1, 0], [1, 0, 0]], [[0.0, 0, 1], [1, 0, 0], [0, 1, 0]],
+                     [[0.0, 1, 0], [0, 0, -1], [-1, 0, 0]], [[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]])
+    zero_column = np.array([[[1.0, 0, 0], [0, 1, 0], [0, 0, 0]], [[1.0, 0, -0.0], [0, 1, -0.0], [0, 0, -0.0]]])
+    zero_rows = np.array([[[1.0, 1, 1], [0, 0, 0.5], [0, 0, 0.5]], [[0.0] * 3] * 3])
+    scales = [1e-160, 1e-200, 1e-300, 5e-324] + ([1e200, 1e300] if huge else [])
+    tiny = random_rotations(len(scales), seed=9) * np.array(scales)[:, None, None]
+    return np.concatenate([lock, zero_column, zero_rows, sf.NED.matrix([0.0, 90.0], [90.0, -90.0], 0.0), tiny])
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=["float64", "float32"])
+def test_natural_block_is_within_3_ulp_of_the_libm_kernel(frame, dtype):
+    """The same kernel with np.arctan2 (libm) instead of the vectorised atan2: the difference is the
+    atan2 alone, at most 3 ulp of the angle in degrees (the libm kernel rounds twice, atan2 then x RAD),
+    or 2 ulp of 360 where the range rule moved the angle by 180 or 360 (rounding at that size)."""
+    R = np.concatenate([random_rotations(BLOCK, seed=5), _locked_and_edge_rows(frame, 500), _degenerate_rows()])
+    with np.errstate(over="ignore", under="ignore"):
+        E = R.astype(dtype).transpose(1, 2, 0)
+    m = R.shape[0]
+    outs = []
+    for atan2_into in (kernels._fastmath.atan2_into, kernels.libm_atan2_into):
+        out = np.empty((4, m), dtype)
+        scratch = (np.empty((2, 4, m), dtype), np.empty((5, 4, m), dtype), np.empty((4, 4, m), np.int8),
+                   np.empty(m, bool))
+        with np.errstate(all="ignore"):
+            kernels.natural_block(frame, E, out, *scratch, atan2_into=atan2_into)
+        outs.append(out)
+    fast, libm = outs
+    assert np.array_equal(np.isnan(fast), np.isnan(libm))  # NaN only where products of huge values overflow
+    assert np.isfinite(fast[:, :-2]).all()
+    same = (fast == libm) | np.isnan(libm)
+    allowed = np.maximum(3 * np.spacing(np.abs(libm)), 2 * np.spacing(dtype(360.0)))
+    assert (same | (np.abs(fast - libm) <= allowed)).all(), np.abs(fast - libm)[~same].max()
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_natural_block_agrees_with_angles_one_to_a_few_ulp(frame):
+    """The block kernel against the per-sample ``math`` reference: within 4 ulp of 360 degrees (2e-13),
+    also at exact gimbal lock and on the degenerate matrices, where the kernel hands (0, 0) to libm."""
+    R = np.concatenate([random_rotations(3000, seed=6), _locked_and_edge_rows(frame, 300), _degenerate_rows(False)])
+    got = frame.angles(R)
+    for k in range(R.shape[0]):
+        want = kernels.angles_one(frame, R[k])
+        for name, g, w in zip(got._fields, got, want):
+            assert _angle_diff(g[k], w) <= 2e-13, (k, name, g[k], w)

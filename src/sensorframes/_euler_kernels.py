@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _angles, _arrays
+from . import _angles, _arrays, _fastmath
 from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
 from .quaternion import quat_normalize
 
@@ -135,27 +135,59 @@ def angles_one(frame: Frame, R: np.ndarray) -> tuple[float, float, float, float,
     return roll, pitch, yaw, _angles.compass(frame, yaw), tilt
 
 
-def natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.ndarray, tb: np.ndarray) -> None:
-    """(outer, middle, yaw, tilt) in degrees in the frame's ranges for a block of matrices.
+def libm_atan2_into(y, x, out, f, k, scale) -> None:
+    """``out = scale * np.arctan2(y, x)``: the platform's libm, the reference for :func:`natural_block`."""
+    np.arctan2(y, x, out=out)
+    out *= scale
 
-    ``E[row, col]`` is element (row, col) of the block's matrices, an array of length n.
 
-    The same steps as the module docstring describes, written into the 1-d arrays ``outer``,
-    ``middle``, ``yaw``, ``tilt`` (length n) with every operation in place; ``t`` is scratch
-    (5, n) of the block's dtype, ``tb`` boolean scratch (n,). Masked (``where=``) ufuncs are slow,
-    so signs are applied by multiplication and rare cases go through ``any()`` checks.
+def natural_block(frame: Frame, E: np.ndarray, out: np.ndarray, YX, f, k, tb, atan2_into=_fastmath.atan2_into) -> None:
+    """(outer, middle, yaw, tilt) in degrees in the frame's ranges, into the rows of ``out`` (4, n).
+
+    ``E[row, col]`` is element (row, col) of the block's n matrices (a positive multiple of them
+    gives the same angles). The steps of the module docstring of :mod:`sensorframes.euler`, with
+    the four ``atan2`` of a sample computed together: their arguments go into the rows of ``YX``
+    (2, 4, n), then one call of ``atan2_into`` (:func:`sensorframes._fastmath.atan2_into`, or
+    :func:`libm_atan2_into` for the reference) turns them into degrees. ``f`` (float) and ``k``
+    (int8) are that call's scratch, ``(5, 4, n)`` and ``(4, 4, n)``; ``tb`` is boolean (n,). The
+    rows of ``out`` serve as scratch until the ``atan2`` writes them.
     """
-    i, j, k, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
-    x, y, h, w, sg = t
+    tiny = _column_arguments(frame, E, YX, out, tb)
+    _yaw_arguments(frame, E, YX, out[2])
+    Y, X = YX
+    if frame.rotation < 0:  # s (outer, middle, yaw) = atan2(s y, x) for the odd atan2
+        np.negative(Y[0], out=Y[0])
+    atan2_into(Y, X, out, f, k, _arrays.RAD)
+    # the fast atan2 gives NaN for (0, 0), where libm's value is wanted: outer, middle and tilt can
+    # meet it only where h < _TINY, yaw also in a degenerate finite matrix
+    if tiny:
+        _fastmath.fix_nan(Y, X, out, _arrays.RAD)
+    else:
+        _fastmath.fix_nan(Y[2], X[2], out[2], _arrays.RAD)
+    _angles.ranges_in_place(frame, out[0], out[1], out[2], tb, f[0, 0])
+
+
+def _column_arguments(frame: Frame, E, YX, out, tb) -> bool:
+    """The atan2 arguments of the outer and middle angles and of tilt, from the z column.
+
+    Rows 0, 1, 3 of ``YX`` get ``(y, x)``, ``(-e s M[i,k], h)`` and ``(hypot(R[0,2], R[1,2]), R[2,2])``;
+    row 0 keeps ``(y, x) = h (sin a, cos a)``, reflected into x > 0 for a restricted outer angle,
+    and normalised where ``h`` is below ~1e-150 (the squares underflow; 0 at exact gimbal lock, where
+    ``(1, 0)`` is taken, as in :func:`angles_one`). Returns whether any ``h`` was that small.
+    ``out`` rows 1-3 are scratch.
+    """
+    i, j, kz, e = frame.outer_axis, frame.middle_axis, 2, frame.parity
+    Y, X = YX
+    x, y = X[0], Y[0]
     # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b); +0.0 (0 - v for e = -1) turns -0
     # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock
-    np.add(E[k, k], 0.0, out=x)
+    np.add(E[kz, kz], 0.0, out=x)
     if e > 0:
-        np.add(E[j, k], 0.0, out=y)
+        np.add(E[j, kz], 0.0, out=y)
     else:
-        np.subtract(0.0, E[j, k], out=y)
-    restrict = frame.restricts_outer
-    if restrict:
+        np.subtract(0.0, E[j, kz], out=y)
+    sg, yy, ww = out[3], out[1], out[2]
+    if frame.restricts_outer:
         # outer angle in [-90, 90): reflect the column into x > 0 (or x == 0, y < 0)
         np.copysign(1.0, x, out=sg)  # x is never -0 here
         np.equal(x, 0.0, out=tb)
@@ -163,55 +195,59 @@ def natural_block(frame: Frame, E: np.ndarray, outer, middle, yaw, tilt, t: np.n
             sg[tb & (y > 0.0)] = -1.0
         x *= sg
         y *= sg
-    np.arctan2(y, x, out=outer)
-    # h = hypot(x, y); the squares underflow only for a column within ~1e-150 of zero: hypot there
+    h = X[1]
     np.multiply(x, x, out=h)
-    np.multiply(y, y, out=w)
-    h += w
-    np.sqrt(h, out=h)
-    np.less(h, _TINY[h.dtype.char], out=tb)
-    tiny = tb.any()
-    if tiny:
-        h[tb] = np.hypot(x[tb], y[tb])
-    # cos a, sin a without trigonometry; (1, 0) where the column leaves a free (gimbal lock)
-    np.divide(x, h, out=x)
-    np.divide(y, h, out=y)
-    if tiny:  # h == 0 only among the tiny ones
-        np.equal(h, 0.0, out=tb)
-        x[tb] = 1.0
-        y[tb] = 0.0
-    ca, esa = x, y
-    if e < 0:
-        np.negative(esa, out=esa)
+    np.multiply(y, y, out=yy)
+    h += yy
+    np.sqrt(h, out=h)  # h = hypot(x, y) = |cos b|
     # middle angle from M = P_i(a)^T R: M[i,k] = -e sin(b), M[k,k] = cos(b) = (±)h
-    if restrict:
+    np.multiply(E[i, kz], -e * frame.rotation, out=Y[1])
+    # tilt (Eq 2.6.7, 3.6.7, 4.6.9) = atan2(hypot(R[0,2], R[1,2]), R[2,2]); {R[i,k], R[j,k]} = {±M[i,k], ±y}
+    np.multiply(Y[1], Y[1], out=ww)
+    np.add(yy, ww, out=Y[3])
+    np.sqrt(Y[3], out=Y[3])
+    np.copyto(X[3], E[2, 2])
+    np.less(h, _TINY[h.dtype.char], out=tb)
+    tiny = bool(tb.any())
+    if tiny:  # the squares underflow (or h == 0): hypot there, and (x, y) normalised
+        h[tb] = np.hypot(x[tb], y[tb])
+        Y[3][tb] = np.hypot(Y[1][tb], y[tb])
+        zero = tb & (h == 0.0)
+        x[tb] /= np.where(zero[tb], 1.0, h[tb])
+        y[tb] /= np.where(zero[tb], 1.0, h[tb])
+        x[zero] = 1.0
+    if frame.restricts_outer:
         h *= sg
-    np.multiply(E[i, k], -e, out=w)
-    np.arctan2(w, h, out=middle)
-    # yaw from row j of M: M[j,:] = cos(a) R[j,:] - e sin(a) R[k,:] = (-e sin c, cos c, 0)
-    np.multiply(ca, E[j, i], out=h)
-    np.multiply(esa, E[k, i], out=w)
-    if e > 0:
-        np.subtract(w, h, out=h)  # -mji
-    else:
-        np.subtract(h, w, out=h)  # mji
-    np.multiply(esa, E[k, j], out=w)
-    np.multiply(ca, E[j, j], out=x)
-    np.subtract(x, w, out=x)  # mjj
-    np.arctan2(h, x, out=yaw)
-    # tilt (Eq 2.6.7, 3.6.7, 4.6.9) = atan2(hypot(R[0,2], R[1,2]), R[2,2])
-    np.multiply(E[0, 2], E[0, 2], out=x)
-    np.multiply(E[1, 2], E[1, 2], out=w)
-    x += w
-    np.sqrt(x, out=x)
-    np.arctan2(x, E[2, 2], out=tilt)
+    return tiny
 
-    srad = outer.dtype.type(frame.rotation * _arrays.RAD)
-    outer *= srad
-    middle *= srad
-    yaw *= srad
-    tilt *= outer.dtype.type(_arrays.RAD)
-    _angles.ranges_in_place(frame, outer, middle, yaw, tb, w)
+
+def _yaw_arguments(frame: Frame, E, YX, w) -> None:
+    """Row 2 of ``YX``: yaw's atan2 arguments, from row j of ``M = P_i(a)^T R`` times h.
+
+    ``h M[j,:] = x R[j,:] - e y R[k,:] = h (-e sin c, cos c, 0)`` with the unnormalised
+    ``(x, y) = h (cos a, sin a)`` of row 0 (a positive scale does not change an angle); the
+    rotation sign s goes into the first argument. ``w`` is scratch.
+    """
+    i, j, kz, e, s = frame.outer_axis, frame.middle_axis, 2, frame.parity, frame.rotation
+    Y, X = YX
+    x, y = X[0], Y[0]
+    np.multiply(y, E[kz, i], out=Y[2])
+    np.multiply(x, E[j, i], out=w)
+    if e > 0:
+        if s > 0:
+            np.subtract(Y[2], w, out=Y[2])
+        else:
+            np.subtract(w, Y[2], out=Y[2])
+    else:
+        Y[2] += w
+        if s < 0:
+            np.negative(Y[2], out=Y[2])
+    np.multiply(x, E[j, j], out=X[2])
+    np.multiply(y, E[kz, j], out=w)
+    if e > 0:
+        X[2] -= w
+    else:
+        X[2] += w
 
 
 def angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements):
@@ -223,25 +259,41 @@ def angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements)
     already reach the outputs as NaN. Non-finite samples give NaN in all five outputs.
     """
     n = int(np.prod(lead, dtype=np.int64))
-    outs = np.empty((5, n), dtype=dtype)
-    outer, middle, yaw, compass, tilt = outs
+    outs = np.empty((5, n), dtype=dtype)  # outer, middle, yaw, tilt, compass
     size = min(n, _arrays.BLOCK)
-    t = np.empty((5, size), dtype=dtype)
+    YX = np.empty((2, 4, size), dtype=dtype)
+    f = np.empty((_fastmath.FLOAT_SCRATCH, 4, size), dtype=dtype)
+    k = np.empty((_fastmath.INT_SCRATCH, 4, size), dtype=np.int8)
     tb = np.empty(size, dtype=bool)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
         for lo in range(0, n, _arrays.BLOCK):
             hi = min(n, lo + _arrays.BLOCK)
             m = hi - lo
             E, Rb = elements(lo, hi)
-            tm, bm = (t, tb) if m == size else (t[:, :m], tb[:m])
-            natural_block(frame, E, outer[lo:hi], middle[lo:hi], yaw[lo:hi], tilt[lo:hi], tm, bm)
-            compass[lo:hi] = _angles.compass(frame, yaw[lo:hi])
-            # two cheap reductions (NaN propagates through max), exact per sample only if they fail;
-            # not a BLAS dot product, whose threads fight over busy cores
-            if Rb is not None and not (math.isfinite(Rb.max()) and math.isfinite(Rb.min())):
+            if m == size:
+                natural_block(frame, E, outs[:4, lo:hi], YX, f, k, tb)
+            else:
+                natural_block(frame, E, outs[:4, lo:hi], YX[:, :, :m], f[:, :, :m], k[:, :, :m], tb[:m])
+            compass_in_place(frame, outs[2, lo:hi], outs[4, lo:hi], tb[:m])
+            # one cheap reduction (a NaN or infinite element makes the sum NaN or infinite, and so
+            # may an overflow), exact per sample only if it fails; not a BLAS dot product, whose
+            # threads fight over busy cores
+            if Rb is not None and not math.isfinite(Rb.sum()):
                 bad = ~np.isfinite(Rb).all(axis=(1, 2))
                 outs[:, lo:hi][:, bad] = np.nan
-    return tuple(v.reshape(lead) for v in outs)
+    outer, middle, yaw, tilt, compass = (v.reshape(lead) for v in outs)
+    return outer, middle, yaw, compass, tilt
+
+
+def compass_in_place(frame: Frame, yaw: np.ndarray, out: np.ndarray, tb: np.ndarray) -> None:
+    """``out`` = compass heading of yaw in [0, 360): the rule of :func:`sensorframes._angles.compass`."""
+    if frame.compass > 0:
+        np.copyto(out, yaw)
+        return
+    np.subtract(360.0, yaw, out=out)
+    np.greater_equal(out, 360.0, out=tb)
+    if tb.any():
+        out[tb] -= 360.0
 
 
 def matrix_elements(R: np.ndarray):
@@ -258,9 +310,10 @@ def matrix_elements(R: np.ndarray):
 def quaternion_elements(frame: Frame, q: np.ndarray):
     """``elements`` for :func:`angles_batch` from quaternions ``q`` (..., 4), block by block.
 
-    Each block gets ``|q|² R`` (the module docstring of :mod:`sensorframes.quaternion`), only the
-    seven elements the angles read, with no normalisation: the angles are the same for any
-    positive multiple of R. Rows whose |q|² is outside the range where the squares are exact
+    Each block gets ``|q|² R / 2`` (the module docstring of :mod:`sensorframes.quaternion`), only
+    the seven elements the angles read, with no normalisation: the angles are the same for any
+    positive multiple of R, and halving (the off-diagonal elements are ``q_u q_v ± q_w0 q_w1``, the
+    diagonal ones halved) is exact. Rows whose |q|² is outside the range where the squares are exact
     (zero, tiny, huge, non-finite) are normalised first, which makes zero and non-finite rows NaN;
     NaN then reaches every output.
     """
@@ -268,7 +321,7 @@ def quaternion_elements(frame: Frame, q: np.ndarray):
     small, big = SAFE_SQUARED[q.dtype.char]
     size = min(flat.shape[0], _arrays.BLOCK)
     E = np.empty((3, 3, size), dtype=q.dtype)
-    s = np.empty((14, size), dtype=q.dtype)
+    s = np.empty((10, size), dtype=q.dtype)
     i, j, k = frame.outer_axis, frame.middle_axis, 2
     needed = [(j, k), (i, k), (j, i), (k, i), (k, j)]
 
@@ -276,33 +329,35 @@ def quaternion_elements(frame: Frame, q: np.ndarray):
         m = hi - lo
         qb = flat[lo:hi]
         Eb, sb = (E, s) if m == size else (E[:, :, :m], s[:, :m])
-        Q, sq, D = sb[0:4], sb[4:8], sb[8:12]
-        u, v = sb[12], sb[13]
+        Q, sq = sb[0:4], sb[4:8]
+        u, v = sb[8], sb[9]
         np.copyto(Q, qb.T)
         np.multiply(Q, Q, out=sq)
         np.add(sq[0], sq[1], out=u)
         u += sq[2]
         u += sq[3]
-        ok = (u > small) & (u < big)
-        if not ok.all():
-            odd = ~ok
+        if not (u.min() > small and u.max() < big):  # NaN fails both
+            odd = ~((u > small) & (u < big))
             Q[:, odd] = quat_normalize(qb[odd]).T
             np.multiply(Q, Q, out=sq)
-        np.multiply(Q, 2.0, out=D)
         # diagonal: R00 = q00+q11-q22-q33, R11 = q00-q11+q22-q33, R22 = q00-q11-q22+q33
-        np.subtract(sq[0], sq[1], out=u)
-        np.subtract(sq[2], sq[3], out=v)
-        np.subtract(u, v, out=Eb[2, 2])
         if j == 1:
+            np.subtract(sq[0], sq[1], out=u)
+            np.subtract(sq[2], sq[3], out=v)
             np.add(u, v, out=Eb[1, 1])
         else:
             np.add(sq[0], sq[1], out=u)
             np.add(sq[2], sq[3], out=v)
             np.subtract(u, v, out=Eb[0, 0])
+            np.subtract(sq[0], sq[1], out=u)
+            np.subtract(sq[2], sq[3], out=v)
+        np.subtract(u, v, out=Eb[2, 2])
+        Eb[2, 2] *= 0.5
+        Eb[j, j] *= 0.5
         for r, c in needed:
             a, b, (w0, w1), sign = OFF_DIAGONAL[(r, c)]
-            np.multiply(Q[a], D[b], out=Eb[r, c])
-            np.multiply(Q[w0], D[w1], out=u)
+            np.multiply(Q[a], Q[b], out=Eb[r, c])
+            np.multiply(Q[w0], Q[w1], out=u)
             (np.add if sign > 0 else np.subtract)(Eb[r, c], u, out=Eb[r, c])
         return Eb, None
 
