@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _arrays
+from . import _arrays, _fastmath
 
 if TYPE_CHECKING:
     from .frames import Frame
@@ -87,17 +87,20 @@ def _ecompass_block(
     about three times as much); rows 9-14 repeat rows 0-5, so ``W[c::3]`` is column c as the five
     rows (x, y, z, x, y), and a cross product is three whole-array operations on shifted views:
     ``u x v = u[1:4] v[2:5] - u[2:5] v[1:4]``. ``M`` (5, k) is the field in the same layout, ``t``
-    (8, k) is scratch.
+    (10, k) is scratch.
 
     With ``D = sign a/|a|`` the horizontal part of the field has the size of ``D x m`` and the
     direction of ``(D x m) x D``, so ``E = D x N = (D x m)/|D x m|`` and ``N = E x D``; no
     horizontal vector is formed. The vectors are computed already multiplied by their column
-    signs (D' = sD D, ...), which turns ``E x D`` into ``±(E' x D')``.
+    signs (D' = sD D, ...), which turns ``E x D`` into ``±(E' x D')``. The inclination
+    ``atan2(m.D, |D x m|)`` has a non-negative second argument and ``|m|`` at hand, so it is the
+    half angle ``2 atan((m.D) / (|m| + |D x m|))``, whose argument is in [-1, 1]: the atan of
+    :func:`sensorframes._fastmath.atan_core`, no libm call.
     """
     (cn, sn), (ce, se), (cd, sd) = columns
     north, east, down = W[cn::3], W[ce::3], W[cd::3]
-    norm_a, c2, norm_c, m_down, w = t[:5]
-    prod = t[5:8]
+    norm_a, c2, norm_c, m_down, w, field = t[:6]
+    prod = t[6:9]
     np.copyto(M[:3], m.T)
     np.copyto(M[3:], M[:2])
     # D' = sD D = sD sign a / |a|
@@ -114,10 +117,17 @@ def _ecompass_block(
     east[:3] -= prod
     np.multiply(east[:3], east[:3], out=prod)
     np.sqrt(_sum_rows(prod, c2), out=norm_c)
-    # inclination = atan2(m.D, |horizontal|); atan2 is odd in its first argument
+    # m.D' = sD (m.D); |m|² = (m.D)² + |D x m|²
     np.multiply(M[:3], down[:3], out=prod)
-    np.arctan2(_sum_rows(prod, m_down), norm_c, out=inclination)
-    inclination *= sd * _arrays.RAD
+    _sum_rows(prod, m_down)
+    np.multiply(m_down, m_down, out=field)
+    field += c2
+    # inclination = atan2(m.D, |D x m|) = 2 atan((m.D) / (|m| + |D x m|)), atan odd: sD goes into the scale
+    np.sqrt(field, out=w)
+    w += norm_c
+    np.divide(m_down, w, out=w)
+    _fastmath.atan_core(w, prod[0], inclination, prod[1], 2.0 * sd * _arrays.RAD)
+    np.clip(inclination, -90.0, 90.0, out=inclination)
     # E' = sE E = sE sD (D' x m) / |D' x m|
     np.divide(se * sd, norm_c, out=w)
     for row in east[:3]:
@@ -135,9 +145,7 @@ def _ecompass_block(
     # an infinite field makes w -inf or NaN, a NaN or infinite accelerometer element makes D x m
     # NaN. Two reductions check a whole block (NaN propagates through min); the masks are built
     # only for a block that fails them.
-    np.multiply(m_down, m_down, out=w)
-    w += c2
-    w *= min_horizontal * min_horizontal
+    np.multiply(field, min_horizontal * min_horizontal, out=w)
     np.subtract(c2, w, out=w)
     if not (w.min() > 0.0 and norm_a.min() >= threshold):
         bad = ~((w > 0.0) & (norm_a >= threshold))
@@ -201,7 +209,7 @@ def ecompass(
     size = min(n, _arrays.BLOCK)
     W = np.empty((15, size), dtype=dtype)
     M = np.empty((5, size), dtype=dtype)
-    t = np.empty((8, size), dtype=dtype)
+    t = np.empty((9, size), dtype=dtype)
     columns = _basis_columns(frame)
     sign = frame.accelerometer_sign
     threshold = free_fall * g
