@@ -9,7 +9,8 @@ that a change in the machine's load during the run reaches all of them alike. Pe
 they are timed on the first ``--loop-cap`` samples and scaled to N (the table says so). Peak extra
 memory of a batch call is measured with ``tracemalloc`` (NumPy reports its allocations to it) in a
 separate, untimed call, and given as a multiple of the output size. N = 1e7 (``--full``) times this
-project and the copy only, to show that the time stays linear in N; the peers are timed up to 1e6.
+project and the copy only, to show that the time stays linear in N; the peers are timed up to 1e6,
+and in float64 only (SciPy and the per-sample loops compute in float64 whatever they are given).
 
 SciPy equivalents (global->sensor matrix ``R`` of this project is SciPy's active ``R.T``):
 NED ``from_euler("ZYX", [yaw, pitch, roll])``, Android ``"ZYX"`` with ``[-yaw, -roll, -pitch]``,
@@ -212,7 +213,8 @@ class Case:
     def __init__(self, n: int, dtype, repeats: int, loop_cap: int, rng, memory: bool):
         self.n, self.dtype, self.repeats, self.loop_cap = n, dtype, repeats, loop_cap
         self.rng, self.memory = rng, memory
-        self.peers = n <= TARGET_N  # SciPy and the loops up to 1e6
+        # SciPy and the loops work in float64: timed on the float64 case, up to N = 1e6
+        self.peers = n <= TARGET_N and np.dtype(dtype) == np.float64
         self.Rotation = _scipy() if self.peers else None
         self.rows: list[dict] = []
 
