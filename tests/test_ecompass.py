@@ -12,6 +12,7 @@ import pytest
 from conftest import xio_recording
 
 import sensorframes as sf
+from sensorframes import _fastmath
 
 FRAMES = [sf.NED, sf.ANDROID, sf.WIN8]
 IDS = [f.name for f in FRAMES]
@@ -226,9 +227,15 @@ def _readings_with_degenerate_rows(rng, n, g=1.0):
     return accel, mag, rows, cases
 
 
+@pytest.fixture
+def blocks_of_4096(monkeypatch):
+    """The kernel in blocks of 4096 samples (its default is larger), so that these sizes cross blocks."""
+    monkeypatch.setattr(_fastmath, "BLOCK", 4096)
+
+
 @pytest.mark.parametrize("frame", [*FRAMES, sf.NED.with_accelerometer("acceleration")], ids=[*IDS, "ned-acc"])
 @pytest.mark.parametrize("n", [1, 4095, 2 * 4096 + 123])
-def test_ecompass_blocks_equal_the_reference_with_degenerate_rows(frame, n):
+def test_ecompass_blocks_equal_the_reference_with_degenerate_rows(frame, n, blocks_of_4096):
     rng = np.random.default_rng(n)
     g = 9.80665
     if n == 1:
@@ -250,7 +257,7 @@ def test_ecompass_blocks_equal_the_reference_with_degenerate_rows(frame, n):
 
 
 @pytest.mark.parametrize("frame", FRAMES, ids=IDS)
-def test_ecompass_blocks_float32_and_broadcasting(frame):
+def test_ecompass_blocks_float32_and_broadcasting(frame, blocks_of_4096):
     rng = np.random.default_rng(7)
     n = 4096 + 1000
     accel, mag, rows, cases = _readings_with_degenerate_rows(rng, n)

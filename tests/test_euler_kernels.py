@@ -16,6 +16,7 @@ from conftest import random_rotations
 
 import sensorframes as sf
 from sensorframes import _euler_kernels as kernels
+from sensorframes import _fastmath
 from sensorframes._arrays import BLOCK
 
 FRAMES = [sf.NED, sf.ANDROID, sf.WIN8, sf.Frame("nwu", axes="NWU", accelerometer="acceleration")]
@@ -55,8 +56,14 @@ def test_matrix_block_equals_matrix_one(frame):
         np.testing.assert_allclose(got[k], want, rtol=0, atol=2e-15)
 
 
+@pytest.fixture
+def small_blocks(monkeypatch):
+    """Matrix -> angles in blocks of ``BLOCK`` samples (not 16384), so that a short batch crosses blocks."""
+    monkeypatch.setattr(_fastmath, "BLOCK", BLOCK)
+
+
 @pytest.mark.parametrize("frame", FRAMES, ids=IDS)
-def test_natural_block_equals_angles_one(frame):
+def test_natural_block_equals_angles_one(frame, small_blocks):
     R = np.concatenate([random_rotations(BLOCK + 40, seed=3), _locked_and_edge_rows(frame, 300)])
     R[17, 1, 2] = np.nan
     got = frame.angles(R)  # two or more matrices: the block kernel
@@ -68,7 +75,7 @@ def test_natural_block_equals_angles_one(frame):
 
 
 @pytest.mark.parametrize("frame", FRAMES, ids=IDS)
-def test_quaternion_elements_equal_angles_one_of_the_matrix(frame):
+def test_quaternion_elements_equal_angles_one_of_the_matrix(frame, small_blocks):
     rng = np.random.default_rng(4)
     q = rng.normal(size=(BLOCK + 10, 4)) * rng.choice([1.0, 1e-200, 1e200], (BLOCK + 10, 1))
     q[3] = 0.0
@@ -113,7 +120,7 @@ def test_natural_block_is_within_3_ulp_of_the_libm_kernel(frame, dtype):
         E = R.astype(dtype).transpose(1, 2, 0)
     m = R.shape[0]
     outs = []
-    for atan2_into in (kernels._fastmath.atan2_into, kernels.libm_atan2_into):
+    for atan2_into in (_fastmath.atan2_into, kernels.libm_atan2_into):
         out = np.empty((4, m), dtype)
         scratch = (np.empty((2, 4, m), dtype), np.empty((5, 4, m), dtype), np.empty((4, 4, m), np.int8),
                    np.empty(m, bool))

@@ -1,11 +1,17 @@
 """Block kernels of :mod:`sensorframes.euler`, each behind a short per-sample reference.
 
 The kernels compute the formulas of the :mod:`sensorframes.euler` module docstring for blocks of
-``_arrays.BLOCK`` samples with every operation in place (masked ufuncs are slow, so signs are
-applied by multiplication and rare cases go through ``any()`` checks). Each has a plain
-:mod:`math` version of the same formula for one sample, :func:`matrix_one` and
-:func:`angles_one`; ``angles_one`` is also the fast path for a single float64 matrix, and the
-tests compare the kernels with both.
+samples (``_arrays.BLOCK`` for angles -> matrix, ``_fastmath.BLOCK`` for matrix -> angles) with
+every operation in place (masked ufuncs are slow, so signs are applied by multiplication and rare
+cases go through ``any()`` checks). Each has a plain :mod:`math` version of the same formula for
+one sample, :func:`matrix_one` and :func:`angles_one`; ``angles_one`` is also the fast path for a
+single float64 matrix, and the tests compare the kernels with both.
+
+Matrix -> angles takes its ``atan2`` from :mod:`sensorframes._fastmath` (NumPy's vectorised
+arithmetic, not the platform's scalar libm, which is what NumPy's ``arctan2`` is without
+AVX-512): each angle is within 3 ulp of the same kernel with libm's ``atan2``
+(:func:`libm_atan2_into`; ``python -m benchmarks.fastmath`` measures it), or within 2 ulp of 360
+degrees where the range rule moved it by 180 or 360.
 
 The functions read the frame's table row only through ``outer_axis``, ``middle_axis``,
 ``parity``, ``rotation``, ``restricts_outer`` and ``compass``.
@@ -260,14 +266,14 @@ def angles_batch(frame: Frame, lead: tuple[int, ...], dtype: np.dtype, elements)
     """
     n = int(np.prod(lead, dtype=np.int64))
     outs = np.empty((5, n), dtype=dtype)  # outer, middle, yaw, tilt, compass
-    size = min(n, _arrays.BLOCK)
+    size = min(n, _fastmath.BLOCK)
     YX = np.empty((2, 4, size), dtype=dtype)
     f = np.empty((_fastmath.FLOAT_SCRATCH, 4, size), dtype=dtype)
     k = np.empty((_fastmath.INT_SCRATCH, 4, size), dtype=np.int8)
     tb = np.empty(size, dtype=bool)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
-        for lo in range(0, n, _arrays.BLOCK):
-            hi = min(n, lo + _arrays.BLOCK)
+        for lo in range(0, n, _fastmath.BLOCK):
+            hi = min(n, lo + _fastmath.BLOCK)
             m = hi - lo
             E, Rb = elements(lo, hi)
             if m == size:
@@ -319,7 +325,7 @@ def quaternion_elements(frame: Frame, q: np.ndarray):
     """
     flat = q.reshape(-1, 4)
     small, big = SAFE_SQUARED[q.dtype.char]
-    size = min(flat.shape[0], _arrays.BLOCK)
+    size = min(flat.shape[0], _fastmath.BLOCK)
     E = np.empty((3, 3, size), dtype=q.dtype)
     s = np.empty((10, size), dtype=q.dtype)
     i, j, k = frame.outer_axis, frame.middle_axis, 2

@@ -46,6 +46,12 @@ ATAN_TERMS = {
 }
 """By dtype character, ``(b_i, w_i)`` of ``atan(t) = t + t z sum_i w_i / (z + b_i)``, ``z = t²``."""
 
+BLOCK = 16384
+"""Samples per block of the kernels built on this module (angles, eCompass). Each NumPy call costs
+about a microsecond before it touches an element; 16384-sample blocks (4 x 16384 stacked atan2
+arguments) make that a few hundredths of a nanosecond an element, and their scratch (a few MB)
+still stays in the last-level cache."""
+
 FLOAT_SCRATCH = 5
 """Rows of float scratch :func:`atan2_into` needs."""
 INT_SCRATCH = 4

@@ -17,7 +17,7 @@ frame's global axes seen from the sensor):
 
 Readings may be in any consistent units; only the free-fall test compares ``|a|`` with ``g``.
 Every function is vectorised over any leading shape and keeps float32 as float32. The batch
-kernel works block by block (``_arrays.BLOCK`` samples: a block's inputs, its 9 output rows and
+kernel works block by block (``_fastmath.BLOCK`` samples: a block's inputs, its 9 output rows and
 about 30 scratch rows stay in the CPU cache).
 
 Degenerate samples give NaN in every output of that sample (never a silent identity matrix, which
@@ -206,7 +206,7 @@ def ecompass(
     n = a.shape[0]
     R = np.empty((n, 3, 3), dtype=dtype)
     inclination = np.empty(n, dtype=dtype)
-    size = min(n, _arrays.BLOCK)
+    size = min(n, _fastmath.BLOCK)
     W = np.empty((15, size), dtype=dtype)
     M = np.empty((5, size), dtype=dtype)
     t = np.empty((9, size), dtype=dtype)
@@ -214,8 +214,8 @@ def ecompass(
     sign = frame.accelerometer_sign
     threshold = free_fall * g
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
-        for lo in range(0, n, _arrays.BLOCK):
-            hi = min(n, lo + _arrays.BLOCK)
+        for lo in range(0, n, _fastmath.BLOCK):
+            hi = min(n, lo + _fastmath.BLOCK)
             k = hi - lo
             Wk, Mk, tk = (W, M, t) if k == size else (W[:, :k], M[:, :k], t[:, :k])
             _ecompass_block(
