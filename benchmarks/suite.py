@@ -9,8 +9,9 @@ that a change in the machine's load during the run reaches all of them alike. Pe
 they are timed on the first ``--loop-cap`` samples and scaled to N (the table says so). Peak extra
 memory of a batch call is measured with ``tracemalloc`` (NumPy reports its allocations to it) in a
 separate, untimed call, and given as a multiple of the output size. N = 1e7 (``--full``) times this
-project and the copy only, to show that the time stays linear in N; the peers are timed up to 1e6,
-and in float64 only (SciPy and the per-sample loops compute in float64 whatever they are given).
+project and the copy only, in 3 rounds, to show that the time stays linear in N; the peers are
+timed up to 1e6, and in float64 only (SciPy and the per-sample loops compute in float64 whatever
+they are given). ``--full`` also runs the command line on 2e6-row files (:mod:`benchmarks.cli`).
 
 SciPy equivalents (global->sensor matrix ``R`` of this project is SciPy's active ``R.T``):
 NED ``from_euler("ZYX", [yaw, pitch, roll])``, Android ``"ZYX"`` with ``[-yaw, -roll, -pitch]``,
@@ -201,7 +202,8 @@ def run_batch(sizes, dtypes, repeats: int, loop_cap: int, rng, with_memory: bool
             if n > TARGET_N and np.dtype(dtype) != np.float64:
                 continue  # N = 1e7 once (float64), to show the growth stays linear
             memory = with_memory and np.dtype(dtype) == np.float64 and n == max(sizes)
-            rows += Case(n, dtype, repeats, loop_cap, rng, memory).run()
+            # N = 1e7 only shows that the time grows linearly: 3 rounds are enough there
+            rows += Case(n, dtype, repeats if n <= TARGET_N else min(repeats, 3), loop_cap, rng, memory).run()
             gc.collect()
     return rows
 
@@ -343,17 +345,17 @@ def _x(a, b):
     return "-" if r is None else f"{r:.2f}"
 
 
-HEAD = (f"{'operation':<28}{'frame':<8}{'N':>9} {'dtype':<8}{'ours ms':>10}{'scipy ms':>10}{'x':>7}"
-        f"{'imuf ms':>10}{'x':>7}{'ahrs ms':>10}{'x':>7}{'copy ms':>9}{'/copy':>7}{'peak/out':>9}  note")
+HEAD = (f"{'operation':<28}{'frame':<8}{'N':>9} {'dtype':<8}{'ours ms':>10}{'scipy ms':>10}{'x':>8}"
+        f"{'imuf ms':>10}{'x':>8}{'ahrs ms':>10}{'x':>8}{'copy ms':>9}{'/copy':>8}{'peak/out':>9}  note")
 
 
 def _format_row(r) -> str:
     peak = r.get("peak_over_output")
     return (f"{r['operation']:<28}{r['frame']:<8}{r['N']:>9} {r['dtype']:<8}{_ms(r['ours_s']):>10}"
-            f"{_ms(r.get('scipy_s')):>10}{_x(r.get('scipy_s'), r['ours_s']):>7}"
-            f"{_ms(r.get('imufusion_s')):>10}{_x(r.get('imufusion_s'), r['ours_s']):>7}"
-            f"{_ms(r.get('ahrs_s')):>10}{_x(r.get('ahrs_s'), r['ours_s']):>7}"
-            f"{_ms(r.get('copy_s')):>9}{_x(r['ours_s'], r.get('copy_s')):>7}"
+            f"{_ms(r.get('scipy_s')):>10}{_x(r.get('scipy_s'), r['ours_s']):>8}"
+            f"{_ms(r.get('imufusion_s')):>10}{_x(r.get('imufusion_s'), r['ours_s']):>8}"
+            f"{_ms(r.get('ahrs_s')):>10}{_x(r.get('ahrs_s'), r['ours_s']):>8}"
+            f"{_ms(r.get('copy_s')):>9}{_x(r['ours_s'], r.get('copy_s')):>8}"
             f"{'-' if peak is None else f'{peak:.2f}':>9}  {r['note']}")
 
 
@@ -365,14 +367,14 @@ def _header(info: dict, title: str) -> None:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="N = 1e3 only, no command-line run (smoke test)")
-    p.add_argument("--full", action="store_true", help="also N = 1e7 and the command line on 5e6-row files")
+    p.add_argument("--full", action="store_true", help="also N = 1e7 and the command line on 2e6-row files")
     p.add_argument("--sizes", type=lambda s: [int(float(x)) for x in s.split(",")], default=None,
                    help="comma-separated sizes, e.g. 1e3,1e5,1e6")
     p.add_argument("--dtypes", default="float64,float32")
     p.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median; >= 5 recommended)")
     p.add_argument("--loop-cap", type=int, default=100_000, help="samples timed for the imufusion loop (ahrs: a tenth)")
     p.add_argument("--cli", action="store_true", help="run the command-line benchmark")
-    p.add_argument("--cli-rows", type=lambda s: int(float(s)), default=5_000_000)
+    p.add_argument("--cli-rows", type=lambda s: int(float(s)), default=2_000_000)
     p.add_argument("--cli-args", default="", help="extra arguments for 'sensorframes orient'")
     p.add_argument("--json", type=Path, default=None, help="write the results as JSON to this path")
     p.add_argument("--seed", type=int, default=0)
