@@ -1,4 +1,4 @@
-"""``python -m benchmarks.fastmath``: the error of the vectorised atan2 and of the angle kernels, in ulp.
+"""``python -m benchmarks.fastmath``: the error of the vectorised atan2 and of the kernels built on it.
 
 1. ``sensorframes._fastmath.atan2`` against ``np.arctan2`` (this platform's libm) and against the
    exact value (``np.arctan2`` in ``np.longdouble``, 64-bit mantissa, where the platform has it),
@@ -10,6 +10,9 @@
    libm's ``arctan2`` (``libm_atan2_into``): identical atan2 arguments, so the difference is the
    atan2 alone, in ulp of the angle in degrees; on random rotations, matrices at and near gimbal
    lock and at ±90/±180-degree angles, float64 and float32.
+3. The eCompass inclination (the half-angle ``2 atan((m.D) / (|m| + |D x m|))`` with the vectorised
+   atan) and the same inclination by libm, ``arctan2(m.D, |D x m|)`` in float64, both against the
+   value computed in ``np.longdouble`` from the same readings: the largest error in degrees.
 
 An error in ulp is ``|ours - reference| / spacing(reference)`` in the result's dtype.
 """
@@ -100,13 +103,15 @@ def kernel_inputs(frame: sf.Frame, n: int, rng) -> np.ndarray:
 
 
 def kernel_errors(n: int, rng) -> list[str]:
+    """Per frame and dtype: the largest error of each angle in ulp of the angle, and, for the samples
+    above 3 ulp (the range rule moved them by 180 or 360, rounding at that size), in ulp of 360."""
     lines = []
     names = ("outer", "middle", "yaw", "tilt")
     for frame in (sf.NED, sf.ANDROID, sf.WIN8):
         R64 = kernel_inputs(frame, n, rng)
         for dtype in (np.float64, np.float32):
             R = R64.astype(dtype)
-            worst = np.zeros(4)
+            worst, over, worst360 = np.zeros(4), np.zeros(4, int), np.zeros(4)
             for lo in range(0, R.shape[0], 4096):
                 Rb = R[lo:lo + 4096]
                 E = Rb.transpose(1, 2, 0)
@@ -119,10 +124,35 @@ def kernel_errors(n: int, rng) -> list[str]:
                     with np.errstate(all="ignore"):
                         _euler_kernels.natural_block(frame, E, out, *scratch, atan2_into=atan2_into)
                     outs.append(out)
-                worst = np.maximum(worst, ulps(outs[0], outs[1]).max(axis=1))
-            txt = ", ".join(f"{a} {w:.2f}" for a, w in zip(names, worst))
+                e = ulps(outs[0], outs[1])
+                worst = np.maximum(worst, e.max(axis=1))
+                big = e > 3
+                over += big.sum(axis=1)
+                e360 = np.where(big, np.abs(outs[0] - outs[1]) / np.spacing(dtype(360.0)), 0.0)
+                worst360 = np.maximum(worst360, e360.max(axis=1))
+            txt = ", ".join(f"{a} {w:.2f}" + (f" ({c} over 3 ulp, within {w3:.2f} ulp of 360)" if c else "")
+                            for a, w, c, w3 in zip(names, worst, over, worst360))
             lines.append(f"kernel {frame.name} {np.dtype(dtype).name}: {R.shape[0]:,} matrices, max ulp vs libm: {txt}")
     return lines
+
+
+def inclination_errors(n: int, rng) -> list[str]:
+    accel = rng.normal(size=(n, 3)) * rng.uniform(0.5, 2.0, (n, 1))
+    mag = rng.normal(size=(n, 3)) * 50.0
+    a, m = accel.astype(np.longdouble), mag.astype(np.longdouble)
+
+    def inclination(a, m, atan2):
+        down = a / np.sqrt((a * a).sum(axis=1, keepdims=True))
+        across = np.cross(down, m)
+        return np.degrees(atan2((m * down).sum(axis=1), np.sqrt((across * across).sum(axis=1))))
+
+    exact = inclination(a, m, np.arctan2)
+    ours = sf.NED.ecompass(accel, mag)[1]
+    libm = inclination(accel, mag, np.arctan2)
+    ok = np.isfinite(ours)
+    e_ours, e_libm = (float(np.abs(v[ok] - exact[ok]).max()) for v in (ours, libm))
+    return [f"ecompass inclination float64: {int(ok.sum()):,} readings, max error {e_ours:.1e} degrees "
+            f"(libm's arctan2 on the same float64 steps: {e_libm:.1e})"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -135,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     for line in atan2_errors(int(args.n), rng):
         print(line, flush=True)
     for line in kernel_errors(int(args.matrices), rng):
+        print(line, flush=True)
+    for line in inclination_errors(int(args.matrices), rng):
         print(line, flush=True)
     print(f"(degrees per radian {RAD!r})")
     return 0
