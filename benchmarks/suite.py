@@ -94,11 +94,16 @@ def check_scipy_mapping(Rotation, rng) -> dict:
 # ---------------------------------------------------------------------------------------------
 # timing
 
+CLOCKS = {"wall": time.perf_counter, "cpu": time.thread_time}
+clock = CLOCKS["wall"]
+"""What the contenders are timed with (``--clock``): wall time, or this thread's CPU time, which leaves
+out the time other processes hold the CPU (on a shared machine; the batch calls are single-threaded)."""
+
 
 def _calls_per_sample(fn, min_time: float) -> int:
-    t0 = time.perf_counter()
+    t0 = clock()
     fn()  # warm-up
-    one = time.perf_counter() - t0
+    one = clock() - t0
     return 1 if one >= min_time else max(1, int(min_time / max(one, 1e-7)))
 
 
@@ -113,10 +118,10 @@ def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
     for _ in range(repeats):
         for k, fn in fns.items():
             number = numbers[k]
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(number):
                 fn()
-            samples[k].append((time.perf_counter() - t0) / number)
+            samples[k].append((clock() - t0) / number)
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
@@ -378,7 +383,11 @@ def main(argv=None) -> int:
     p.add_argument("--cli-args", default="", help="extra arguments for 'sensorframes orient'")
     p.add_argument("--json", type=Path, default=None, help="write the results as JSON to this path")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                   help="time with the wall clock (default) or this thread's CPU time (a shared machine)")
     args = p.parse_args(argv)
+    global clock
+    clock = CLOCKS[args.clock]
 
     sizes = args.sizes or ([1_000] if args.quick else list(DEFAULT_SIZES) + ([10_000_000] if args.full else []))
     dtypes = [np.dtype(d).type for d in args.dtypes.split(",")]
@@ -388,7 +397,8 @@ def main(argv=None) -> int:
     t_start = time.perf_counter()
     Rotation = _scipy()
     mapping = check_scipy_mapping(Rotation, rng) if Rotation else {}
-    _header(info, "# available: " + ", ".join(k for k, v in avail.items() if v) + "\n" + HEAD)
+    _header(info, f"# timed with the {args.clock} clock; available: " + ", ".join(k for k, v in avail.items() if v)
+            + "\n" + HEAD)
     rows = run_batch(sizes, dtypes, max(1, args.repeats), args.loop_cap, rng, with_memory=True)
     rows += run_single(max(1, args.repeats), rng)
     from . import logs
@@ -408,11 +418,11 @@ def main(argv=None) -> int:
             print("# command line not available (sensorframes.cli missing)", flush=True)
     targets = evaluate(rows) + logs.evaluate(rows, target)
     info["loadavg_end"] = environment.machine()["loadavg"]
-    _header(info, format_targets(targets, quick=args.quick).lstrip("\n"))
+    _header({**info, "loadavg": info["loadavg_end"]}, format_targets(targets, quick=args.quick).lstrip("\n"))
     info["wall_s"] = time.perf_counter() - t_start
     print(f"# whole run: {info['wall_s']:.0f} s", flush=True)
     if args.json:
-        args.json.write_text(json.dumps({"machine": info, "available": avail, "scipy_mapping_check": mapping,
-                                         "argv": sys.argv[1:] if argv is None else list(argv), "rows": rows,
-                                         "targets": targets}, indent=1))
+        args.json.write_text(json.dumps({"machine": info, "clock": args.clock, "available": avail,
+                                         "scipy_mapping_check": mapping, "rows": rows, "targets": targets,
+                                         "argv": sys.argv[1:] if argv is None else list(argv)}, indent=1))
     return 0

@@ -81,7 +81,7 @@ def test_every_table_says_where_its_figures_come_from(run):
     stdout, data = run
     simd = data["machine"]["simd"]
     assert simd["found"] or simd["not_found"]  # NumPy's dispatch list, as np.show_runtime() has it
-    tables = ["# available:", "# the real-log features", "targets (ratios"]
+    tables = ["# timed with the wall clock; available:", "# the real-log features", "targets (ratios"]
     for title in tables:
         before = stdout[: stdout.index(title)].splitlines()[-3:]
         assert before[0].startswith("# processor: ") and data["machine"]["cpu"] in before[0]
