@@ -186,8 +186,10 @@ def _column_arguments(frame: Frame, E, YX, out, tb) -> bool:
     Y, X = YX
     x, y = X[0], Y[0]
     # z column: R[j,k] = e sin(a) cos(b), R[k,k] = cos(a) cos(b); +0.0 (0 - v for e = -1) turns -0
-    # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock
-    np.add(E[kz, kz], 0.0, out=x)
+    # into +0, which avoids atan2(±0, -0) = ±180 at gimbal lock. R[k,k] = R[2,2] is read once (a
+    # strided read costs several contiguous ones), as tilt's second argument
+    np.copyto(X[3], E[2, 2])
+    np.add(X[3], 0.0, out=x)
     if e > 0:
         np.add(E[j, kz], 0.0, out=y)
     else:
@@ -212,7 +214,6 @@ def _column_arguments(frame: Frame, E, YX, out, tb) -> bool:
     np.multiply(Y[1], Y[1], out=ww)
     np.add(yy, ww, out=Y[3])
     np.sqrt(Y[3], out=Y[3])
-    np.copyto(X[3], E[2, 2])
     np.less(h, _TINY[h.dtype.char], out=tb)
     tiny = bool(tb.any())
     if tiny:  # the squares underflow (or h == 0): hypot there, and (x, y) normalised
