@@ -6,23 +6,26 @@ registers (well under 1 ns an element on a block in cache). :func:`atan2_into` c
 ``atan2(y, x)`` (times a unit factor, e.g. degrees per radian) from those only:
 
 * octant reduction: ``t = min(|x|, |y|) / max(|x|, |y|)`` in [0, 1], exact to rounding;
-* ``atan(t) = t + t z g(z)`` with ``z = t²`` and ``g`` a minimax rational function written as
+* ``atan(t) = t (1 + z g(z))`` with ``z = t²`` and ``g`` a minimax rational function written as
   partial fractions, ``g(z) = sum_i w_i / (z + b_i)`` (poles ``-b_i`` on the negative axis, all
   ``w_i < 0``: no cancellation between the terms). float64 uses 6 terms (maximum relative error
   of the approximation itself 7e-18 over [0, 1]), float32 3 terms (1e-9), computed in float32;
-* the octant's sign and offset (0, ±90, ±180 degrees) from the sign bits of x, y and
-  ``|x| - |y|``, as small integers, applied by one multiplication and one subtraction, so that the
+* the octant's sign and offset (0, ±90, ±180 degrees) from the sign bits of x and y and from
+  ``|y| > |x|``, as small integers, applied by one multiplication and one subtraction, so that the
   result for ``y = ±0`` keeps the sign of zero exactly as libm does.
 
-Measured against ``np.arctan2`` (this machine's glibc libm) over 1e7 random inputs of every
-magnitude and sign and the special values: at most 2 ulp in float64 and 1 ulp in float32 for the
-angle in radians (``tests/test_fastmath.py`` holds both bounds; ``python -m benchmarks.fastmath``
-measures them on 1e7 samples). Signed zeros, ±inf and NaN give exactly libm's results: the
-kernel's NaN cases (``(±0, ±0)``, ``(±inf, ±inf)``, NaN in) are recomputed by ``np.arctan2``
-(:func:`atan2`); a caller of :func:`atan2_into` that never passes such pairs skips that step.
+Measured against ``np.arctan2`` (glibc 2.36's libm) over 1e7 random pairs of every magnitude
+and sign, near the octant boundary and near the axes (``python -m benchmarks.fastmath``): at most
+2 ulp in float64 and 3 ulp in float32 for the angle in radians; against the exact value (extended
+precision) at most 2.4 and 2.5 ulp, where libm itself is within 0.5 and 1.5 ulp. In degrees
+(``scale``), as the kernels use it, within 3 ulp of libm's radians times 180/pi. Signed zeros,
+±inf and NaN give exactly libm's results: the kernel's NaN cases (``(±0, ±0)``, ``(±inf, ±inf)``,
+NaN in) are recomputed by ``np.arctan2`` (:func:`fix_nan`, as :func:`atan2` does); a caller of
+:func:`atan2_into` that never passes such pairs may skip that step. ``tests/test_fastmath.py``
+holds these bounds on a smaller sample.
 
-The coefficients come from ``benchmarks/fit_atan.py`` (a Lawson-weighted rational least-squares
-fit in 150-bit arithmetic, converted to partial fractions).
+The coefficients come from ``python -m benchmarks.fit_atan`` (Lawson's iteration for the minimax
+rational fit, in 150-bit arithmetic, converted to partial fractions).
 """
 
 from __future__ import annotations
