@@ -1,10 +1,12 @@
 """The benchmark: every operation of issue 5 on the same data, side by side, with its targets.
 
 Method. For each operation, size N and dtype, the same input arrays go to this project, to each
-peer and to one ``np.copy`` of the operation's inputs (the memory bound). They are timed in turns:
-one warm-up call each, then ``--repeats`` (>= 5) rounds in which every contender runs once (calls
-faster than ~20 ms are looped and averaged inside a round), and the median of each is reported, so
-that a change in the machine's load during the run reaches all of them alike. Per-sample peers
+peer and to one ``np.copy`` of the operation's inputs (the memory bound), one after the other:
+each runs once as a warm-up, then ``--repeats`` (>= 5) times, and the median is reported (calls
+faster than ~20 ms are looped and averaged inside each repeat). Each contender's repeats run back
+to back, the steady state of a program that calls it in a loop: on the 2-core virtual machine of
+the README's AVX2 column, ``ecompass`` of 1e6 samples (72 MB of fresh output) took a median 64 ms
+back to back, 82-91 ms right after a peer's Python loop and 190 ms after an idle second. Per-sample peers
 (``imufusion.compass``, ``ahrs``' ``ecompass``) are Python loops whose cost is strictly linear in N:
 they are timed on the first ``--loop-cap`` samples and scaled to N (the table says so). Peak extra
 memory of a batch call is measured with ``tracemalloc`` (NumPy reports its allocations to it) in a
@@ -108,21 +110,22 @@ def _calls_per_sample(fn, min_time: float) -> int:
 
 
 def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
-    """Median seconds per call of each of ``fns`` (name -> callable), timed in turns.
+    """Median seconds per call of each of ``fns`` (name -> callable), one after the other.
 
-    After one warm-up call each, every round runs each callable once (looped ``number`` times if
-    one call is shorter than ``min_time``); the median over ``repeats`` rounds is reported.
+    Each callable runs once as a warm-up, then ``repeats`` times back to back (looped ``number``
+    times in each repeat if one call is shorter than ``min_time``).
     """
-    numbers = {k: _calls_per_sample(fn, min_time) for k, fn in fns.items()}
-    samples: dict = {k: [] for k in fns}
-    for _ in range(repeats):
-        for k, fn in fns.items():
-            number = numbers[k]
+    out = {}
+    for k, fn in fns.items():
+        number = _calls_per_sample(fn, min_time)
+        samples = []
+        for _ in range(repeats):
             t0 = clock()
             for _ in range(number):
                 fn()
-            samples[k].append((clock() - t0) / number)
-    return {k: statistics.median(v) for k, v in samples.items()}
+            samples.append((clock() - t0) / number)
+        out[k] = statistics.median(samples)
+    return out
 
 
 def median_time(fn, repeats: int, min_time: float = 0.02) -> float:
