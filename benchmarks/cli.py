@@ -1,13 +1,12 @@
 """The command-line benchmark: ``sensorframes orient`` on generated x-io-layout files, in subprocesses.
 
 Wall time and peak resident memory of whole runs (start-up, reading, orienting, writing), the
-median of a few runs per method and format.
+fastest of a few runs per method and format (the least disturbed by other work).
 """
 
 from __future__ import annotations
 
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -103,12 +102,12 @@ def run_cli(n: int, repeats: int, rng, extra: list[str], methods=("ecompass", "v
                     continue
                 out = folder / ("out.parquet" if kind == "parquet" else "out.csv")
                 runs = [run_cli_once(path, out, [*extra, "--method", method]) for _ in range(repeats)]
-                wall = statistics.median(r["wall_s"] for r in runs)
+                wall = min(r["wall_s"] for r in runs)
                 rss = max(r["peak_rss_bytes"] for r in runs)
                 op = f"cli orient {kind}" + ("" if method == "ecompass" else f" {method}")
                 row = {"operation": op, "frame": "", "N": n, "dtype": "", "ours_s": wall,
                        "rows_per_s": n / wall, "peak_rss_bytes": rss, "file_bytes": path.stat().st_size,
-                       "note": f"--method {method}, median of {repeats} subprocess runs, output {out.suffix[1:]}"}
+                       "note": f"--method {method}, fastest of {repeats} subprocess runs, output {out.suffix[1:]}"}
                 rows.append(row)
                 print(format_row(row), flush=True)
     return rows

@@ -2,7 +2,7 @@
 declination and log inspection, each beside its target.
 
 Method as in :mod:`benchmarks.suite`: the same inputs to this project and to the engine called
-directly, one warm-up, then the median of ``repeats`` runs. Inputs are simulated here (a smooth
+directly, one warm-up, then the fastest of ``repeats`` runs. Inputs are simulated here (a smooth
 random motion with a 48 uT field at 65 degrees of dip), so the timings do not depend on a file.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 
 import sensorframes as sf
 
-from .suite import median_time
+from .suite import best_time
 
 G = 9.80665
 
@@ -55,32 +55,32 @@ def run_logs(n: int, repeats: int, rng) -> list[dict]:
         # VQF's own inputs: ENU-aligned sensor axes (x = E = y_ned, y = N = x_ned, z = U = -z_ned)
         relabel = lambda v: np.ascontiguousarray(np.stack([v[:, 1], v[:, 0], -v[:, 2]], -1))  # noqa: E731
         gyr, acc, mag = relabel(np.radians(m["gyro"])), relabel(-m["accel"] * G), relabel(m["mag"])
-        direct = median_time(lambda: vqf.VQF(1 / m["rate"]).updateBatch(gyr, acc, mag), repeats)
-        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"]), repeats)
+        direct = best_time(lambda: vqf.VQF(1 / m["rate"]).updateBatch(gyr, acc, mag), repeats)
+        ours = best_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"]), repeats)
         rows.append(_row("fuse vqf", n, ours, direct, "vqf.VQF.updateBatch"))
-        direct = median_time(lambda: vqf.offlineVQF(gyr, acc, mag, 1 / m["rate"]), repeats)
-        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], offline=True),
+        direct = best_time(lambda: vqf.offlineVQF(gyr, acc, mag, 1 / m["rate"]), repeats)
+        ours = best_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], offline=True),
                            repeats)
         rows.append(_row("fuse vqf offline", n, ours, direct, "vqf.offlineVQF"))
     R, _ = sf.NED.ecompass(m["accel"], m["mag"])
     q = sf.quaternion_from_matrix(R)
     k = min(n, 200_000)
-    lpf = median_time(lambda: sf.lpf_orientation(q[:k], 0.2, 0.01), repeats)
+    lpf = best_time(lambda: sf.lpf_orientation(q[:k], 0.2, 0.01), repeats)
     rows.append(_row("lpf_orientation one stream", k, lpf, note=f"{k / lpf:,.0f} samples/s"))
     u = rng.normal(size=(n, 3))  # every direction: a calibration needs the whole sphere
     u *= 48.0 / np.linalg.norm(u, axis=1, keepdims=True)
     soft = np.array([[1.1, 0.05, 0.0], [0.05, 0.95, 0.02], [0.0, 0.02, 1.0]])
     raw = u @ soft.T + np.array([6.0, -4.0, 9.0]) + rng.normal(0, 0.2, (n, 3))
     rows.append(_row("calibrate_magnetometer model 10", n,
-                     median_time(lambda: sf.calibrate_magnetometer(raw, model=10), max(3, repeats // 2))))
+                     best_time(lambda: sf.calibrate_magnetometer(raw, model=10), max(3, repeats // 2))))
     if importlib.util.find_spec("wmm"):
         lat, lon = rng.uniform(-60, 60, n), rng.uniform(-180, 180, n)
         with warnings.catch_warnings():  # a few points lie in WMM's caution zone: that is not the benchmark
             warnings.simplefilter("ignore", sf.geomag.GeomagWarning)
-            rows.append(_row("declination WMM2025", n, median_time(lambda: sf.declination(lat, lon, 0.0, 2026.5),
+            rows.append(_row("declination WMM2025", n, best_time(lambda: sf.declination(lat, lon, 0.0, 2026.5),
                                                                       max(3, repeats // 2))))
     t = (1_700_000_000 * 10**9 + (m["t"] * 1e9).astype(np.int64)).astype(np.int64)
-    rows.append(_row("inspect_arrays", n, median_time(
+    rows.append(_row("inspect_arrays", n, best_time(
         lambda: sf.inspect_arrays(t, -m["accel"] * G, np.radians(m["gyro"]), m["mag"]), max(3, repeats // 2))))
     return rows
 

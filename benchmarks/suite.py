@@ -2,8 +2,9 @@
 
 Method. For each operation, size N and dtype, the same input arrays go to this project, to each
 peer and to one ``np.copy`` of the operation's inputs (the memory bound), one after the other:
-each runs once as a warm-up, then ``--repeats`` (>= 5) times, and the median is reported (calls
-faster than ~20 ms are looped and averaged inside each repeat). Each contender's repeats run back
+each runs once as a warm-up, then ``--repeats`` (>= 5) times, and the fastest repeat is reported,
+the one least disturbed by other work on the machine (calls faster than ~20 ms are looped and
+averaged inside each repeat). Each contender's repeats run back
 to back, the steady state of a program that calls it in a loop: on the 2-core virtual machine of
 the README's AVX2 column, ``ecompass`` of 1e6 samples (72 MB of fresh output) took a median 64 ms
 back to back, 82-91 ms right after a peer's Python loop and 190 ms after an idle second. Per-sample peers
@@ -32,7 +33,6 @@ import gc
 import importlib.util
 import json
 import math
-import statistics
 import sys
 import time
 import tracemalloc
@@ -110,7 +110,7 @@ def _calls_per_sample(fn, min_time: float) -> int:
 
 
 def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
-    """Median seconds per call of each of ``fns`` (name -> callable), one after the other.
+    """Seconds per call of each of ``fns`` (name -> callable), one after the other: the fastest repeat.
 
     Each callable runs once as a warm-up, then ``repeats`` times back to back (looped ``number``
     times in each repeat if one call is shorter than ``min_time``).
@@ -124,12 +124,12 @@ def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
             for _ in range(number):
                 fn()
             samples.append((clock() - t0) / number)
-        out[k] = statistics.median(samples)
+        out[k] = min(samples)
     return out
 
 
-def median_time(fn, repeats: int, min_time: float = 0.02) -> float:
-    """Median seconds per call of ``fn`` over ``repeats`` repeats, after one warm-up call."""
+def best_time(fn, repeats: int, min_time: float = 0.02) -> float:
+    """Seconds per call of ``fn``, the fastest of ``repeats`` repeats after one warm-up call."""
     return side_by_side({"fn": fn}, repeats, min_time)["fn"]
 
 
