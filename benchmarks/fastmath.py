@@ -113,17 +113,9 @@ def kernel_errors(n: int, rng) -> list[str]:
             R = R64.astype(dtype)
             worst, over, worst360 = np.zeros(4), np.zeros(4, int), np.zeros(4)
             for lo in range(0, R.shape[0], 4096):
-                Rb = R[lo:lo + 4096]
-                E = Rb.transpose(1, 2, 0)
-                outs = []
-                for atan2_into in (_fastmath.atan2_into, _euler_kernels.libm_atan2_into):
-                    m = Rb.shape[0]
-                    out = np.empty((4, m), dtype)
-                    scratch = (np.empty((2, 4, m), dtype), np.empty((5, 4, m), dtype), np.empty((4, 4, m), np.int8),
-                               np.empty(m, bool))
-                    with np.errstate(all="ignore"):
-                        _euler_kernels.natural_block(frame, E, out, *scratch, atan2_into=atan2_into)
-                    outs.append(out)
+                E = R[lo:lo + 4096].transpose(1, 2, 0)
+                outs = [_euler_kernels.natural_angles(frame, E, atan2_into)
+                        for atan2_into in (_fastmath.atan2_into, _euler_kernels.libm_atan2_into)]
                 e = ulps(outs[0], outs[1])
                 worst = np.maximum(worst, e.max(axis=1))
                 big = e > 3

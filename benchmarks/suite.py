@@ -379,7 +379,7 @@ def main(argv=None) -> int:
     p.add_argument("--sizes", type=lambda s: [int(float(x)) for x in s.split(",")], default=None,
                    help="comma-separated sizes, e.g. 1e3,1e5,1e6")
     p.add_argument("--dtypes", default="float64,float32")
-    p.add_argument("--repeats", type=int, default=5, help="repeats per measurement (the fastest is reported; >= 5 recommended)")
+    p.add_argument("--repeats", type=int, default=5, help="repeats per measurement (the fastest counts; >= 5)")
     p.add_argument("--loop-cap", type=int, default=100_000, help="samples timed for the imufusion loop (ahrs: a tenth)")
     p.add_argument("--cli", action="store_true", help="run the command-line benchmark")
     p.add_argument("--cli-rows", type=lambda s: int(float(s)), default=2_000_000)

@@ -118,16 +118,8 @@ def test_natural_block_is_within_3_ulp_of_the_libm_kernel(frame, dtype):
     R = np.concatenate([random_rotations(BLOCK, seed=5), _locked_and_edge_rows(frame, 500), _degenerate_rows()])
     with np.errstate(over="ignore", under="ignore"):
         E = R.astype(dtype).transpose(1, 2, 0)
-    m = R.shape[0]
-    outs = []
-    for atan2_into in (_fastmath.atan2_into, kernels.libm_atan2_into):
-        out = np.empty((4, m), dtype)
-        scratch = (np.empty((2, 4, m), dtype), np.empty((5, 4, m), dtype), np.empty((4, 4, m), np.int8),
-                   np.empty(m, bool))
-        with np.errstate(all="ignore"):
-            kernels.natural_block(frame, E, out, *scratch, atan2_into=atan2_into)
-        outs.append(out)
-    fast, libm = outs
+    fast, libm = (kernels.natural_angles(frame, E, atan2_into)
+                  for atan2_into in (_fastmath.atan2_into, kernels.libm_atan2_into))
     assert np.array_equal(np.isnan(fast), np.isnan(libm))  # NaN only where products of huge values overflow
     assert np.isfinite(fast[:, :-2]).all()
     same = (fast == libm) | np.isnan(libm)

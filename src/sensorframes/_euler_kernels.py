@@ -173,6 +173,21 @@ def natural_block(frame: Frame, E: np.ndarray, out: np.ndarray, YX, f, k, tb, at
     _angles.ranges_in_place(frame, out[0], out[1], out[2], tb, f[0, 0])
 
 
+def natural_angles(frame: Frame, E: np.ndarray, atan2_into=_fastmath.atan2_into) -> np.ndarray:
+    """:func:`natural_block` of one block ``E`` (3, 3, n) with its own scratch: (outer, middle, yaw, tilt), (4, n).
+
+    For comparing ``atan2_into`` implementations on the same arguments (the tests,
+    ``python -m benchmarks.fastmath``); floating-point warnings are silenced as in :func:`angles_batch`.
+    """
+    n, dtype = E.shape[-1], E.dtype
+    out = np.empty((4, n), dtype)
+    scratch = (np.empty((2, 4, n), dtype), np.empty((_fastmath.FLOAT_SCRATCH, 4, n), dtype),
+               np.empty((_fastmath.INT_SCRATCH, 4, n), np.int8), np.empty(n, bool))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
+        natural_block(frame, E, out, *scratch, atan2_into=atan2_into)
+    return out
+
+
 def _column_arguments(frame: Frame, E, YX, out, tb) -> bool:
     """The atan2 arguments of the outer and middle angles and of tilt, from the z column.
 
