@@ -145,5 +145,5 @@ def test_the_rules_can_fail(tmp_path):
     node = fake.body[0]
     assert resolve("sensorframes.euler", node) == "sensorframes.quaternion"
     assert resolve("sensorframes.cli", ast.parse("from .main import main").body[0]) == "sensorframes.cli.main"
-    assert resolve("sensorframes.cli.tables.read", ast.parse("from ..errors import X").body[0]) == \
-        "sensorframes.cli.errors"
+    assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
+        "sensorframes.errors"

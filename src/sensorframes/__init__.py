@@ -6,7 +6,7 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import geomag, inspection
+from . import errors, geomag, inspection, units
 from .calibration import MagCalibration, calibrate_magnetometer
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy

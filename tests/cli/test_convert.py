@@ -11,7 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from sensorframes.cli.convert import MATRIX_COLUMNS, convention_names, convert_chunk, convert_layout
-from sensorframes.cli.errors import UsageError
+from sensorframes.errors import UsageError
 
 
 def _table(**cols):

@@ -23,7 +23,7 @@ import pytest
 from logtools import run_cli
 
 import sensorframes as sf
-from sensorframes.cli.tables.read import Reader
+from sensorframes.readers.read import Reader
 
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUTS = ROOT / "tests" / "data" / "layouts"

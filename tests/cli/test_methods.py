@@ -146,7 +146,7 @@ def test_missing_or_irregular_time_is_refused_naming_rate(tmp_path, capsys):
 def test_rate_from_time_reports_jitter_and_refuses_disorder():
     rate, line = methods.rate_from_time(np.arange(100) * 0.01, "t")
     assert rate == pytest.approx(100.0) and "100.000 Hz" in line
-    with pytest.raises(cli.errors.DataError, match="not strictly increasing"):
+    with pytest.raises(sf.errors.DataError, match="not strictly increasing"):
         methods.rate_from_time(np.array([0.0, 0.01, 0.01, 0.02]), "t")
     ns = np.int64(1_700_000_000_000_000_000) + np.arange(5, dtype=np.int64) * 10_000_000
     np.testing.assert_array_equal(methods.seconds(ns, "ns"), np.arange(5) * 10_000_000 * 1e-9)  # exact from int64

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from logtools import XIO_HEADER
 
-from sensorframes.cli.errors import DataError, UsageError
-from sensorframes.cli.layouts import STANDARD_GRAVITY
 from sensorframes.cli.orient import ORIENT_COLUMNS, orient_chunk, orient_layout
+from sensorframes.errors import DataError, UsageError
+from sensorframes.readers.layouts import STANDARD_GRAVITY
 
 # -- layouts -----------------------------------------------------------------------------------
 

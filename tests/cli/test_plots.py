@@ -16,7 +16,7 @@ pa = pytest.importorskip("pyarrow")
 from conftest import random_rotations  # noqa: E402
 
 from sensorframes.cli import plots  # noqa: E402
-from sensorframes.cli.errors import DataError, UsageError  # noqa: E402
+from sensorframes.errors import DataError, UsageError  # noqa: E402
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 REPO = Path(__file__).resolve().parents[2]

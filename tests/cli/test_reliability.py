@@ -25,8 +25,8 @@ import pytest
 import sensorframes as sf
 from sensorframes import cli
 from sensorframes.cli import commands
-from sensorframes.cli.errors import UsageError
-from sensorframes.cli.tables.write import TEMP_TAG, AtomicFile, AtomicOutput, ErrorReport, remove_stale
+from sensorframes.cli.write import TEMP_TAG, AtomicFile, AtomicOutput, ErrorReport, remove_stale
+from sensorframes.errors import UsageError
 
 cli_main = importlib.import_module("sensorframes.cli.main")  # the module (the package's ``main`` is the function)
 
@@ -496,7 +496,7 @@ class FailingClose(io.StringIO):
 
 
 def test_error_report_abort_deletes_even_when_close_fails(tmp_path):
-    from sensorframes.cli.errors import RowError
+    from sensorframes.errors import RowError
 
     report = ErrorReport(tmp_path / "report.csv")
     report.add(RowError("f.csv", 2, 1, "a", "not a number", "x"))

@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 import sys
 
+from ..readers.read import Reader
 from . import magnetic
-from .tables.read import Reader
-from .tables.write import check_output, write_atomically
+from .write import check_output, write_atomically
 
 
 def run_calibrate(args, layout) -> int:

@@ -13,14 +13,14 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+from ..errors import DataError, UsageError
+from ..readers.read import Reader
 from . import interrupts
 from .convert import convert_layout
-from .errors import DataError, UsageError
 from .orient import ORIENT_COLUMNS, orient_layout
 from .run import process_file
 from .summary import Summary
-from .tables.read import Reader
-from .tables.write import (
+from .write import (
     AtomicOutput,
     ErrorReport,
     check_output,

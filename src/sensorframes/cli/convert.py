@@ -15,8 +15,8 @@ import numpy as np
 import sensorframes as sf
 from sensorframes import conventions as registry
 
-from .errors import UsageError
-from .layouts import time_column
+from ..errors import UsageError
+from ..readers.layouts import time_column
 from .orient import last_valid
 
 REPRESENTATIONS = ("quaternion", "matrix", "euler")

@@ -23,12 +23,12 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..errors import DataError, UsageError
+from ..readers.read import BATCH_ROWS, Reader
 from . import interrupts
-from .errors import DataError, UsageError
 from .run import process_file
 from .summary import Summary
-from .tables.read import BATCH_ROWS, Reader
-from .tables.write import AtomicOutput, only_parquet_files, staging_folder
+from .write import AtomicOutput, only_parquet_files, staging_folder
 
 
 def dataset_files(dataset: str | os.PathLike) -> list[Path]:

@@ -19,11 +19,11 @@ import numpy as np
 
 import sensorframes as sf
 
+from ..errors import DataError, UsageError
+from ..readers.layouts import AmbiguousColumns, quaternion_columns, recognise, time_column, time_unit
+from ..readers.read import Reader
 from . import magnetic
-from .errors import DataError, UsageError
-from .layouts import AmbiguousColumns, quaternion_columns, recognise, time_column, time_unit
 from .orient import split_names
-from .tables.read import Reader
 
 SAMPLE_ROWS = 200_000
 """Rows read from the start of a log for inspection."""

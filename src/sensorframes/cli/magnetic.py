@@ -18,8 +18,8 @@ import numpy as np
 
 import sensorframes as sf
 
-from .errors import DataError, UsageError
-from .tables.read import Reader
+from ..errors import DataError, UsageError
+from ..readers.read import Reader
 
 FIT_SAMPLES = 200_000
 """At most this many magnetometer rows are kept for a fit (every k-th row; k doubles as the log grows)."""

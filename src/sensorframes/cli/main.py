@@ -22,13 +22,13 @@ from collections.abc import Sequence
 
 import sensorframes as sf
 
+from ..errors import DataError, UsageError
+from ..readers.layouts import ACCEL_UNITS, MAG_UNITS
+from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from . import commands, interrupts
 from .convert import REPRESENTATIONS, convention_names
-from .errors import DataError, UsageError
-from .layouts import ACCEL_UNITS, MAG_UNITS
 from .methods import METHODS, OFFLINE_MAX_ROWS
 from .run import default_threads
-from .tables.read import BATCH_ROWS, BLOCK_BYTES
 
 PROG = commands.PROG
 

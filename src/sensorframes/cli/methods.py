@@ -16,7 +16,7 @@ import numpy as np
 
 import sensorframes as sf
 
-from .errors import DataError, UsageError
+from ..errors import DataError, UsageError
 
 METHODS = ("ecompass", "vqf", "vqf-offline")
 """``--method`` choices: per-sample eCompass, VQF streaming, VQF over the whole file (forward-backward)."""
@@ -110,7 +110,7 @@ def read_rate(spec, reader) -> tuple[float, str]:
     if spec.time is None:
         raise UsageError(f"--method {spec.method}{' --lpf' if spec.lpf else ''} needs the sample rate and the "
                          "log has no time column; give --rate HZ (or --time NAME)")
-    from .tables.read import Reader
+    from ..readers.read import Reader
 
     parts, rows = [], 0
     with Reader(reader.path, block_bytes=reader.block_bytes, batch_rows=reader.batch_rows) as first:

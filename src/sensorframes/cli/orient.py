@@ -16,9 +16,9 @@ import numpy as np
 
 import sensorframes as sf
 
+from ..errors import DataError, UsageError
+from ..readers.layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column, time_unit
 from . import magnetic
-from .errors import DataError, UsageError
-from .layouts import ACCEL_UNITS, MAG_UNITS, AmbiguousColumns, recognise, time_column, time_unit
 from .methods import METHODS, OrientState, ecompass_quaternions, fused_quaternions, needs_rate, read_rate
 
 ORIENT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "q0", "q1", "q2", "q3", "valid")
@@ -188,7 +188,7 @@ def orient_layout(names: Sequence[str], *, frame: str = "ned", axes: str | None 
                   notes: Sequence[str] = (), gyro_units: str | None = None, **options) -> OrientSpec:
     """Recognise the input's layout from its header; flags given override what is recognised.
 
-    Known layouts are in :data:`sensorframes.cli.layouts.LAYOUTS`. Any other header needs
+    Known layouts are in :data:`sensorframes.readers.layouts.LAYOUTS`. Any other header needs
     ``accel`` and ``mag`` (three names each), and raises a :class:`UsageError` listing the columns
     found otherwise. ``options`` are the method and magnetometer settings (:func:`method_options`).
     Conventions neither given nor implied by the layout (units, accelerometer sign,

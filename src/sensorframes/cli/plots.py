@@ -2,7 +2,7 @@
 
 Figures are drawn on matplotlib's Agg canvas (``matplotlib.figure.Figure``, no pyplot), so no GUI
 is ever opened and the user's matplotlib backend is left alone. Every PNG goes through the one
-atomic writer (:func:`sensorframes.cli.tables.write.write_atomically`).
+atomic writer (:func:`sensorframes.cli.write.write_atomically`).
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import numpy as np
 import sensorframes as sf
 from sensorframes.sweeps import ANGLES, JUMP_THRESHOLD, SWEEPS, behaviour_table, figure_number, sweep_angles, sweeps
 
-from .errors import DataError
-from .layouts import time_column
-from .tables.read import Reader
-from .tables.write import write_atomically
+from ..errors import DataError
+from ..readers.layouts import time_column
+from ..readers.read import Reader
+from .write import write_atomically
 
 COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple"}
 
@@ -195,7 +195,7 @@ def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str
 
     ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader.
     Returns ``(x, x_label, columns)``: the time column (a name of
-    :data:`~sensorframes.cli.layouts.TIME_NAMES`, matched case-insensitively) or the sample index
+    :data:`~sensorframes.readers.layouts.TIME_NAMES`, matched case-insensitively) or the sample index
     when there is none, and float arrays of the present columns among ``roll, pitch, yaw, compass,
     tilt, inclination`` (degrees), with rows whose ``valid`` flag is false (or 0) set to NaN (and
     values that are not finite or beyond :data:`PLOT_LIMIT`), and

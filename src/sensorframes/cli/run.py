@@ -14,14 +14,14 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from ..errors import DataError
+from ..readers.layouts import TIME_NAMES
+from ..readers.read import Chunk, Reader
 from .convert import ConvertSpec, convert_chunk
-from .errors import DataError
-from .layouts import TIME_NAMES
 from .methods import OFFLINE_MAX_ROWS, OrientState
 from .orient import OrientSpec, orient_chunk, prepare
 from .summary import Summary
-from .tables.read import Chunk, Reader
-from .tables.write import AtomicOutput, ErrorReport
+from .write import AtomicOutput, ErrorReport
 
 COMMANDS = {"orient": orient_chunk, "convert": convert_chunk}
 """The chunk function of each table command."""

@@ -28,8 +28,9 @@ import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
-from .. import interrupts
 from ..errors import UsageError
+from ..readers.read import file_format
+from . import interrupts
 
 TEMP_TAG = "sensorframes"
 """Part of every temporary name, so that a later run can tell its own leftovers from other files."""
@@ -39,18 +40,6 @@ SPOOL_MEMORY = 8 << 20
 """Bytes of a stream output kept in memory before its spool moves to a temporary file."""
 COPY_BYTES = 1 << 20
 """Bytes per write when a spool is copied to its stream."""
-
-
-def file_format(path: str | os.PathLike) -> str:
-    """``"parquet"``, ``"csv.gz"`` or ``"csv"`` from a file name's extension (case-insensitive)."""
-    name = str(path).lower()
-    if name.endswith((".parquet", ".pq")):
-        return "parquet"
-    if name.endswith(".gz"):
-        return "csv.gz"
-    if name.endswith((".csv", ".txt")):
-        return "csv"
-    raise UsageError(f"{path}: unknown output format; use a name ending in .csv, .csv.gz or .parquet")
 
 
 def remove_quietly(path: str | os.PathLike | None) -> None:
@@ -436,7 +425,7 @@ class ErrorReport:
         self._file: AtomicFile | None = None
 
     def add(self, err) -> None:
-        """Record one :class:`~sensorframes.cli.errors.RowError`."""
+        """Record one :class:`~sensorframes.errors.RowError`."""
         self.count += 1
         if len(self.examples) < 5:
             self.examples.append(err)

@@ -1,4 +1,4 @@
-"""Tests of ``sensorframes.cli.tables.read``.
+"""Tests of ``sensorframes.readers.read``.
 
 Expected values come from the standard library ``csv`` module, from SciPy and from the NOTES
 examples, never from the code under test.
@@ -14,8 +14,8 @@ import pyarrow.parquet as pq
 import pytest
 from logtools import random_rows, read_all, write_csv
 
-from sensorframes.cli.errors import DataError, UsageError
-from sensorframes.cli.tables.read import Reader
+from sensorframes.errors import DataError, UsageError
+from sensorframes.readers.read import Reader
 
 
 @pytest.mark.parametrize("block", [64, 333, 4096, 1 << 22])

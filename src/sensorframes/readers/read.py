@@ -5,7 +5,7 @@ blocks cut at line ends and each block is parsed by ``pyarrow.csv`` with explici
 Parquet file is read batch by batch. Numeric columns are parsed as numbers and nothing else (no
 evaluation, no pickle). When ``pyarrow`` rejects a block, only that block is scanned again with the
 standard library ``csv`` module to find the exact line and column of each bad row (reported as a
-:class:`~sensorframes.cli.errors.DataError`, or skipped and recorded with ``on_error="skip"``).
+:class:`~sensorframes.errors.DataError`, or skipped and recorded with ``on_error="skip"``).
 
 Line numbers are 1-based file lines (the header is line 1); for Parquet they are 1-based row
 numbers. Column numbers are 1-based.
@@ -35,7 +35,6 @@ import numpy as np
 
 from ..errors import DataError, RowError, UsageError
 from .cells import as_passthrough, delimiter_of, passthrough_type
-from .write import file_format
 
 BLOCK_BYTES = 2 << 20
 """Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
@@ -81,6 +80,18 @@ def sniff_format(path: str | os.PathLike) -> str:
         raise DataError(f"not {expected} (its first bytes say {found}); the name and the content disagree",
                         str(path))
     return named
+
+
+def file_format(path: str | os.PathLike) -> str:
+    """``"parquet"``, ``"csv.gz"`` or ``"csv"`` from a file name's extension (case-insensitive)."""
+    name = str(path).lower()
+    if name.endswith((".parquet", ".pq")):
+        return "parquet"
+    if name.endswith(".gz"):
+        return "csv.gz"
+    if name.endswith((".csv", ".txt")):
+        return "csv"
+    raise UsageError(f"{path}: unknown output format; use a name ending in .csv, .csv.gz or .parquet")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Tests of ``sensorframes.cli.tables.write``.
+"""Tests of ``sensorframes.cli.write``.
 
 Expected values come from the standard library ``csv`` module, from SciPy and from the NOTES
 examples, never from the code under test.
@@ -13,8 +13,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from sensorframes.cli.errors import UsageError
-from sensorframes.cli.tables.write import AtomicOutput, check_output
+from sensorframes.cli.write import AtomicOutput, check_output
+from sensorframes.errors import UsageError
 
 
 def test_atomic_output_commit_and_abort(tmp_path):

@@ -15,8 +15,8 @@ import pyarrow.parquet as pq
 import pytest
 from logtools import run_cli
 
-from sensorframes.cli.errors import DataError
-from sensorframes.cli.tables.read import MAX_LINE_BYTES, Reader
+from sensorframes.errors import DataError
+from sensorframes.readers.read import MAX_LINE_BYTES, Reader
 
 FLAGS = ["--accel-sign", "gravity", "--mag-axes", "x,y,z", "--accel-units", "g", "--mag-units", "uT"]
 ROWS = ["0,0,1,20,0,40", "0.1,0,0.99,20,1,40", "0,0.1,0.99,21,0,40"]
