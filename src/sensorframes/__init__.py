@@ -27,11 +27,26 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
+from .recording import OrientationTable, Recording
 from .rotation import is_rotation, orthonormalize
 
 __version__ = "0.1.0"
 
+
+def read_log(path, **given) -> Recording:
+    """Read a sensor log into a :class:`Recording` (see :func:`sensorframes.readers.log.read_log` for
+    the keywords). Imports the readers (pyarrow, and pyulog for ULog files) only when called."""
+    from .readers.log import read_log as read
+
+    return read(path, **given)
+
+
 __all__ = [
+    "OrientationTable",
+    "Recording",
+    "errors",
+    "read_log",
+    "units",
     "Inspection",
     "inspect_arrays",
     "inspection",

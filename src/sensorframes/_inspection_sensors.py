@@ -18,11 +18,11 @@ from ._inspection_common import (
     unit,
     vectors,
 )
+from .units import ACCELERATION, MAGNETIC_FIELD, STANDARD_GRAVITY
 
-STANDARD_GRAVITY = 9.80665  # m/s^2
-ACCEL_SCALES = {"g": 1.0, "m/s^2": STANDARD_GRAVITY}  # reading of 1 g in each unit
+ACCEL_SCALES = {u: ACCELERATION.factor("g", u) for u in ACCELERATION.units}  # reading of 1 g in each unit
 ACCEL_TOLERANCE = 0.2  # relative: |a| at rest within 20 % of 1 g in the unit
-MAG_SCALES = {"uT": 1.0, "nT": 1000.0, "mG": 10.0, "G": 0.01}  # reading of 1 uT in each unit
+MAG_SCALES = {u: MAGNETIC_FIELD.factor("uT", u) for u in MAGNETIC_FIELD.units}  # reading of 1 uT in each unit
 EARTH_FIELD_UT = (20.0, 70.0)  # the geomagnetic field strength anywhere on the surface
 LOOSE_FIELD_UT = (10.0, 100.0)  # the same with room for offsets and local disturbance
 MIN_DIP_COS = 0.1  # |cos(angle between a and m)| below this (dip under ~6 deg) settles no sign
@@ -70,7 +70,7 @@ def _accel_units(norm_at_rest: float) -> tuple[str | None, float, dict]:
         if dev <= ACCEL_TOLERANCE:
             ev["relative_deviation_from_1g"] = dev
             return name, clip01(1.0 - (dev / ACCEL_TOLERANCE) ** 2), ev
-    ev["reason"] = (f"|a| at rest {norm_at_rest:.4g} is neither ~1 (g) nor ~{STANDARD_GRAVITY} (m/s^2)"
+    ev["reason"] = (f"|a| at rest {norm_at_rest:.4g} is neither ~1 (g) nor ~{STANDARD_GRAVITY:g} (m/s^2)"
                     + ("; ~1000 suggests milli-g" if 800 < norm_at_rest < 1200 else ""))
     return None, 0.0, ev
 

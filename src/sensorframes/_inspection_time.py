@@ -7,8 +7,10 @@ import dataclasses
 import numpy as np
 
 from ._inspection_common import Finding, clip01
+from .timebase import GAP_FACTOR, as_numbers, seconds_since_first, step_statistics
+from .units import TIME
 
-TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}  # seconds per unit
+TIME_UNITS = {u: TIME.factor(u, "s") for u in TIME.units}  # seconds per unit
 EPOCH_RANGE_S = (978_307_200.0, 4_102_444_800.0)  # 2001-01-01 .. 2100-01-01 UTC, Unix seconds
 RATE_RANGE_HZ = (1.0, 10_000.0)  # sample rates an IMU log plausibly has
 
@@ -121,7 +123,7 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
     unit in which it is a rate of 1-10000 Hz; steps plausible in two units (e.g. 0.2 = 5 Hz in s or
     5 kHz in ms) leave the unit None.
     """
-    t = _as_numbers(t)
+    t = as_numbers(t)
     if t.ndim != 1 or len(t) < 3:
         raise ValueError(f"time must be a 1-D column of at least 3 values, got shape {t.shape}")
     steps, t0 = _steps(t)
@@ -135,9 +137,8 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
     if not monotonic:
         ev["non_increasing_steps"] = int(np.sum(steps <= 0))
         conf *= 0.8
-    gap = pos > 2 * step
-    regular = pos[~gap]
-    jitter = float(np.std(regular) / step)
+    gap = pos > GAP_FACTOR * step
+    jitter = step_statistics(t).jitter  # the one estimator (sensorframes.timebase)
     scale = TIME_UNITS.get(unit) if unit else None
     gaps = {"count": int(gap.sum()), "largest_s": float(pos.max() * scale) if scale and gap.any() else None}
     if not scale and gap.any():
@@ -149,21 +150,4 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
                        monotonic=monotonic)
 
 
-def _as_numbers(t) -> np.ndarray:
-    """NumPy datetime64/timedelta64 columns become their int64 nanoseconds; other columns as given."""
-    t = np.asarray(t)
-    if t.dtype.kind in "mM":
-        return t.astype(f"{t.dtype.kind}8[ns]").view(np.int64)
-    return t
-
-
-def seconds_since_first(t, unit: str) -> np.ndarray:
-    """Time column in ``unit`` -> float64 seconds since its first value (exact int64 differences first)."""
-    t = _as_numbers(t)
-    if np.issubdtype(t.dtype, np.integer):
-        rel = (t.astype(np.int64) - np.int64(t[0])).astype(np.float64)
-    else:
-        tf = t.astype(np.float64)
-        finite = tf[np.isfinite(tf)]
-        rel = tf - (finite[0] if len(finite) else 0.0)
-    return rel * TIME_UNITS[unit]
+__all__ = ["TimeFinding", "infer_time", "seconds_since_first"]

@@ -271,3 +271,17 @@ def declination(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> np.n
         The refusals of :func:`field`.
     """
     return _evaluate(lat, lon, alt_km, date, stacklevel=3).declination
+
+
+def declination_or_nan(lat: Any, lon: Any, alt_km: Any, date: Any) -> np.ndarray:
+    """:func:`declination` at per-row positions, NaN (without a warning) where a position is missing
+    (non-finite, |lat| > 90) or in the blackout zone: for GPS columns, whose gaps are expected."""
+    lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+    out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
+    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
+    if ok.any():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GeomagWarning)
+            out[ok] = declination(np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok],
+                                  alt_km, date)
+    return out

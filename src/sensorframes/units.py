@@ -1,10 +1,12 @@
 """The one table of physical units: each quantity, its units, their factor to SI, the spellings accepted.
 
 Every conversion, choice list and unit inference in the project reads this module; nothing else
-writes a unit factor. A :class:`Quantity` names its SI unit and the units a log may use, each with
-its factor to SI (``value_si = value * factor``), and :func:`convert` turns readings from one unit of
-a quantity into another. :func:`parse_unit` reads the spellings headers use (``"m/s²"``, ``"µT"``,
-``"°/s"``, ``"(G)"`` ...) as the canonical name of a unit of a given quantity.
+writes a unit factor. A :class:`Quantity` names a base unit and the units a log may use, each
+with its factor to the base (``value_base = value * factor``; the base is chosen so that the factors
+between units are exact or correctly rounded: nT for the field, ns for time), and :func:`convert`
+turns readings from one unit of a quantity into another. :func:`parse_unit` reads the spellings
+headers use (``"m/s²"``, ``"µT"``, ``"°/s"``, ``"(G)"`` ...) as the canonical name of a unit of a
+given quantity.
 
 Standard gravity, ``STANDARD_GRAVITY``, is written here once (the CGPM's 1901 value, exact by
 definition): 1 g = 9.80665 m/s².
@@ -24,14 +26,14 @@ STANDARD_GRAVITY = 9.80665
 
 @dataclasses.dataclass(frozen=True)
 class Quantity:
-    """A physical quantity: its SI unit and the units a log may use, each with its factor to SI.
+    """A physical quantity: its base unit and the units a log may use, each with its factor to the base.
 
-    ``factors[unit]`` is the SI value of one ``unit`` (``value_si = value * factors[unit]``);
+    ``factors[unit]`` is one ``unit`` in the base unit (``value_base = value * factors[unit]``);
     ``spellings`` maps what headers write (compared as written, then in lower case) to a unit name.
     """
 
     name: str
-    si: str
+    base: str
     factors: Mapping[str, float]
     spellings: Mapping[str, str]
 
@@ -58,12 +60,12 @@ ANGULAR_RATE = Quantity(
     {"deg/s": "deg/s", "°/s": "deg/s", "dps": "deg/s", "degree/s": "deg/s", "rad/s": "rad/s", "rad s^-1": "rad/s"})
 """Gyroscope readings: degrees or radians per second."""
 MAGNETIC_FIELD = Quantity(
-    "magnetic field", "T", {"uT": 1e-6, "nT": 1e-9, "mG": 1e-7, "G": 1e-4},
+    "magnetic field", "nT", {"uT": 1e3, "nT": 1.0, "mG": 100.0, "G": 1e5},
     {"uT": "uT", "µT": "uT", "μT": "uT", "microtesla": "uT", "nT": "nT", "mG": "mG", "mGa": "mG", "G": "G",
      "Ga": "G", "gauss": "G"})
-"""Magnetometer readings: microtesla, nanotesla, milligauss or gauss (1 G = 1e-4 T)."""
+"""Magnetometer readings: microtesla, nanotesla, milligauss or gauss (1 G = 1e-4 T = 1e5 nT)."""
 TIME = Quantity(
-    "time", "s", {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9},
+    "time", "ns", {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0},
     {"s": "s", "sec": "s", "ms": "ms", "us": "us", "µs": "us", "μs": "us", "ns": "ns"})
 """Time stamps: seconds, milliseconds, microseconds or nanoseconds."""
 

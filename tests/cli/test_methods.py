@@ -15,7 +15,9 @@ from logtools import run_cli
 
 import sensorframes as sf
 from sensorframes import cli
-from sensorframes.cli import commands, methods
+from sensorframes.cli import commands
+from sensorframes.recording import SAMPLE_ROWS, fixed_rate
+from sensorframes.timebase import seconds_since_first
 
 vqf = pytest.importorskip("vqf")
 
@@ -144,12 +146,14 @@ def test_missing_or_irregular_time_is_refused_naming_rate(tmp_path, capsys):
 
 
 def test_rate_from_time_reports_jitter_and_refuses_disorder():
-    rate, line = methods.rate_from_time(np.arange(100) * 0.01, "t")
-    assert rate == pytest.approx(100.0) and "100.000 Hz" in line
-    with pytest.raises(sf.errors.DataError, match="not strictly increasing"):
-        methods.rate_from_time(np.array([0.0, 0.01, 0.01, 0.02]), "t")
+    rate, stats = fixed_rate(np.arange(100) * 0.01, "s", "t")
+    assert rate == pytest.approx(100.0) and stats.jitter < 1e-9 and stats.steps == 99
+    with pytest.raises(ValueError, match="not strictly increasing"):
+        fixed_rate(np.array([0.0, 0.01, 0.01, 0.02]), "s", "t")
+    ms = np.array([0, 10, 20, 30, 40, 50, 60, 70, 80, 90])
+    assert fixed_rate(ms, "ms", "t")[0] == pytest.approx(100.0)
     ns = np.int64(1_700_000_000_000_000_000) + np.arange(5, dtype=np.int64) * 10_000_000
-    np.testing.assert_array_equal(methods.seconds(ns, "ns"), np.arange(5) * 10_000_000 * 1e-9)  # exact from int64
+    np.testing.assert_array_equal(seconds_since_first(ns, "ns"), np.arange(5) * 10_000_000 * 1e-9)  # exact
 
 
 def test_lpf_smooths_the_ecompass_like_the_library_filter(tmp_path, capsys):
@@ -218,7 +222,7 @@ def test_the_x_io_recording_fuses_like_vqf_called_directly(tmp_path, capsys, rec
     q_cli = np.stack([t.column(f"q{k}").to_numpy() for k in range(4)], -1)
     c = columns(rec.path)
     gyr, acc, mag = enu_readings(c)
-    steps = np.diff(c["Time (s)"][: methods.RATE_ROWS])  # the rate as the command line reads it
+    steps = np.diff(c["Time (s)"][:SAMPLE_ROWS])  # the rate as the command line reads it
     q = vqf.VQF(float(np.median(steps))).updateBatch(gyr, acc, mag)["quat9D"]
     np.testing.assert_allclose(sf.matrix_from_quaternion(q_cli), expected_matrices(q, "ned"), atol=1e-9,
                                err_msg=rec.label)

@@ -7,22 +7,36 @@ even stride over the whole log). The calibration is in the log's own magnetomete
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 
+from ..errors import UsageError
+from ..log_conventions import settle_conventions
+from ..readers.log import LogSource, sensor_columns
 from ..readers.read import Reader
 from . import magnetic
+from .orient import given_of
 from .write import check_output, write_atomically
 
 
-def run_calibrate(args, layout) -> int:
+def run_calibrate(args, path, label: str) -> int:
     """Fit, print the report on stderr, write the JSON to ``-o`` (or stdout)."""
-    with Reader(args.input, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
-        spec = layout(args, reader.names, str(args.input))
-        out = check_output(args.output, [args.input], args.overwrite) if args.output else None
-        mag, rows = magnetic.read_mag(reader, spec.mag, on_error=args.on_error)
+    # only the magnetometer's columns and units matter: the calibration is in its own raw axes
+    given = dataclasses.replace(given_of(args), accel_units="g", accel_sign="acceleration", mag_axes="x,y,z")
+    with Reader(path, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
+        source = LogSource(reader, label)
+        facts = source.facts(given)
+        if not sensor_columns(facts, given).get("mag"):
+            raise UsageError(f"{label}: no magnetometer columns recognised; columns found: "
+                             f"{', '.join(repr(n) for n in source.names)}; name them with --mag X,Y,Z")
+        conv = settle_conventions(facts, given, source.sample(facts, given), label=label, fused=False,
+                                  mag_units_needed=True, what="calibrate")
+        out = check_output(args.output, [path, label], args.overwrite) if args.output else None
+        mag, rows = magnetic.read_mag(reader, conv.mag.columns, on_error=args.on_error)
+    units = conv.mag.units.value
     models = (args.model,) if args.model else magnetic.MODELS
-    cal, refused = magnetic.fit(mag, spec.mag_units, models)
+    cal, refused = magnetic.fit(mag, units, models)
     text = json.dumps(cal.to_dict(), indent=2) + "\n"
     if out is not None:
         write_atomically(out, lambda fh: fh.write(text.encode()))
@@ -30,10 +44,10 @@ def run_calibrate(args, layout) -> int:
         sys.stdout.write(text)
     if not args.quiet:
         err = sys.stderr
-        print(f"sensorframes calibrate: {args.input}", file=err)
-        print(f"  magnetometer columns {', '.join(spec.mag)} in {spec.mag_units} ({len(mag)} of {rows} rows fitted)",
+        print(f"sensorframes calibrate: {label}", file=err)
+        print(f"  magnetometer columns {', '.join(conv.mag.columns)} in {units} ({len(mag)} of {rows} rows fitted)",
               file=err)
-        for line in magnetic.describe(cal, spec.mag_units):
+        for line in magnetic.describe(cal, units):
             print(f"  {line}", file=err)
         before, after = magnetic.spread(mag), magnetic.spread(cal.apply(mag))
         print(f"  |m| spread:      {100 * before:.2f}% before, {100 * after:.2f}% after (std / mean)", file=err)

@@ -14,10 +14,12 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from ..errors import DataError, UsageError
+from ..orientation import HEADING_COLUMNS, ORIENT_COLUMNS
+from ..readers.log import LogSource
 from ..readers.read import Reader
 from . import interrupts
 from .convert import convert_layout
-from .orient import ORIENT_COLUMNS, orient_layout
+from .orient import orient_spec
 from .run import process_file
 from .summary import Summary
 from .write import (
@@ -41,39 +43,29 @@ def sample_path() -> Path:
     return Path(__file__).resolve().parents[1] / "data" / SAMPLE
 
 
-def table_spec(args, names: Sequence[str], label: str, path=None, notes: Sequence[str] = ()):
-    """The spec of a table command; a bad ``--axes`` and a pass-through column that would be
-    replaced by a computed one (``--time roll``, ``--keep yaw``) are usage errors. For ``orient``,
-    ``path`` is the log, whose data settle what neither the flags nor the layout say (issue 12)."""
-    try:
-        if args.command == "orient":
-            computed = ORIENT_COLUMNS + ("declination", "true_heading")
-            named = [args.time] if args.time else []
-            named += [c.strip() for c in args.gyro.split(",")] if args.gyro else []
-            _refuse_clashes(named, computed, label)  # bad usage first, before the data are looked at
-            evidence = None
-            if path is not None:
-                from .inspect import orient_evidence, parse_location
+def _orient(args, source: LogSource):
+    named = [args.time] if args.time else []
+    named += [c.strip() for c in args.gyro.split(",")] if args.gyro else []
+    _refuse_clashes(named, ORIENT_COLUMNS + HEADING_COLUMNS, source.label)  # bad usage before the data
+    return orient_spec(args, source)
 
-                evidence = orient_evidence(path, location=parse_location(getattr(args, "location", None)),
-                                           delimiter=getattr(args, "delimiter", None))
-            spec = orient_layout(names, frame=args.frame, axes=args.axes, accel_sign=args.accel_sign,
-                                 accel_units=args.accel_units, mag_units=args.mag_units, accel=args.accel,
-                                 mag=args.mag, gyro=args.gyro, time=args.time, continuous=args.continuous,
-                                 label=label, mag_axes=getattr(args, "mag_axes", None),
-                                 time_units=getattr(args, "time_units", None), evidence=evidence, notes=notes,
-                                 method=args.method, gyro_units=args.gyro_units, rate_hz=args.rate,
-                                 lpf=args.lpf, mag_cal=args.mag_cal, declination=args.declination,
-                                 location=args.location, date=args.date)
-        else:
-            spec = convert_layout(names, src_repr=args.from_repr, columns=args.columns,
-                                  src_convention=args.from_frame, src_order=args.order, dst_repr=args.to_repr,
-                                  dst_convention=args.to_frame, dst_order=args.to_order, keep=args.keep,
-                                  continuous=args.continuous, label=label)
-            computed = spec.output_names()[len(spec.passthrough):]
-    except ValueError as exc:  # e.g. sensorframes.earth_axes on --axes XYZ, NNN, NE
-        raise UsageError(str(exc)) from None
-    _refuse_clashes(spec.outputs if hasattr(spec, "outputs") else spec.passthrough, computed, label)
+
+def _convert(args, source: LogSource):
+    return convert_layout(source.names, src_repr=args.from_repr, columns=args.columns,
+                          src_convention=args.from_frame, src_order=args.order, dst_repr=args.to_repr,
+                          dst_convention=args.to_frame, dst_order=args.to_order, keep=args.keep,
+                          continuous=args.continuous, label=source.label)
+
+
+TABLE_COMMANDS = {"orient": _orient, "convert": _convert}
+"""How each table command is built from its arguments and its log (:class:`~.run.TableCommand`)."""
+
+
+def table_spec(args, source: LogSource):
+    """The :class:`~.run.TableCommand` of ``args.command`` on ``source``; a pass-through column that
+    would be replaced by a computed one (``--time roll``, ``--keep yaw``) is a usage error."""
+    spec = TABLE_COMMANDS[args.command](args, source)
+    _refuse_clashes(spec.outputs, spec.computed, source.label)
     return spec
 
 
@@ -205,11 +197,12 @@ def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo
     try:
         with open_reader(inp, label, block_bytes=args.block_size, batch_rows=args.batch_rows,
                          delimiter=getattr(args, "delimiter", None)) as reader:
-            spec = table_spec(args, reader.names, label, inp, reader.notes)
+            source = LogSource(reader, label)
+            spec = table_spec(args, source)
             _print_warnings(args, spec)
             bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
             try:
-                summary = _process(args, spec, reader, sink, report, bar, demo, check_stop)
+                summary = _process(args, spec, source, sink, report, bar, demo, check_stop)
                 # finish both (where a full disk shows) before either appears
                 sink.finish()
                 report.finish()
@@ -229,11 +222,12 @@ def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo
     return 0
 
 
-def _process(args, spec, reader: Reader, sink: AtomicOutput, report: ErrorReport, bar, demo: bool,
+def _process(args, spec, source: LogSource, sink: AtomicOutput, report: ErrorReport, bar, demo: bool,
              check_stop: Callable[[], None]) -> Summary:
     """:func:`process_file`; when every data row was malformed, the error report is kept and named."""
+    reader = source.reader
     try:
-        return process_file(args.command, spec, reader, sink, on_error=args.on_error, report=report,
+        return process_file(spec, source, sink, on_error=args.on_error, report=report,
                             progress=bar.update if bar else None,
                             limit_rows=DEMO_ROWS if demo and args.output is None else None,
                             threads=args.threads, check=check_stop)
@@ -253,9 +247,9 @@ def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, de
     name = "bundled sample (x-io recording excerpt, MIT licence)" if demo else str(inp)
     print(f"{PROG} {args.command}: {name}", file=err)
     print(f"  {spec.describe()}", file=err)
-    for note in getattr(spec, "notes", ()):
-        if not note.startswith("warning: "):
-            print(f"  {note}", file=err)
+    for note in spec.notes:
+        if not note.is_warning:
+            print(f"  {note.message}", file=err)
     for line in summary.notes + summary.lines():
         print(f"  {line}", file=err)
     rate = summary.rows / elapsed if elapsed > 0 else float("inf")
@@ -283,10 +277,10 @@ def run_dask(args) -> int:
         raise UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
     files = dask_engine.dataset_files(args.input)
     with Reader(files[0], batch_rows=args.batch_rows) as first:
-        spec = table_spec(args, first.names, str(files[0]), files[0])
+        spec = table_spec(args, LogSource(first, str(files[0])))
         _print_warnings(args, spec)
     started = time.perf_counter()
-    summary = dask_engine.run(args.command, spec, files, args.output, overwrite=args.overwrite,
+    summary = dask_engine.run(spec, files, args.output, overwrite=args.overwrite,
                               scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows,
                               quiet=args.quiet)
     elapsed = time.perf_counter() - started
@@ -298,35 +292,29 @@ def run_dask(args) -> int:
 
 def run_calibrate(args) -> int:
     from .calibrate import run_calibrate as calibrate
-    from .inspect import orient_evidence
 
-    def layout(args, names, label):
-        # only the magnetometer's columns and units matter here: the calibration is in its own raw axes
-        return orient_layout(names, axes=args.axes, accel=args.accel, mag=args.mag, mag_units=args.mag_units,
-                             accel_units="g", accel_sign="acceleration", mag_axes="x,y,z", label=label,
-                             method="ecompass", evidence=orient_evidence(args.input))
-
-    return calibrate(args, layout)
+    with input_file(args.input) as (inp, label):
+        return calibrate(args, inp, label)
 
 
 def _print_warnings(args, spec) -> None:
     """Flags or layouts the data contradict (issue 12): printed at once, even with -q."""
-    for note in getattr(spec, "notes", ()):
-        if note.startswith("warning: "):
-            print(f"{PROG} {args.command}: {note}", file=sys.stderr)
+    for note in spec.notes:
+        if note.is_warning:
+            print(f"{PROG} {args.command}: warning: {note.message}", file=sys.stderr)
 
 
 def run_inspect(args) -> int:
-    from .inspect import find_columns, inspect_reader, parse_location
+    from .inspect import find_columns, given_of_inspect, inspect_source
     from .inspect_report import to_json, to_text
 
-    location = parse_location(args.location)
-    path, label = (sample_path(), "bundled sample") if args.input is None else (args.input, args.input)
-    with Reader(path, delimiter=args.delimiter) as reader:
-        cols = find_columns(reader.names, accel=args.accel, gyro=args.gyro, mag=args.mag, quat=args.quat,
-                            time=args.time, label=label)
-        found = inspect_reader(reader, cols, location, limit=max(args.rows, 10))
-    print(to_json(found, label) if args.json else to_text(found, label))
+    name, shown = (str(sample_path()), "bundled sample") if args.input is None else (args.input, None)
+    with input_file(name) as (inp, label), open_reader(inp, shown or label, delimiter=args.delimiter) as reader:
+        source = LogSource(reader, shown or label)
+        given = given_of_inspect(args)
+        cols, facts = find_columns(source, given, quat=args.quat)
+        found = inspect_source(source, cols, facts, given, limit=max(args.rows, 10))
+    print(to_json(found, source.label) if args.json else to_text(found, source.label))
     return 0
 
 

@@ -16,8 +16,7 @@ import sensorframes as sf
 from sensorframes import conventions as registry
 
 from ..errors import UsageError
-from ..readers.layouts import time_column
-from .orient import last_valid
+from ..readers.layouts import TIME_NAMES, time_column
 
 REPRESENTATIONS = ("quaternion", "matrix", "euler")
 MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
@@ -44,14 +43,38 @@ class ConvertSpec:
     passthrough: tuple[str, ...] = ()
     continuous: bool = False
 
+    notes = ()
+    whole_file = False
+
     @property
     def numeric(self) -> tuple[str, ...]:
         return self.src_columns
 
     @property
+    def outputs(self) -> tuple[str, ...]:
+        return self.passthrough
+
+    @property
+    def computed(self) -> tuple[str, ...]:
+        return self.output_names()[len(self.passthrough):]
+
+    @property
+    def time_column(self) -> str | None:
+        return next((p for p in self.passthrough if p in TIME_NAMES), None)
+
+    @property
     def stateful(self) -> bool:
         """Continuous traces carry the last angles from one chunk to the next."""
         return self.continuous
+
+    def prepare(self, source) -> tuple[ConvertSpec, list[str]]:
+        return self, []
+
+    def chunk(self, columns: dict, previous):
+        return convert_chunk(self, columns, previous)
+
+    def summary_lines(self, state) -> list[str]:
+        return []
 
     def describe(self) -> str:
         src = self.src_repr + (f" ({self.src_order})" if self.src_repr == "quaternion" else "")
@@ -171,8 +194,10 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
     if spec.dst_repr == "euler":
         for name, v in zip(names, values):
             out[name] = v
-        if spec.continuous:
-            previous = last_valid(values, np.isfinite(values.roll), previous)
+        valid = np.isfinite(values.roll)
+        if spec.continuous and valid.any():
+            k = np.flatnonzero(valid)[-1]
+            previous = (values.roll[k], values.pitch[k], values.yaw[k])
         return out, previous
     flat = np.ascontiguousarray(values).reshape(len(src), -1)
     for k, name in enumerate(names):

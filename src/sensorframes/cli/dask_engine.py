@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import DataError, UsageError
+from ..readers.log import LogSource
 from ..readers.read import BATCH_ROWS, Reader
 from . import interrupts
 from .run import process_file
@@ -49,12 +50,12 @@ def dataset_files(dataset: str | os.PathLike) -> list[Path]:
     return files
 
 
-def process_one(kind: str, spec, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
+def process_one(spec, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
     """One task: the local engine on one file, written as Parquet to ``out_path``."""
     with Reader(in_path, batch_rows=batch_rows) as reader:
         sink = AtomicOutput(out_path)
         try:
-            summary = process_file(kind, spec, reader, sink)
+            summary = process_file(spec, LogSource(reader, in_path), sink)
             sink.commit()
         except BaseException:
             sink.abort()
@@ -89,7 +90,7 @@ def _check_destination(out: Path, files: Sequence[Path], overwrite: bool) -> Non
         raise UsageError(f"{out}: folder {str(out.parent)!r} does not exist")
 
 
-def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
+def run(spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
         scheduler: str | None = None, n_workers: int = 2, batch_rows: int = BATCH_ROWS,
         quiet: bool = False) -> Summary:
     """Process ``files`` on Dask into the folder ``output``; the merged :class:`~sensorframes.cli.summary.Summary`.
@@ -117,7 +118,7 @@ def run(kind: str, spec, files: Sequence[Path], output: str | os.PathLike, *, ov
                         cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=logging.CRITICAL)
                     client = Client(cluster)
-            results = _gather(client, kind, spec, files, staging, batch_rows)
+            results = _gather(client, spec, files, staging, batch_rows)
         finally:
             with interrupts.deferred():  # closing must finish too
                 if client is not None:
@@ -148,10 +149,10 @@ def _quiet_logs(quiet: bool):
             lg.setLevel(level)
 
 
-def _gather(client, kind: str, spec, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:
+def _gather(client, spec, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:
     """Submit one task per file and wait for all; a task's failure is a :class:`DataError`."""
-    futures = [client.submit(process_one, kind, spec, str(f), str(staging / f.name), batch_rows,
-                             pure=False, key=f"sensorframes-{kind}-{n}-{os.getpid()}-{id(staging)}")
+    futures = [client.submit(process_one, spec, str(f), str(staging / f.name), batch_rows,
+                             pure=False, key=f"sensorframes-{type(spec).__name__}-{n}-{os.getpid()}-{id(staging)}")
                for n, f in enumerate(files)]
     try:
         return client.gather(futures)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import warnings
 
 import numpy as np
 
@@ -25,8 +24,6 @@ FIT_SAMPLES = 200_000
 """At most this many magnetometer rows are kept for a fit (every k-th row; k doubles as the log grows)."""
 MODELS = (10, 7, 4)
 """``--mag-cal auto`` tries these models in turn, and says which one the data could determine."""
-LATITUDE_NAMES = ("latitude", "lat")
-LONGITUDE_NAMES = ("longitude", "lon", "lng", "long")
 
 
 def read_mag(reader: Reader, columns: tuple[str, ...], on_error: str = "fail") -> tuple[np.ndarray, int]:
@@ -91,14 +88,15 @@ def load(path: str) -> sf.MagCalibration:
         raise DataError(f"not a calibration file (from `sensorframes calibrate -o FILE`): {exc}", path) from None
 
 
-def auto(reader: Reader, spec) -> tuple[sf.MagCalibration, list[str]]:
-    """``--mag-cal auto``: a first pass over the log's magnetometer columns, then a fit."""
-    with Reader(reader.path, block_bytes=reader.block_bytes, batch_rows=reader.batch_rows) as first:
-        mag, rows = read_mag(first, spec.mag, on_error="skip")
-    cal, refused = fit(mag, spec.mag_units)
-    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag)} of {rows} rows, model "
-             f"{cal.model}, field {cal.field:.2f} {spec.mag_units}, fit error {cal.fit_error:.2f}%, "
-             f"|m| spread {100 * spread(mag):.1f}% -> {100 * spread(cal.apply(mag)):.1f}%)"]
+def auto(reader: Reader, mag) -> tuple[sf.MagCalibration, list[str]]:
+    """``--mag-cal auto``: a pass over the log's magnetometer columns (``mag``, a
+    :class:`~sensorframes.log_conventions.SensorConvention`), then a fit."""
+    mag_rows, rows = read_mag(reader, mag.columns, on_error="skip")
+    units = mag.units.value
+    cal, refused = fit(mag_rows, units)
+    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag_rows)} of {rows} rows, model "
+             f"{cal.model}, field {cal.field:.2f} {units}, fit error {cal.fit_error:.2f}%, "
+             f"|m| spread {100 * spread(mag_rows):.1f}% -> {100 * spread(cal.apply(mag_rows)):.1f}%)"]
     notes += [f"  not determined: {r.splitlines()[0][:140]}" for r in refused]
     return cal, notes
 
@@ -123,51 +121,11 @@ def parse_date(text: str) -> datetime.date:
         raise UsageError(f"--date takes YYYY-MM-DD, got {text!r}") from None
 
 
-def position_columns(names) -> tuple[str, str] | None:
-    """Latitude and longitude columns of a header (e.g. from GPS), matched case-insensitively."""
-    lower = {n.lower(): n for n in names}
-    lat = next((lower[n] for n in LATITUDE_NAMES if n in lower), None)
-    lon = next((lower[n] for n in LONGITUDE_NAMES if n in lower), None)
-    return (lat, lon) if lat and lon else None
-
-
 def wmm(lat, lon, alt_km, date) -> np.ndarray:
     """WMM2025 declination (deg, east positive); NaN where the position is missing or unreliable."""
-    lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
-    out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
-    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
-    if ok.any():
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", sf.geomag.GeomagWarning)  # the blackout zone is NaN, counted
-                out[ok] = sf.declination(np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok],
-                                         alt_km, date)
-        except ImportError as exc:
-            raise UsageError(str(exc)) from None
-        except ValueError as exc:
-            raise UsageError(f"WMM2025 cannot give the declination: {exc}") from None
-    return out
-
-
-def true_heading(compass: np.ndarray, declination) -> np.ndarray:
-    """``(compass + declination) mod 360`` in [0, 360), degrees."""
-    h = np.mod(np.asarray(compass, dtype=float) + declination, 360.0)
-    return np.where(h >= 360.0, h - 360.0, h) + 0.0
-
-
-def resolve_declination(spec) -> tuple[float | None, str | None]:
-    """A fixed declination (deg) from ``--declination`` or ``--location`` + ``--date``, and its summary line."""
-    if spec.declination is not None:
-        return spec.declination, f"true_heading:    compass + {spec.declination:g} deg (--declination): true north"
-    if spec.location is not None and spec.date is None:
-        return None, ("true_heading:    not computed: --location without --date (the field changes from year to "
-                      "year); give --date YYYY-MM-DD")
-    if spec.location is not None:
-        lat, lon, alt = spec.location
-        d = float(wmm(lat, lon, alt, parse_date(spec.date)))
-        if not np.isfinite(d):
-            raise UsageError(f"--location {lat:g},{lon:g}: the declination is undefined there (too close to a "
-                             "magnetic pole: WMM2025's blackout zone); give --declination DEG")
-        return d, (f"true_heading:    compass + {d:.2f} deg (WMM2025 at {lat:g}, {lon:g}, {alt:g} km on "
-                   f"{spec.date}): true north")
-    return None, None
+    try:
+        return sf.geomag.declination_or_nan(lat, lon, alt_km, date)
+    except ImportError as exc:
+        raise UsageError(str(exc)) from None
+    except ValueError as exc:
+        raise UsageError(f"WMM2025 cannot give the declination: {exc}") from None

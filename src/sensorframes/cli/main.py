@@ -23,11 +23,12 @@ from collections.abc import Sequence
 import sensorframes as sf
 
 from ..errors import DataError, UsageError
-from ..readers.layouts import ACCEL_UNITS, MAG_UNITS
+from ..orientation import OFFLINE_MAX_ROWS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
+from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 from . import commands, interrupts
 from .convert import REPRESENTATIONS, convention_names
-from .methods import METHODS, OFFLINE_MAX_ROWS
+from .orient import METHODS
 from .run import default_threads
 
 PROG = commands.PROG
@@ -136,7 +137,7 @@ def _log_flags(p: argparse.ArgumentParser) -> None:
     """Flags of the log's conventions (issue 12): magnetometer axes, time unit, CSV delimiter."""
     p.add_argument("--mag-axes", metavar="X,Y,Z", help="magnetometer axes in the accelerometer's: a signed "
                    "permutation such as y,x,-z (mx', my', mz' = my, mx, -mz); x,y,z when aligned")
-    p.add_argument("--time-units", choices=("s", "ms", "us", "ns"), help="unit of the time column")
+    p.add_argument("--time-units", choices=TIME.units, help="unit of the time column")
     p.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
 
 
@@ -148,7 +149,7 @@ def _inspect_parser(sub) -> None:
                        "confidence, and the orient flags they give.", epilog=_INSPECT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     i.add_argument("input", nargs="?", metavar="LOG", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor "
-                   "Logger folder or zip); the bundled x-io sample if absent")
+                   "Logger folder or zip; - for stdin); the bundled x-io sample if absent")
     i.add_argument("--json", action="store_true", help="print one JSON object")
     i.add_argument("--quat", metavar="A,B,C,D", help="quaternion columns, in file order")
     i.add_argument("--location", metavar="LAT,LON", help="where the log was recorded (deg): settles the "
@@ -171,14 +172,15 @@ def _calibrate_parser(sub) -> None:
                               "Record slow figure-eights through every orientation: a log turned about one axis "
                               "only cannot determine the soft iron.",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet)")
+    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger "
+                   "folder or zip; - for stdin)")
     k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
     k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     k.add_argument("--model", type=int, choices=(4, 7, 10),
                    help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
                         "data determine, trying 10, 7, 4)")
     for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
-                     ("--mag-units", {"choices": tuple(MAG_UNITS)})):
+                     ("--mag-units", {"choices": MAGNETIC_FIELD.units})):
         k.add_argument(flag, help=f"as for orient ({flag})", **kw)
     k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
     k.add_argument("-q", "--quiet", action="store_true", help="no report")
@@ -206,8 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
     o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
                    help="input accelerometer sign: gravity-positive or acceleration-positive (specific force)")
-    o.add_argument("--accel-units", choices=tuple(ACCEL_UNITS), help="accelerometer units")
-    o.add_argument("--mag-units", choices=tuple(MAG_UNITS), help="magnetometer units")
+    o.add_argument("--accel-units", choices=ACCELERATION.units, help="accelerometer units")
+    o.add_argument("--mag-units", choices=MAGNETIC_FIELD.units, help="magnetometer units")
     o.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
     o.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
     o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
@@ -216,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ecompass (accelerometer + magnetometer per sample; the default without gyroscope), "
                         "vqf (gyro-aided fusion, streaming; the default with gyroscope columns) or vqf-offline "
                         f"(whole file, forward-backward; at most {OFFLINE_MAX_ROWS:,} rows)")
-    o.add_argument("--gyro-units", choices=("deg/s", "rad/s"), help="gyroscope units (the x-io layout: deg/s)")
+    o.add_argument("--gyro-units", choices=ANGULAR_RATE.units, help="gyroscope units (the x-io layout: deg/s)")
     o.add_argument("--rate", type=float, metavar="HZ",
                    help="sample rate for fusion and --lpf (default: read from the time column)")
     o.add_argument("--lpf", type=float, metavar="COEF",

@@ -11,20 +11,37 @@ import os
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from typing import Protocol
 
 import numpy as np
 
 from ..errors import DataError
-from ..readers.layouts import TIME_NAMES
-from ..readers.read import Chunk, Reader
-from .convert import ConvertSpec, convert_chunk
-from .methods import OFFLINE_MAX_ROWS, OrientState
-from .orient import OrientSpec, orient_chunk, prepare
+from ..orientation import OFFLINE_MAX_ROWS
+from ..readers.log import LogSource
+from ..readers.read import Chunk
 from .summary import Summary
 from .write import AtomicOutput, ErrorReport
 
-COMMANDS = {"orient": orient_chunk, "convert": convert_chunk}
-"""The chunk function of each table command."""
+
+class TableCommand(Protocol):
+    """What the pipeline needs of a table command (``orient``'s :class:`~.orient.OrientSpec`,
+    ``convert``'s :class:`~.convert.ConvertSpec`): its columns, a preparing pass, one chunk's
+    output, its summary."""
+
+    numeric: tuple[str, ...]  # columns read as float64
+    passthrough: tuple[str, ...]  # columns read as they are (Arrow)
+    outputs: tuple[str, ...]  # input columns written back
+    computed: tuple[str, ...]  # the columns it computes
+    stateful: bool  # chunks run in order, each given the state the one before left
+    whole_file: bool  # one chunk holding every row
+    time_column: str | None
+    notes: tuple
+
+    def describe(self) -> str: ...
+    def prepare(self, source: LogSource) -> tuple[TableCommand, list[str]]: ...
+    def chunk(self, columns: dict, state): ...
+    def summary_lines(self, state) -> list[str]: ...
+
 
 
 def to_table(out: dict[str, object]):
@@ -34,8 +51,8 @@ def to_table(out: dict[str, object]):
     return pa.table(dict(out))
 
 
-def computed(fn, spec, chunks: Iterator[Chunk], threads: int, encode: Callable | None = None,
-             box: dict | None = None):
+def computed(spec: TableCommand, chunks: Iterator[Chunk], threads: int, encode: Callable | None = None,
+              box: dict | None = None):
     """(chunk, output columns, table, encoded) in input order, computed on up to ``threads`` threads.
 
     NumPy and Arrow release the GIL in their loops, so chunks overlap with reading and writing.
@@ -46,13 +63,13 @@ def computed(fn, spec, chunks: Iterator[Chunk], threads: int, encode: Callable |
     if threads <= 1 or spec.stateful:
         state = None
         for chunk in chunks:
-            out, state = fn(spec, chunk.columns, state)
+            out, state = spec.chunk(chunk.columns, state)
             if box is not None:
                 box["state"] = state
             yield chunk, out, to_table(out), None
         return
     def work(columns):
-        out, _ = fn(spec, columns, None)
+        out, _ = spec.chunk(columns, None)
         table = to_table(out)
         return out, table, encode(table) if encode is not None else None
 
@@ -81,32 +98,29 @@ def default_threads() -> int:
     return max(1, min(n, 4))
 
 
-def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink: AtomicOutput, *,
-                 on_error: str = "fail", report: ErrorReport | None = None,
-                 progress: Callable[[int], None] | None = None, limit_rows: int | None = None,
-                 threads: int = 1, check: Callable[[], None] | None = None) -> Summary:
-    """Run ``orient`` or ``convert`` (``kind``) over every chunk of ``reader`` into ``sink``.
+def process_file(spec: TableCommand, source: LogSource, sink: AtomicOutput, *, on_error: str = "fail",
+                 report: ErrorReport | None = None, progress: Callable[[int], None] | None = None,
+                 limit_rows: int | None = None, threads: int = 1,
+                 check: Callable[[], None] | None = None) -> Summary:
+    """Run a table command over every chunk of ``source`` into ``sink``.
 
     The same function serves the local engine and every Dask task; the output does not depend on
     ``threads`` or on the chunk sizes. ``limit_rows`` stops writing after that many rows (the
     statistics still cover the whole file). ``check`` is called after every chunk (the command line
     raises there when interrupted). The caller commits or aborts ``sink``.
     """
-    fn = COMMANDS[kind]
     summary = Summary(files=1)
-    if kind == "orient":
-        spec, summary.notes = prepare(spec, reader)
+    spec, summary.notes = spec.prepare(source)
     report = report or ErrorReport(None)
+    reader = source.reader
     written = 0
     last_pos = 0
-    time = getattr(spec, "time", None) or next((p for p in getattr(spec, "passthrough", ()) if p in TIME_NAMES),
-                                               None)
     chunks = reader.chunks(spec.numeric, spec.passthrough, on_error=on_error, on_skip=report.add)
-    if getattr(spec, "whole_file", False):
-        chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, f"--method {getattr(spec, 'method', '')}")])
+    if spec.whole_file:
+        chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, "--method vqf-offline")])  # the one whole-file method
     box: dict = {}
-    for _chunk, out, table, encoded in computed(fn, spec, chunks, threads, sink.encoder(), box):
-        summary.update(out, time)
+    for _chunk, out, table, encoded in computed(spec, chunks, threads, sink.encoder(), box):
+        summary.update(out, spec.time_column)
         if limit_rows is None:
             sink.write(table, encoded)
         elif written < limit_rows:
@@ -119,8 +133,7 @@ def process_file(kind: str, spec: OrientSpec | ConvertSpec, reader: Reader, sink
         if check is not None:
             check()
     summary.skipped = report.count
-    if kind == "orient":
-        summary.notes += (box.get("state") or OrientState()).summary_lines(spec)
+    summary.notes += spec.summary_lines(box.get("state"))
     return summary
 
 

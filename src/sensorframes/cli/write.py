@@ -29,7 +29,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from ..errors import UsageError
-from ..readers.read import file_format
+from ..readers.formats import file_format
 from . import interrupts
 
 TEMP_TAG = "sensorframes"

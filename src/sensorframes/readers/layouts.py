@@ -12,18 +12,17 @@ import dataclasses
 import re
 from collections.abc import Sequence
 
-STANDARD_GRAVITY = 9.80665
-"""m/s^2 per g, to turn accelerometer readings in m/s^2 into g."""
-ACCEL_UNITS = {"g": 1.0, "m/s^2": 1.0 / STANDARD_GRAVITY}
-"""Accelerometer units: the factor to g."""
-MAG_UNITS = {"uT": 1.0, "nT": 1e-3, "mG": 0.1, "G": 100.0}
-"""Magnetometer units: the factor to uT."""
+from ..errors import UsageError
+from ..log_conventions import LayoutFacts
+from ..units import QUANTITIES, parse_unit
+
 TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s", "time_ms", "time_us", "time_ns", "timestamp_us",
               "accelerometerTimestamp_sinceReboot(s)", "seconds_elapsed")
 """Time column names, in order of preference (matched exactly first, then case-insensitively)."""
-UNIT_SPELLINGS = {"g": "g", "m/s^2": "m/s^2", "m/s²": "m/s^2", "m/s/s": "m/s^2", "uT": "uT", "µT": "uT",
-                  "μT": "uT", "nT": "nT", "mG": "mG", "G": "G", "deg/s": "deg/s", "°/s": "deg/s", "rad/s": "rad/s"}
-"""Unit spellings found in headers, and the unit each one means."""
+LATITUDE_NAMES = ("latitude", "lat", "gps_lat", "locationlatitude(wgs84)", "latitude (°)", "location latitude :")
+LONGITUDE_NAMES = ("longitude", "lon", "lng", "long", "gps_lon", "locationlongitude(wgs84)", "longitude (°)",
+                   "location longitude :")
+"""Position column names (compared in lower case), the one table ``inspect`` and ``orient`` read."""
 
 
 class AmbiguousColumns(ValueError):
@@ -78,11 +77,12 @@ class Layout:
 
 
 def unit_name(spelling: str, sensor: str) -> str:
-    """The unit a header spelling means for ``sensor`` ("" when the header names none)."""
-    spelling = spelling.strip()
-    if sensor == "accel" and spelling == "G":
-        return "g"  # an accelerometer in 'G' (SensorLog) reads standard gravities, not gauss
-    return UNIT_SPELLINGS.get(spelling, UNIT_SPELLINGS.get(spelling.lower(), spelling))
+    """The unit a header spelling means for ``sensor`` ("" when the header names none; the spelling
+    itself when it is no unit of the sensor's quantity). An accelerometer in 'G' (SensorLog) reads
+    standard gravities, a magnetometer in 'G' gauss: :data:`sensorframes.units.QUANTITIES` knows."""
+    if not spelling.strip():
+        return ""
+    return parse_unit(spelling, QUANTITIES[sensor]) or spelling.strip()
 
 
 _PHONE = "device axes x right, y up the screen, z out of it: ENU when flat, screen up, top edge north"
@@ -178,3 +178,57 @@ def quaternion_columns(names: Sequence[str]) -> tuple[str, str, str, str] | None
             cols = [lower[g.lower()] for g in group]
             return tuple(sorted(cols, key=list(names).index))
     return None
+
+
+def by_name(names: Sequence[str], wanted: Sequence[str]) -> str | None:
+    """The first of ``wanted`` (lower case) that is a column of ``names``, compared case-insensitively."""
+    lower = {n.lower(): n for n in names}
+    return next((lower[w] for w in wanted if w in lower), None)
+
+
+def position_columns(names: Sequence[str]) -> tuple[str, str] | None:
+    """The latitude and longitude columns of a header (:data:`LATITUDE_NAMES`, :data:`LONGITUDE_NAMES`)."""
+    lat, lon = by_name(names, LATITUDE_NAMES), by_name(names, LONGITUDE_NAMES)
+    return (lat, lon) if lat and lon else None
+
+
+def _one_unit(units: tuple[str, ...], sensor: str, label: str) -> str | None:
+    """The unit all of a sensor's columns name (None: none names one); mixed or unknown units are refused."""
+    flag = {"accel": "--accel-units", "gyro": "--gyro-units", "mag": "--mag-units"}[sensor]
+    quantity = QUANTITIES[sensor]
+    if not any(units):
+        return None
+    if not all(units):
+        raise UsageError(f"{label}: only some {quantity.name} columns name a unit ({', '.join(units)}); give {flag}")
+    if len(set(units)) > 1:
+        raise UsageError(f"{label}: the {quantity.name} axes are in different units ({', '.join(units)}); "
+                         f"rewrite them in one unit or give {flag}")
+    if units[0] not in quantity.units:
+        raise UsageError(f"{label}: units {units[0]!r} not known; give {flag} {'|'.join(quantity.units)}")
+    return units[0]
+
+
+def header_facts(names: Sequence[str], label: str = "input", *, named: bool = False,
+                 require: Sequence[str] = ("accel", "mag")) -> LayoutFacts:
+    """What a header says: the first layout with every ``require``-d sensor (:func:`recognise`), its
+    columns, the units its names state, the convention it documents; the time, quaternion and
+    position columns. An unrecognised header gives a ``"columns"`` layout with no sensor columns.
+    ``named``: the caller names the sensor columns, so an ambiguous layout does not matter."""
+    try:
+        hit = recognise(names, require)
+    except AmbiguousColumns as exc:
+        if not named:
+            raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
+        hit = None
+    time = time_column(names)
+    common = dict(time=time, time_unit=time_unit(time), position=position_columns(names))
+    quat = quaternion_columns(names)
+    if hit is None:
+        return LayoutFacts("columns", {"quat": quat} if quat else {}, mag_axes=None, **common)
+    layout, cols = hit
+    columns = {sensor: found[0] for sensor, found in cols.items()}
+    if quat:
+        columns["quat"] = quat
+    units = {sensor: u for sensor, found in cols.items() if (u := _one_unit(found[1], sensor, label))}
+    return LayoutFacts(layout.name, columns, units, axes=layout.axes, accel_sign=layout.accel_sign,
+                       mag_axes=layout.mag_axes, **common)

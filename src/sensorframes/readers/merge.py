@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, UsageError
+from ..log_conventions import LayoutFacts
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv")
@@ -32,7 +33,7 @@ FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
-def _members(path: Path) -> dict[str, bytes]:
+def _members(path: Path, raw=None) -> dict[str, bytes]:
     """The Sensor Logger files of a folder or a zip (found at any depth), by file name."""
     out: dict[str, bytes] = {}
     if path.is_dir():
@@ -42,7 +43,7 @@ def _members(path: Path) -> dict[str, bytes]:
                 out[name] = hits[0].read_bytes()
         return out
     try:
-        with zipfile.ZipFile(path) as zf:
+        with zipfile.ZipFile(raw if raw is not None else path) as zf:
             for info in zf.infolist():
                 base = os.path.basename(info.filename)
                 if base in FILES and base not in out:
@@ -107,8 +108,11 @@ def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.nd
                      "Accelerometer.csv); folders of Parquet files need --engine dask")
 
 
-def read_sensor_logger(path: str | os.PathLike):
-    """A Sensor Logger export merged into one table: ``(pyarrow.Table, notes, meta)``.
+def read_sensor_logger(path: str | os.PathLike, raw=None):
+    """A Sensor Logger export merged into one table: ``(pyarrow.Table, notes, meta, facts)``.
+
+    ``raw``: the zip file already open (read from it, not opened again); ``facts`` the
+    :class:`~sensorframes.log_conventions.LayoutFacts` of the export (its columns, units, axes).
 
     Columns: ``time`` (int64 ns since the epoch, exact), ``seconds_elapsed``, ``TotalAcceleration
     x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``
@@ -118,7 +122,7 @@ def read_sensor_logger(path: str | os.PathLike):
 
     path = Path(path)
     label = str(path)
-    files = _members(path)
+    files = _members(path, raw)
     acc, source = _accelerometer(files, label)
     t, t0 = acc["time"], int(acc["time"][0])
     cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
@@ -142,4 +146,18 @@ def read_sensor_logger(path: str | os.PathLike):
         lat, lon = np.nanmedian(loc["latitude"]), np.nanmedian(loc["longitude"])
         if np.isfinite(lat) and np.isfinite(lon):
             meta["location"] = (float(lat), float(lon))
-    return pa.table(cols), notes, meta
+    return pa.table(cols), notes, meta, _facts(cols, meta)
+
+
+def _facts(cols: dict, meta: dict) -> LayoutFacts:
+    columns = {"accel": tuple(f"TotalAcceleration {c} (m/s^2)" for c in "xyz")}
+    units = {"accel": "m/s^2"}
+    for name, (sensor, unit) in SENSORS.items():
+        key = {"Gyroscope.csv": "gyro", "Magnetometer.csv": "mag"}[name]
+        if f"{sensor} x ({unit})" in cols:
+            columns[key] = tuple(f"{sensor} {c} ({unit})" for c in "xyz")
+            units[key] = unit
+    if "qw" in cols:
+        columns["quat"] = ("qx", "qy", "qz", "qw")
+    return LayoutFacts("sensor-logger", columns, units, axes="ENU", accel_sign=None, mag_axes="x,y,z", time="time",
+                       time_unit="ns", location=meta.get("location"))

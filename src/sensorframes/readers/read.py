@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import DataError, RowError, UsageError
 from .cells import as_passthrough, delimiter_of, passthrough_type
+from .formats import sniff_format
 
 BLOCK_BYTES = 2 << 20
 """Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
@@ -57,41 +58,6 @@ class Chunk:
     columns: dict[str, object]
     first_line: int
     rows: int
-
-
-def sniff_format(path: str | os.PathLike) -> str:
-    """The input's format: by extension (.parquet/.pq, .gz, .csv/.txt), checked against the first
-    bytes (gzip magic, Parquet ``PAR1``); by those bytes alone for any other name (also ``"zip"``
-    and ``"ulog"``), else ``"csv"``.
-
-    A file whose content contradicts its extension is bad data (:class:`DataError`), never read as
-    something else.
-    """
-    with open(path, "rb") as fh:
-        head = fh.read(8)
-    found = ("csv.gz" if head[:2] == b"\x1f\x8b" else "parquet" if head[:4] == b"PAR1"
-             else "zip" if head[:4] == b"PK\x03\x04" else "ulog" if head[:4] == b"ULog" else "csv")
-    try:
-        named = file_format(path)
-    except UsageError:
-        return found
-    if named != found and head:
-        expected = {"parquet": "a Parquet file", "csv.gz": "a gzip file", "csv": "a text CSV file"}[named]
-        raise DataError(f"not {expected} (its first bytes say {found}); the name and the content disagree",
-                        str(path))
-    return named
-
-
-def file_format(path: str | os.PathLike) -> str:
-    """``"parquet"``, ``"csv.gz"`` or ``"csv"`` from a file name's extension (case-insensitive)."""
-    name = str(path).lower()
-    if name.endswith((".parquet", ".pq")):
-        return "parquet"
-    if name.endswith(".gz"):
-        return "csv.gz"
-    if name.endswith((".csv", ".txt")):
-        return "csv"
-    raise UsageError(f"{path}: unknown output format; use a name ending in .csv, .csv.gz or .parquet")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -125,31 +91,43 @@ class Reader:
         self.rows_read = 0
         self._flags: tuple[str, ...] = ()
         self._pass_types: dict[str, object] = {}
+        self.facts = None  # what a format that knows itself says (merged logs), else None: the header tells
+        self._raw = None
+        self._data_start = None
         if self.path.is_dir():
             from .merge import read_sensor_logger
 
             self.format = "table"
             self._open_table(*read_sensor_logger(self.path))
             return
-        self.format = sniff_format(self.path)
-        if self.format == "parquet":
-            self._open_parquet()
-        elif self.format == "zip":
-            from .merge import read_sensor_logger
+        # opened once: every pass over the file (the sample, the run, a calibration) rewinds this handle
+        self._raw = open(self.path, "rb")  # noqa: SIM115 (closed by close())
+        try:
+            head = self._raw.read(8)
+            self._raw.seek(0)
+            self.format = sniff_format(self.path, head)
+            if self.format == "parquet":
+                self._open_parquet()
+            elif self.format == "zip":
+                from .merge import read_sensor_logger
 
-            self.format = "table"
-            self._open_table(*read_sensor_logger(self.path))
-        elif self.format == "ulog":
-            from .ulog import read_ulog
+                self.format = "table"
+                self._open_table(*read_sensor_logger(self.path, self._raw))
+            elif self.format == "ulog":
+                from .ulog import read_ulog
 
-            self.format = "table"
-            self._open_table(*read_ulog(self.path))
-        else:
-            self._open_csv()
+                self.format = "table"
+                self._open_table(*read_ulog(self.path, self._raw))
+            else:
+                self._open_csv()
+        except BaseException:
+            self.close()
+            raise
 
     # -- in-memory tables (merged logs) ------------------------------------------------------
-    def _open_table(self, table, notes: Sequence[str], meta: dict) -> None:
+    def _open_table(self, table, notes: Sequence[str], meta: dict, facts=None) -> None:
         self._table = table
+        self.facts = facts
         self.notes = tuple(notes)
         self.meta = dict(meta)
         self.names = list(table.column_names)
@@ -163,7 +141,7 @@ class Reader:
 
         try:
             # no pre-buffering, buffered column reads: memory stays near one batch, not one row group
-            self._pq = pq.ParquetFile(self.path, pre_buffer=False, buffer_size=1 << 20)
+            self._pq = pq.ParquetFile(self._raw, pre_buffer=False, buffer_size=1 << 20)
         except Exception as exc:  # pyarrow raises ArrowInvalid / OSError for damaged files
             raise DataError(f"not a readable Parquet file (truncated or damaged?): {exc}", self.label) from None
         self.names = list(self._pq.schema_arrow.names)
@@ -234,7 +212,6 @@ class Reader:
 
     # -- CSV -------------------------------------------------------------------------------
     def _open_csv(self) -> None:
-        self._raw = open(self.path, "rb")
         self.size = os.fstat(self._raw.fileno()).st_size
         self._stream = gzip.GzipFile(fileobj=self._raw, mode="rb") if self.format == "csv.gz" else self._raw
         try:
@@ -243,6 +220,7 @@ class Reader:
             self.close()
             raise
         self._line = 2
+        self._data_start = self._stream.tell()
 
     def _parse_header(self, head: bytes) -> None:
         if not head.strip():
@@ -455,15 +433,28 @@ class Reader:
                 raise DataError(f"columns {where} are all named {name!r}: which one is meant cannot be told; "
                                 "rename them", self.label)
         on_skip = on_skip or (lambda err: None)
+        self._rewind()
         gen = {"parquet": self._parquet_chunks, "table": self._table_chunks}.get(self.format, self._csv_chunks)
         yield from gen(numeric, passthrough, on_error, on_skip)
         if self.rows_read == 0:
             raise DataError("no data rows" + (" (header only)" if self.format != "parquet" else ""), self.label)
 
+    def _rewind(self) -> None:
+        """Every pass starts at the first data row, on the handle opened once."""
+        self.position = 0
+        self.rows_read = 0
+        if self._data_start is not None:
+            try:
+                self._stream.seek(self._data_start)
+            except (OSError, EOFError, zlib.error) as exc:
+                raise DataError(f"cannot decompress (truncated or damaged gzip?): {exc}", self.label, 1) from None
+            self._line = 2
+
     def close(self) -> None:
-        if self.format not in ("parquet", "table"):
-            if self._stream is not self._raw:
-                self._stream.close()
+        stream = getattr(self, "_stream", None)
+        if stream is not None and stream is not self._raw:
+            stream.close()
+        if self._raw is not None:
             self._raw.close()
 
     def __enter__(self) -> Reader:

@@ -15,6 +15,7 @@ import os
 import numpy as np
 
 from ..errors import DataError, UsageError
+from ..log_conventions import LayoutFacts
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer")
 
@@ -24,9 +25,11 @@ def _topic(ulog, name: str):
     return min(found, key=lambda d: d.multi_id) if found else None
 
 
-def read_ulog(path: str | os.PathLike):
-    """A ULog file as ``(pyarrow.Table, notes, meta)``: ``timestamp`` (int64 us),
-    ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]``."""
+def read_ulog(path: str | os.PathLike, raw=None):
+    """A ULog file as ``(pyarrow.Table, notes, meta, facts)``: ``timestamp`` (int64 us),
+    ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]``; parsed once, from
+    ``raw`` (the file already open) when given; ``facts`` its
+    :class:`~sensorframes.log_conventions.LayoutFacts` (FRD body axes, m/s^2, rad/s, gauss, us)."""
     try:
         from pyulog import ULog
     except ImportError:
@@ -35,7 +38,7 @@ def read_ulog(path: str | os.PathLike):
 
     label = str(path)
     try:
-        ulog = ULog(str(path), list(TOPICS))
+        ulog = ULog(raw if raw is not None else str(path), list(TOPICS))
     except Exception as exc:  # pyulog raises plain exceptions of several kinds on damaged files
         raise DataError(f"not a readable ULog file (truncated or damaged?): {exc}", label) from None
     sc = _topic(ulog, "sensor_combined")
@@ -60,4 +63,12 @@ def read_ulog(path: str | os.PathLike):
         notes.append(f"vehicle_magnetometer ({len(tm)} rows) linearly interpolated onto it (NaN outside its span)")
     else:
         notes.append("no vehicle_magnetometer topic")
-    return pa.table(cols), notes, {}
+    columns = {"accel": tuple(f"accelerometer_m_s2[{k}]" for k in range(3)),
+               "gyro": tuple(f"gyro_rad[{k}]" for k in range(3))}
+    units = {"accel": "m/s^2", "gyro": "rad/s"}
+    if "magnetometer_ga[0]" in cols:
+        columns["mag"] = tuple(f"magnetometer_ga[{k}]" for k in range(3))
+        units["mag"] = "G"
+    facts = LayoutFacts("px4", columns, units, axes="NED", accel_sign="acceleration", mag_axes="x,y,z",
+                        time="timestamp", time_unit="us")
+    return pa.table(cols), notes, {}, facts

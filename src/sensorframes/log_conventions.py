@@ -1,0 +1,347 @@
+"""What a log means: its columns and each sensor's convention, settled once, with where each came from.
+
+Three inputs meet here: what the caller gives (:class:`Given`: command-line flags or keywords of
+:func:`sensorframes.read_log`), what the layout and the log's own metadata say (:class:`LayoutFacts`,
+from a reader), and what the data show (an :class:`~sensorframes.inspection.Inspection` of a sample of
+rows). :func:`settle_conventions` applies the rule of :mod:`sensorframes.settle` to each fact and
+returns :class:`LogConventions`, or raises :class:`~sensorframes.settle.Unsettled` naming every
+flag still needed. NumPy only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import warnings
+from collections.abc import Mapping
+
+import numpy as np
+
+from . import inspection
+from .frames import earth_axes
+from .settle import Note, Origin, Settled, Settler, Told, info
+from .units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD
+
+SIGNS = ("gravity", "acceleration")
+"""Accelerometer sign conventions, as ``Frame.accelerometer``: gravity-positive (a still sensor reads +1 g
+along the axis pointing down) or acceleration-positive (+1 g along the axis pointing up)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Given:
+    """What the caller states about a log (None: not stated). Column names and conventions.
+
+    ``axes`` are the sensor axes' letters (e.g. ``"NWU"``), ``mag_axes`` the signed permutation
+    putting the magnetometer in the accelerometer's axes (``"y,x,-z"``), ``location`` (latitude,
+    longitude in degrees, altitude in km), ``date`` the day of the recording.
+    """
+
+    accel: tuple[str, str, str] | None = None
+    gyro: tuple[str, str, str] | None = None
+    mag: tuple[str, str, str] | None = None
+    time: str | None = None
+    axes: str | None = None
+    accel_sign: str | None = None
+    accel_units: str | None = None
+    gyro_units: str | None = None
+    mag_units: str | None = None
+    mag_axes: str | None = None
+    time_units: str | None = None
+    location: tuple[float, float, float] | None = None
+    date: datetime.date | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class LayoutFacts:
+    """What a log's layout (or format) and its own metadata say about it.
+
+    ``columns`` maps the sensor keys ``accel``, ``gyro``, ``mag`` (and ``quat``: the device's own
+    orientation) to column names; ``units`` each sensor's unit as stated (canonical names of
+    :mod:`sensorframes.units`; absent: not stated); ``axes``, ``accel_sign`` and ``mag_axes`` the
+    convention the layout documents (None: not stated); ``position`` the latitude and longitude
+    columns; ``location`` a position the log's metadata give (e.g. Sensor Logger's Location.csv).
+    """
+
+    name: str
+    columns: Mapping[str, tuple[str, ...]]
+    units: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    axes: str | None = None
+    accel_sign: str | None = None
+    mag_axes: str | None = "x,y,z"
+    time: str | None = None
+    time_unit: str | None = None
+    position: tuple[str, str] | None = None
+    location: tuple[float, float] | None = None
+    notes: tuple[Note, ...] = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConvention:
+    """One sensor: its columns (x, y, z in the log), units and, for the accelerometer its sign, for
+    the magnetometer its arrangement (the signed permutation into the accelerometer's axes)."""
+
+    columns: tuple[str, str, str]
+    units: Settled[str]
+    sign: Settled[str] | None = None
+    arrangement: Settled[str] | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class LogConventions:
+    """Everything a log's numbers mean, settled, each fact with its :class:`~sensorframes.settle.Origin`.
+
+    ``axes``: the letters of the sensor axes (every sensor of the log, the magnetometer after its
+    arrangement); ``time``: the time column and its unit (``time_unit`` None: not known);
+    ``position``: (latitude, longitude, altitude km) when a flag or the metadata give one place,
+    ``position_columns`` when the log has per-row GPS columns; ``hemisphere`` the magnetic hemisphere
+    the accelerometer sign rests on; ``notes`` what was told from the data or warned about.
+    """
+
+    layout: str
+    axes: Settled[str]
+    accel: SensorConvention
+    gyro: SensorConvention | None = None
+    mag: SensorConvention | None = None
+    time: str | None = None
+    time_unit: Settled[str] | None = None
+    quat: tuple[str, ...] | None = None
+    position: Settled[tuple[float, float, float]] | None = None
+    position_columns: tuple[str, str] | None = None
+    date: Settled[datetime.date] | None = None
+    hemisphere: Settled[str] | None = None
+    notes: tuple[Note, ...] = ()
+
+    @property
+    def warnings(self) -> tuple[Note, ...]:
+        return tuple(n for n in self.notes if n.is_warning)
+
+    def describe(self) -> str:
+        """One line: layout, axes, the accelerometer's sign and units, the magnetometer's units."""
+        a, m, g = self.accel, self.mag, self.gyro
+        mag = "" if m is None else ", magnetometer in " + ("unknown units" if m.units.value == "unknown"
+                                                           else m.units.value)
+        gyro = f", gyroscope in {g.units.value}" if g is not None else ""
+        return (f"{self.layout} layout, axes {self.axes.value}, accelerometer {a.sign.value}-positive in "
+                f"{a.units.value}{mag}{gyro}")
+
+
+def _told_accel(insp: inspection.Inspection, hemisphere_why: str) -> tuple[Told | None, Told | None]:
+    a = insp.accelerometer
+    if a is None:
+        return None, None
+    norm = a.evidence.get("norm_at_rest")
+    units = Told(a.units, a.units_confidence, a.evidence.get("reason") or f"|a| at rest {norm:.4g}")
+    return units, sign_told(a, hemisphere_why)
+
+
+def sign_told(found, hemisphere_why: str) -> Told:
+    """The accelerometer sign an :class:`~sensorframes.inspection.AccelFinding` tells, with its evidence."""
+    ev = found.evidence.get("sign", {})
+    if found.sign is None:
+        return Told(None, 0.0, ev.get("reason", "no magnetometer"))
+    return Told(found.sign, found.sign_confidence,
+                f"median cos(a, m) {ev['median_cos_accel_mag']:.2f}; magnetic hemisphere {hemisphere_why}")
+
+
+def _told_mag(insp: inspection.Inspection) -> tuple[Told | None, Told | None]:
+    m = insp.magnetometer
+    if m is None:
+        return None, None
+    strength = m.evidence.get("units", {}).get("field_strength")
+    units = Told(m.units, m.units_confidence, m.evidence.get("units", {}).get("reason") or f"|m| {strength:.4g}")
+    rm = m.evidence.get("remap", {})
+    arrangement = Told(m.remap, m.remap_confidence, rm.get("reason") or
+                       f"dip spread {rm.get('best_dip_spread_deg', float('nan')):.2f} deg vs "
+                       f"{rm.get('second_dip_spread_deg', float('nan')):.2f} deg for {rm.get('second')}")
+    return units, arrangement
+
+
+def _told_gyro(insp: inspection.Inspection) -> Told | None:
+    g = insp.gyroscope
+    if g is None:
+        return None
+    scale = f"{g.scale:.4g} rad/s per unit" if g.scale is not None else "no fit"
+    return Told(g.units, g.confidence, g.evidence.get("reason") or f"gravity turns at {scale}")
+
+
+def check_axes(text: str) -> str:
+    """Axis letters in upper case, refused (ValueError) unless a right-handed set (``earth_axes``)."""
+    earth_axes(text.upper())
+    return text.upper()
+
+
+def check_arrangement(text: str) -> str:
+    """A magnetometer arrangement (``"y,x,-z"``) in its canonical spelling; ValueError when not a
+    signed permutation of x, y, z."""
+    inspection.remap_matrix(text)
+    return ",".join(p.strip().lower().lstrip("+") for p in text.split(","))
+
+
+def _choice(given: str | None, known, flag: str) -> str | None:
+    if given is not None and given not in known:
+        raise ValueError(f"{flag}: {given!r} not known; give {flag} {'|'.join(known)}")
+    return given
+
+
+@dataclasses.dataclass(frozen=True)
+class Sample:
+    """The first rows of a log, as NumPy arrays by column name (the time column int64 when exact)."""
+
+    columns: Mapping[str, np.ndarray]
+    rows: int
+    complete: bool
+
+    def stack(self, names) -> np.ndarray | None:
+        return None if not names else np.stack([np.asarray(self.columns[n], dtype=np.float64) for n in names], -1)
+
+
+def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[str | None, str]:
+    """("north" | "south" | None, how it was told) for a (lat, lon) in degrees: from the WMM inclination
+    there (the geomag extra), else the latitude's sign where |latitude| >= 30."""
+    from . import geomag
+
+    if location is None:
+        return None, "not given: northern magnetic hemisphere assumed (give --location LAT,LON)"
+    lat, lon = location
+    try:
+        incl = float(geomag.field(lat, lon, 0.0, datetime.date.today()).inclination)
+    except ImportError:
+        if abs(lat) >= 30:
+            return ("north" if lat > 0 else "south"), f"{source} latitude {lat:.4g} (far from the magnetic equator)"
+        return None, (f"{source} latitude {lat:.4g} is near the magnetic equator and the geomag extra is not "
+                      'installed (pip install "sensorframes[geomag]")')
+    if abs(incl) >= 5:  # the inclination's sign moves by years only within a few degrees of the magnetic equator
+        return ("north" if incl > 0 else "south"), f"{source} ({lat:.4g}, {lon:.4g}): WMM inclination {incl:.1f} deg"
+    return None, f"{source} ({lat:.4g}, {lon:.4g}) is on the magnetic equator (inclination {incl:.1f} deg)"
+
+
+def place_of(given: Given, facts: LayoutFacts, sample: Sample | None) -> tuple[Settled | None, tuple | None]:
+    """Where the log was recorded: (a settled (lat, lon, alt km) or None, the per-row GPS columns or None)."""
+    if given.location is not None:
+        return Settled(tuple(given.location), Origin.FLAG, "--location"), facts.position
+    if facts.location is not None:
+        lat, lon = facts.location
+        return Settled((lat, lon, 0.0), Origin.METADATA, "the log's own location"), facts.position
+    if facts.position is not None and sample is not None:
+        lat, lon = (np.asarray(sample.columns[c], dtype=float) for c in facts.position)
+        ok = np.isfinite(lat) & np.isfinite(lon)
+        if ok.any():
+            where = (float(np.median(lat[ok])), float(np.median(lon[ok])), 0.0)
+            return Settled(where, Origin.METADATA, "GPS columns " + ",".join(facts.position)), facts.position
+    return None, facts.position
+
+
+def _inspect(facts: LayoutFacts, cols: dict, sample: Sample, hemisphere: str | None, time_unit: str | None):
+    time = sample.columns.get(cols["time"]) if cols["time"] else None
+    if time is not None and (len(time) < 3 or time.dtype.kind not in "iuf"):
+        time = None
+    with warnings.catch_warnings():  # empty-slice means of samples with nothing finite: reported as undetermined
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return inspection.inspect_arrays(time, sample.stack(cols["accel"]), sample.stack(cols["gyro"]),
+                                         sample.stack(cols["mag"]), hemisphere=hemisphere, time_unit=time_unit)
+
+
+def _columns(facts: LayoutFacts, given: Given, fused: bool) -> dict:
+    gyro = given.gyro if given.gyro is not None else facts.columns.get("gyro")
+    return {"accel": given.accel or facts.columns.get("accel"), "mag": given.mag or facts.columns.get("mag"),
+            "gyro": tuple(gyro) if gyro and fused else None, "all_gyro": tuple(gyro) if gyro else None,
+            "time": given.time if given.time is not None else facts.time}
+
+
+NOTHING = inspection.Inspection(0, None)
+"""The inspection of no data: every fact undetermined."""
+
+
+def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, *, label: str = "input",
+                       fused: bool = True, mag_units_needed: bool = False, default_axes: str = "NED",
+                       what: str = "orient") -> LogConventions:
+    """The settled conventions of a log (see the module notes), or :class:`~sensorframes.settle.Unsettled`.
+
+    Parameters
+    ----------
+    facts, given : what the layout and metadata say, what the caller states.
+    sample : the first rows, for the data's evidence (None: the flags and the layout alone).
+    fused : the gyroscope is read (its units are then settled too).
+    mag_units_needed : the magnetometer's units matter (a calibration is applied); otherwise units
+        nothing tells are ``"unknown"`` (the orientation reads only the field's direction).
+    default_axes : the sensor axes when neither a flag nor the layout states them (the output frame's
+        own: a labelling).
+    """
+    for value, known, flag in ((given.accel_units, ACCELERATION.units, "--accel-units"),
+                               (given.mag_units, MAGNETIC_FIELD.units, "--mag-units"),
+                               (given.gyro_units, ANGULAR_RATE.units, "--gyro-units"),
+                               (given.accel_sign, SIGNS, "--accel-sign")):
+        _choice(value, known, flag)
+    cols = _columns(facts, given, fused)
+    settler = Settler(facts.notes)
+    if given.axes is not None:
+        axes = Settled(check_axes(given.axes), Origin.FLAG, "--axes")
+    elif facts.axes is not None:
+        axes = Settled(facts.axes, Origin.LAYOUT, f"the {facts.name} layout")
+    else:
+        axes = Settled(default_axes, Origin.RULE, "the output frame's own axes (a labelling; --axes to state them)")
+    given_arrangement = check_arrangement(given.mag_axes) if given.mag_axes is not None else None
+    implied_arrangement = None if given.accel is not None or given.mag is not None else facts.mag_axes
+    arrangement_hint = given_arrangement or implied_arrangement
+    place, position_columns = place_of(given, facts, sample)
+    hemisphere, hemisphere_why = hemisphere_of(place.value[:2] if place else None,
+                                              place.why if place else "")
+    insp = _inspect(facts, cols, sample, hemisphere, given.time_units or facts.time_unit) if sample else NOTHING
+    told_a_units, told_sign = _told_accel(insp, hemisphere_why)
+    if arrangement_hint is not None and insp.accelerometer is not None and cols["mag"]:
+        raw = sample.stack(cols["mag"]) @ inspection.remap_matrix(arrangement_hint).T
+        told_sign = sign_told(inspection.infer_accelerometer(sample.stack(cols["accel"]), raw,
+                                                             hemisphere=hemisphere), hemisphere_why)
+    told_m_units, told_arrangement = _told_mag(insp)
+    header = {s: u for s, u in facts.units.items() if getattr(given, s, None) is None}
+    a_units = settler.settle("accelerometer units", "--accel-units", "|".join(ACCELERATION.units),
+                             given=given.accel_units, implied=header.get("accel"), told=told_a_units)
+    m_units = _mag_units(settler, given, header, told_m_units, mag_units_needed)
+    if given_arrangement is None and implied_arrangement is None and given.axes is not None and not (
+            told_arrangement and told_arrangement.value is not None
+            and told_arrangement.confidence >= inspection.STRONG):
+        arrangement = Settled("x,y,z", Origin.FLAG, "--axes labels every sensor; --mag-axes for one that is not "
+                                                    "aligned")
+        settler.notes.append(info("magnetometer axes: the accelerometer's (--axes labels every sensor; "
+                                  "--mag-axes for one that is not aligned)", "--mag-axes"))
+    else:
+        arrangement = settler.settle("magnetometer axes", "--mag-axes", "x,y,z (aligned) or e.g. y,x,-z",
+                                     given=given_arrangement, implied=implied_arrangement, told=told_arrangement)
+    sign = settler.settle("accelerometer sign", "--accel-sign", "|".join(SIGNS), given=given.accel_sign,
+                          implied=facts.accel_sign if given.axes is None else None, told=told_sign)
+    g_units = None
+    if cols["gyro"]:
+        g_units = settler.settle("gyroscope units", "--gyro-units", "|".join(ANGULAR_RATE.units),
+                                 given=given.gyro_units, implied=header.get("gyro"), told=_told_gyro(insp))
+    t = insp.time
+    t_unit = settler.settle("time units", "--time-units", "s|ms|us|ns", given=given.time_units,
+                            implied=facts.time_unit,
+                            told=Told(t.unit, t.confidence, t.evidence.get("reason", "")) if t is not None else None,
+                            required=False) if cols["time"] else None
+    settler.refuse(label, what)
+    gyro_cols = cols["gyro"] or cols["all_gyro"]
+    return LogConventions(
+        layout=facts.name if given.accel is None and given.mag is None else "columns", axes=axes,
+        accel=SensorConvention(tuple(cols["accel"]), a_units, sign=sign),
+        gyro=SensorConvention(tuple(gyro_cols), g_units or Settled("as read", Origin.RULE)) if gyro_cols else None,
+        mag=SensorConvention(tuple(cols["mag"]), m_units, arrangement=arrangement) if cols["mag"] else None,
+        time=cols["time"], time_unit=t_unit, quat=facts.columns.get("quat"), position=place,
+        position_columns=position_columns, date=Settled(given.date, Origin.FLAG, "--date") if given.date else None,
+        hemisphere=Settled(hemisphere, Origin.METADATA if place else Origin.RULE, hemisphere_why) if hemisphere
+        else None, notes=tuple(settler.notes))
+
+
+def _mag_units(settler: Settler, given: Given, header: dict, told: Told | None, needed: bool) -> Settled:
+    """The magnetometer's units; when nothing tells them and nothing needs them, ``"unknown"``."""
+    trial = Settler()
+    units = trial.settle("magnetometer units", "--mag-units", "|".join(MAGNETIC_FIELD.units), given=given.mag_units,
+                         implied=header.get("mag"), told=told)
+    settler.notes += trial.notes
+    if units is not None:
+        return units
+    if needed:
+        settler.missing += trial.missing
+        return Settled("unknown", Origin.RULE)
+    settler.notes.append(info("magnetometer units: not known from the header or the data; the orientation does "
+                              "not depend on them (--mag-units to state them)", "--mag-units"))
+    return Settled("unknown", Origin.RULE, "the orientation reads only the field's direction")

@@ -1,0 +1,196 @@
+"""A log opened once: what its header or format says, one sample of its first rows, and its passes;
+and :func:`read_log`, which reads any layout the command line reads into a
+:class:`~sensorframes.Recording`.
+
+The command line and :func:`read_log` share this path, so they settle a log the same way: the
+:class:`~sensorframes.log_conventions.LayoutFacts` of the reader (a merged Sensor Logger export or a
+ULog knows its own columns and units) or of the header (:func:`.layouts.header_facts`), the first
+:data:`~sensorframes.recording.SAMPLE_ROWS` rows read once (:meth:`LogSource.sample`), and
+:func:`~sensorframes.log_conventions.settle_conventions`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import DataError, UsageError
+from ..log_conventions import Given, LayoutFacts, Sample, settle_conventions
+from ..recording import SAMPLE_ROWS, Recording
+from ..settle import Missing, Note, Unsettled, info
+from .layouts import header_facts
+from .read import Reader
+
+
+def arrow_numbers(parts: Sequence) -> np.ndarray | None:
+    """Arrow (or NumPy) pieces of one column as one NumPy array: int64 when every value is an
+    integer (exact), float64 for numbers; None when the column holds text."""
+    import pyarrow as pa
+
+    out = []
+    for arr in parts:
+        typ = getattr(arr, "type", None)
+        if typ is not None and not (pa.types.is_integer(typ) or pa.types.is_floating(typ)):
+            return None
+        out.append(np.asarray(arr.to_numpy(zero_copy_only=False) if typ is not None else arr))
+    if not out:
+        return np.zeros(0)
+    values = np.concatenate(out)
+    return values.astype(np.int64) if np.issubdtype(values.dtype, np.integer) else values.astype(np.float64)
+
+
+def sensor_columns(facts: LayoutFacts, given: Given) -> dict[str, tuple[str, ...]]:
+    """The columns of each sensor, the given names first, then the layout's."""
+    out = {}
+    for sensor in ("accel", "gyro", "mag", "quat"):
+        cols = getattr(given, sensor, None) or facts.columns.get(sensor)
+        if cols:
+            out[sensor] = tuple(cols)
+    return out
+
+
+class LogSource:
+    """A log opened once (a :class:`~.read.Reader`): its facts, a memoised sample, its passes."""
+
+    def __init__(self, reader: Reader, label: str | None = None):
+        self.reader = reader
+        self.label = label or reader.label
+        self._sample: Sample | None = None
+        self.skipped: list = []
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.reader.names)
+
+    def facts(self, given: Given, require: Sequence[str] = ("accel", "mag")) -> LayoutFacts:
+        """What the format (a merged log) or the header says; the given column names checked."""
+        named = given.accel is not None and given.mag is not None
+        facts = self.reader.facts or header_facts(self.names, self.label, named=named, require=require)
+        notes = tuple(info(n) for n in self.reader.notes)
+        if notes:
+            facts = dataclasses.replace(facts, notes=facts.notes + notes)
+        for name in [*(given.accel or ()), *(given.gyro or ()), *(given.mag or ()), *((given.time,) if given.time
+                                                                                       else ())]:
+            if name not in self.names:
+                raise UsageError(f"{self.label}: no column {name!r}; columns found: "
+                                 f"{', '.join(repr(n) for n in self.names)}")
+        return facts
+
+    def columns_of(self, facts: LayoutFacts, given: Given) -> tuple[list[str], str | None]:
+        """(numeric columns: sensors and position, the time column) a log's settling reads."""
+        numeric = [c for cols in sensor_columns(facts, given).values() for c in cols]
+        numeric += list(facts.position or ())
+        time = given.time if given.time is not None else facts.time
+        numeric = list(dict.fromkeys(n for n in numeric if n != time))
+        return numeric, time
+
+    def sample(self, facts: LayoutFacts, given: Given, limit: int = SAMPLE_ROWS) -> Sample:
+        """The first ``limit`` rows of every column the settling reads, read once (memoised).
+
+        Malformed rows are left out (the pass over the whole log reports them); a log whose every
+        row is malformed raises the first one."""
+        if self._sample is None:
+            numeric, time = self.columns_of(facts, given)
+            self._sample = self._read(numeric, time, limit)
+        return self._sample
+
+    def _read(self, numeric: list[str], time: str | None, limit: int | None) -> Sample:
+        passthrough = [time] if time else []
+        parts: dict[str, list] = {n: [] for n in numeric + passthrough}
+        rows, complete = 0, True
+        try:
+            for chunk in self.reader.chunks(numeric, passthrough, on_error="skip", on_skip=self.skipped.append):
+                take = chunk.rows if limit is None else min(chunk.rows, limit - rows)
+                for n in parts:
+                    parts[n].append(chunk.columns[n][:take])
+                rows += take
+                if limit is not None and rows >= limit:
+                    complete = False
+                    break
+        except DataError:
+            if self.skipped:  # every row was malformed: the first one is the news, not "no data rows"
+                raise self.skipped[0].as_error() from None
+            raise
+        columns = {n: np.concatenate(v) for n, v in parts.items() if n in numeric}
+        if time:
+            values = arrow_numbers(parts[time])
+            columns[time] = values if values is not None else np.concatenate(
+                [np.asarray(p.to_pylist() if hasattr(p, "to_pylist") else p, dtype=object) for p in parts[time]])
+        return Sample(columns, rows, complete)
+
+    def read_all(self, facts: LayoutFacts, given: Given) -> Sample:
+        """Every row of the columns the settling reads (for :func:`read_log`)."""
+        if self._sample is not None and self._sample.complete:
+            return self._sample
+        numeric, time = self.columns_of(facts, given)
+        return self._read(numeric, time, None)
+
+
+def python_names(exc: Unsettled) -> Unsettled:
+    """The same refusal naming :func:`read_log`'s keywords (``accel_sign=``) instead of flags."""
+    def name(flag: str) -> str:
+        return flag.lstrip("-").replace("-", "_") + "="
+
+    missing = [Missing(m.what, m.why, name(m.flag), m.choices) for m in exc.missing]
+    return Unsettled(missing, exc.path, "a recording")
+
+
+def _names(value, n: int, keyword: str) -> tuple[str, ...] | None:
+    if value is None:
+        return None
+    names = tuple(c.strip() for c in value.split(",")) if isinstance(value, str) else tuple(value)
+    if len(names) != n:
+        raise ValueError(f"{keyword} takes {n} column names, got {len(names)}: {value!r}")
+    return names
+
+
+def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: str | None = None,
+             axes: str | None = None, accel_sign: str | None = None, accel_units: str | None = None,
+             gyro_units: str | None = None, mag_units: str | None = None, mag_axes: str | None = None,
+             time_units: str | None = None, location: tuple[float, ...] | None = None,
+             date: datetime.date | str | None = None, delimiter: str | None = None) -> Recording:
+    """Read a sensor log of any layout the command line reads into a :class:`~sensorframes.Recording`.
+
+    Parameters
+    ----------
+    path : a CSV (``,``, ``;``, tab), CSV.gz or Parquet file, a Sensor Logger folder or zip, a PX4 ULog.
+    accel, gyro, mag : column names (three each, or ``"X,Y,Z"``) when the layout is not recognised.
+    time : the time column's name.
+    axes : the sensor axes' letters (e.g. ``"NWU"``; a phone is ``"ENU"``).
+    accel_sign : ``"gravity"`` or ``"acceleration"`` (see :data:`sensorframes.log_conventions.SIGNS`).
+    accel_units, gyro_units, mag_units, time_units : units, names of :mod:`sensorframes.units`.
+    mag_axes : the magnetometer's signed permutation into the accelerometer's axes (``"y,x,-z"``).
+    location : (latitude, longitude[, altitude km]) in degrees: the magnetic hemisphere, so the
+        accelerometer's sign from the dip.
+    date : the day of the recording (``datetime.date`` or ``"YYYY-MM-DD"``), for WMM's declination.
+
+    What neither these, the layout nor the log's metadata say is taken from the data when the
+    evidence is strong (:mod:`sensorframes.settle`); otherwise
+    :class:`~sensorframes.settle.Unsettled` names every keyword still needed. Needs pyarrow (and
+    pyulog for ULog files).
+    """
+    when = datetime.date.fromisoformat(date) if isinstance(date, str) else date
+    where = None if location is None else (tuple(float(v) for v in location) + (0.0,))[:3]
+    given = Given(accel=_names(accel, 3, "accel"), gyro=_names(gyro, 3, "gyro"), mag=_names(mag, 3, "mag"),
+                  time=time, axes=axes, accel_sign=accel_sign, accel_units=accel_units, gyro_units=gyro_units,
+                  mag_units=mag_units, mag_axes=mag_axes, time_units=time_units, location=where, date=when)
+    with Reader(path, delimiter=delimiter) as reader:
+        source = LogSource(reader, str(path))
+        facts = source.facts(given, require=("accel",))
+        if not sensor_columns(facts, given).get("accel"):
+            raise UsageError(f"{path}: no accelerometer columns recognised; columns found: "
+                             f"{', '.join(repr(n) for n in source.names)}; name them with accel=, gyro=, mag=")
+        sample = source.sample(facts, given)
+        try:
+            conv = settle_conventions(facts, given, sample, label=str(path), fused=True)
+        except Unsettled as exc:
+            raise python_names(exc) from None
+        data = source.read_all(facts, given)
+    notes: tuple[Note, ...] = ()
+    if source.skipped:
+        notes = (info(f"{len(source.skipped)} malformed rows left out, the first: {source.skipped[0].as_error()}"),)
+    return Recording(conv, dict(data.columns), str(path), notes)

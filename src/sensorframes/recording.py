@@ -1,0 +1,169 @@
+"""A recording: a log's raw readings and what they mean, one value for Python and the command line.
+
+:func:`sensorframes.read_log` reads any layout the command line reads into a :class:`Recording`:
+the raw columns (time exact: int64 when the log writes integers), and the
+:class:`~sensorframes.log_conventions.LogConventions` settled once (flags > layout or metadata >
+strong data evidence > a refusal naming the flag), each fact with where it came from.
+:meth:`Recording.readings` gives the readings in a frame's axes, sign and units;
+:meth:`Recording.orient` the orientation table, the same columns and values as ``sensorframes
+orient``. NumPy only (pandas for :meth:`OrientationTable.to_pandas`, VQF for fusion, imported when
+called).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+from collections.abc import Mapping
+
+import numpy as np
+
+from .frames import frame as frame_named
+from .log_conventions import LogConventions
+from .orientation import OFFLINE_MAX_ROWS, Method, OrientSettings, OrientState, Readings, orient_block, readings
+from .settle import Note
+from .timebase import StepStatistics, seconds_since_first, step_statistics
+
+SAMPLE_ROWS = 200_000
+"""The first rows of a log that its conventions and its sample rate are told from (the command line
+reads them once, before the run; a :class:`Recording` uses the same rows, so both agree)."""
+
+
+def fixed_rate(time, unit: str | None, column: str) -> tuple[float, StepStatistics]:
+    """(sample rate in Hz, the step statistics) of the first :data:`SAMPLE_ROWS` time stamps.
+
+    Raises ValueError (saying why) when the stamps have no fixed rate: too few, not increasing,
+    irregular (:attr:`~sensorframes.timebase.StepStatistics.fixed_rate`), or of unknown unit.
+    """
+    if unit is None:
+        raise ValueError(f"the unit of the time column {column!r} is not known")
+    stats = step_statistics(np.asarray(time)[:SAMPLE_ROWS])
+    if stats.steps < 2 or not np.isfinite(stats.median):
+        raise ValueError(f"time column {column!r}: too few or non-finite time stamps to tell the sample rate")
+    if stats.non_increasing:
+        raise ValueError(f"time column {column!r} is not strictly increasing; the sample rate cannot be read "
+                         "from it")
+    if not stats.fixed_rate:
+        raise ValueError(f"time column {column!r} is irregular: {100 * stats.irregular_share:.1f}% of the steps "
+                         f"differ from the median step {stats.median:g} {unit} by more than 50%; the filter needs "
+                         "a fixed rate")
+    return stats.rate_hz(unit), stats
+
+
+@dataclasses.dataclass(frozen=True)
+class OrientationTable:
+    """An orientation table: column name -> (n,) NumPy array, in output order (see
+    :data:`sensorframes.orientation.ORIENT_COLUMNS`); ``frame`` and ``method`` say what it is."""
+
+    columns: Mapping[str, np.ndarray]
+    frame: str
+    method: Method
+    notes: tuple[Note, ...] = ()
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def __len__(self) -> int:
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """(n, 4) global->sensor quaternions, scalar first, q0 >= 0."""
+        return np.stack([self.columns[f"q{k}"] for k in range(4)], axis=-1)
+
+    def to_pandas(self):
+        """The table as a ``pandas.DataFrame`` (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame({k: np.asarray(v) for k, v in self.columns.items()})
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Recording:
+    """A log's raw columns (by name, as the log holds them) and their settled conventions."""
+
+    conventions: LogConventions
+    columns: Mapping[str, np.ndarray]
+    label: str = ""
+    notes: tuple[Note, ...] = ()
+
+    def _sensor(self, convention) -> np.ndarray | None:
+        if convention is None:
+            return None
+        return np.stack([np.asarray(self.columns[c], dtype=np.float64) for c in convention.columns], axis=-1)
+
+    @property
+    def accel(self) -> np.ndarray:
+        """(n, 3) accelerometer readings as logged (the log's axes, sign and units)."""
+        return self._sensor(self.conventions.accel)
+
+    @property
+    def gyro(self) -> np.ndarray | None:
+        """(n, 3) gyroscope readings as logged, or None."""
+        return self._sensor(self.conventions.gyro)
+
+    @property
+    def mag(self) -> np.ndarray | None:
+        """(n, 3) magnetometer readings as logged, or None."""
+        return self._sensor(self.conventions.mag)
+
+    @property
+    def time(self) -> np.ndarray | None:
+        """The time column as logged (int64 when exact), or None."""
+        return None if self.conventions.time is None else self.columns[self.conventions.time]
+
+    def seconds(self) -> np.ndarray:
+        """Time in float64 seconds since the first sample (ValueError when the unit is not known)."""
+        unit = self.conventions.time_unit
+        if self.time is None or unit is None:
+            raise ValueError("the recording's time unit is not known: give time_units= to read_log")
+        return seconds_since_first(self.time, unit.value)
+
+    def __len__(self) -> int:
+        return len(self.columns[self.conventions.accel.columns[0]])
+
+    def readings(self, frame: str = "ned", *, mag_cal=None) -> Readings:
+        """The readings in ``frame``'s sensor axes and accelerometer sign: accelerometer in g,
+        magnetometer in uT (``"unknown"`` when the log does not say: only its direction is
+        meaningful; calibrated first by ``mag_cal``), gyroscope in its own units."""
+        return readings(self.conventions, self.columns, frame_named(frame), mag_cal=mag_cal)
+
+    def sample_rate(self) -> float:
+        """The sample rate (Hz) from the time column's median step (see :func:`fixed_rate`)."""
+        if self.time is None:
+            raise ValueError("the recording has no time column: give rate_hz=")
+        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
+        return fixed_rate(self.time, unit, self.conventions.time)[0]
+
+    def orient(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
+               rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
+               declination: float | None = None, date: datetime.date | None = None) -> OrientationTable:
+        """The orientation table, the same columns and values as ``sensorframes orient``.
+
+        Parameters
+        ----------
+        frame : a name of :data:`sensorframes.FRAMES` (the output system).
+        method : "vqf" (the default with a gyroscope), "vqf-offline" or "ecompass" (the default without).
+        continuous : continuous angle traces (no wrap-around jumps).
+        rate_hz : sample rate in Hz; default from the time column (fusion and ``lpf`` need it).
+        lpf : eCompass low-pass coefficient in (0, 1].
+        mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer.
+        declination : degrees east of true north, adding ``declination`` and ``true_heading``; or
+            ``date`` with the log's GPS columns for WMM's declination per row.
+        """
+        conv = self.conventions
+        chosen = Method(method) if method is not None else (Method.VQF if conv.gyro is not None else Method.ECOMPASS)
+        if chosen.fused and conv.gyro is None:
+            raise ValueError(f"method {chosen.value!r} needs a gyroscope; this recording has none")
+        if chosen is Method.VQF_OFFLINE and len(self) > OFFLINE_MAX_ROWS:
+            raise ValueError(f"method 'vqf-offline' takes at most {OFFLINE_MAX_ROWS:,} rows; use 'vqf'")
+        if (chosen.fused or lpf) and rate_hz is None:
+            rate_hz = self.sample_rate()
+        when = date if date is not None else (conv.date.value if conv.date else None)
+        settings = OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
+                                  rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
+                                  position_columns=conv.position_columns if declination is None else None,
+                                  date=when)
+        passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
+        out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
+        return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen)
