@@ -113,6 +113,24 @@ def test_the_core_never_imports_the_command_line():
     assert not bad, bad
 
 
+LAYERS = {"sensorframes.cli": 3, "sensorframes.report": 2, "sensorframes.readers": 1}
+"""The layers above the NumPy core (0), each importing only layers below it (docs/architecture.md).
+The package facade ``sensorframes/__init__.py`` reaches the readers only inside ``read_log``."""
+
+
+def layer(name: str) -> int:
+    return next((n for prefix, n in LAYERS.items() if name == prefix or name.startswith(prefix + ".")), 0)
+
+
+def test_dependencies_point_one_way():
+    bad = [f"{name}:{line} imports {target}" for name in NAMES if name != "sensorframes"
+           for line, target, _ in imports(name)
+           if target.startswith("sensorframes") and layer(target) > layer(name)]
+    assert not bad, bad
+    facade = [target for _, target, _ in imports("sensorframes") if layer(target) > 0]
+    assert facade == ["sensorframes.readers.log"], facade  # read_log, imported when called
+
+
 def test_the_command_line_uses_only_public_core_names():
     bad = [f"{name}:{line} imports {target}" for name in NAMES if name.startswith("sensorframes.cli")
            for line, target, _ in imports(name)
@@ -132,7 +150,7 @@ def test_small_modules_and_functions(path):
 
 
 def test_import_sensorframes_loads_numpy_only():
-    code = ("import sys, sensorframes; "
+    code = ("import sys, sensorframes, sensorframes.units, sensorframes.recording; "
             "print(sorted({m.split('.')[0] for m in sys.modules} & "
             "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -147,3 +165,4 @@ def test_the_rules_can_fail(tmp_path):
     assert resolve("sensorframes.cli", ast.parse("from .main import main").body[0]) == "sensorframes.cli.main"
     assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
         "sensorframes.errors"
+    assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.recording")

@@ -282,13 +282,13 @@ def _quaternions(R_ned: np.ndarray, frame: str, direction: str, order: str) -> n
     to_true = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])  # magnetic NED -> true NED: north goes 8 deg east
     axes = sf.earth_axes(frame)  # row n: NED direction of the frame's axis n
     r = R_ned @ to_true.T @ axes.T  # frame -> sensor
-    # earth->sensor: SciPy's active rotation is sensor->earth (r.T); its quaternion read by the NOTES rule gives r
-    xyzw = Rotation.from_matrix(r.transpose(0, 2, 1) if direction == "earth->sensor" else r).as_quat()
+    # sensor->earth (v_earth = q v_sensor q*): SciPy's active rotation taking sensor vectors to the earth, r.T
+    xyzw = Rotation.from_matrix(r.transpose(0, 2, 1) if direction == "sensor->earth" else r).as_quat()
     return xyzw if order == "xyzw" else xyzw[:, [3, 0, 1, 2]]
 
 
 @pytest.mark.parametrize("frame", FRAMES)
-@pytest.mark.parametrize("direction", ["earth->sensor", "sensor->earth"])
+@pytest.mark.parametrize("direction", ["sensor->earth", "earth->sensor"])
 @pytest.mark.parametrize("order", ["wxyz", "xyzw"])
 def test_orientation_conventions(frame, direction, order):
     s = simulate(seed=4)
@@ -304,13 +304,13 @@ def test_orientation_conventions(frame, direction, order):
 
 def test_orientation_without_magnetometer_or_sign():
     s = simulate(seed=4)
-    q = _quaternions(s["R"], "NWU", "earth->sensor", "wxyz")
+    q = _quaternions(s["R"], "NWU", "sensor->earth", "wxyz")
     no_mag = si.infer_orientation(q, s["accel"], accel_sign="acceleration")
-    assert (no_mag.order, no_mag.direction, no_mag.vertical, no_mag.earth) == ("wxyz", "earth->sensor", "z-up", None)
+    assert (no_mag.order, no_mag.direction, no_mag.vertical, no_mag.earth) == ("wxyz", "sensor->earth", "z-up", None)
     no_sign = si.infer_orientation(q, s["accel"], s["mag"])
-    assert (no_sign.order, no_sign.direction, no_sign.vertical, no_sign.earth) == ("wxyz", "earth->sensor", None, None)
+    assert (no_sign.order, no_sign.direction, no_sign.vertical, no_sign.earth) == ("wxyz", "sensor->earth", None, None)
     still = simulate(still=True)
-    q_still = _quaternions(still["R"], "NED", "earth->sensor", "wxyz")
+    q_still = _quaternions(still["R"], "NED", "sensor->earth", "wxyz")
     assert si.infer_orientation(q_still, still["accel"], accel_sign="acceleration").order is None
 
 
@@ -320,7 +320,7 @@ def test_orientation_without_magnetometer_or_sign():
 def test_inspect_arrays_finds_every_convention():
     s = simulate(seed=5)
     t = EPOCH_S * 10**9 + np.arange(len(s["t"]), dtype=np.int64) * 10_000_000
-    q = _quaternions(s["R"], "ENU", "sensor->earth", "xyzw")
+    q = _quaternions(s["R"], "ENU", "earth->sensor", "xyzw")
     found = si.inspect_arrays(t, s["accel"] * G0, s["gyro"], _raw_mag(s["mag"], "y,x,-z") * 1000, q,
                               hemisphere="north")
     assert found.flags() == ["--accel-units", "m/s^2", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
@@ -329,14 +329,14 @@ def test_inspect_arrays_finds_every_convention():
     assert out["rows"] == len(t) and out["rate_hz"] == pytest.approx(100.0)
     assert (out["time"]["unit"], out["time"]["base"]) == ("ns", "epoch")
     o = out["orientation"]
-    assert (o["order"], o["direction"], o["earth"]) == ("xyzw", "sensor->earth", "ENU")
+    assert (o["order"], o["direction"], o["earth"]) == ("xyzw", "earth->sensor", "ENU")
     assert set(out["accelerometer"]) >= {"units", "sign", "confidence", "evidence"}
 
 
 def test_inspect_arrays_skips_missing_values():
     s = simulate(seed=5)
     t, a, g, m = s["t"].copy(), s["accel"].copy(), s["gyro"].copy(), s["mag"].copy()
-    q = _quaternions(s["R"], "NED", "earth->sensor", "wxyz")
+    q = _quaternions(s["R"], "NED", "sensor->earth", "wxyz")
     for column in (a, g, m, q):
         column[::97] = np.nan
     t[0] = t[500] = np.nan

@@ -17,7 +17,10 @@ from .frames import earth_axes
 from .quaternion import matrix_from_quaternion
 
 ORDERS = ("wxyz", "xyzw")
-DIRECTIONS = ("earth->sensor", "sensor->earth")
+DIRECTIONS = ("sensor->earth", "earth->sensor")
+"""Quaternion directions in the field's words: "sensor->earth" is ``v_earth = q * v_sensor * conj(q)``
+(VQF's quat9D, PX4's vehicle_attitude, Android's rotation vector, docs/quaternions.md), "earth->sensor"
+its conjugate."""
 EARTH_FRAMES = {"z-up": ("ENU", "NWU", "WSU", "SEU"), "z-down": ("NED", "ESD", "SWD", "WND")}
 MAX_TILT_RMS_DEG = 15.0  # RMS angle between predicted and measured gravity a true hypothesis stays under
 MAX_HEADING_RMS_DEG = 20.0  # same for the field's heading after the constant offset
@@ -30,9 +33,11 @@ class OrientationFinding(Finding):
     Attributes
     ----------
     order : "wxyz" (scalar first) or "xyzw" (scalar last), None if undetermined.
-    direction : "earth->sensor": ``sf.matrix_from_quaternion(q_wxyz)`` is the global->sensor R of the
-        project (``v_sensor = R @ v_earth``), as for SciPy/ROS/x-io attitude quaternions;
-        "sensor->earth": the conjugate (``v_earth = R @ v_sensor``, e.g. Windows OrientationSensor).
+    direction : in the field's words (docs/quaternions.md): "sensor->earth" when
+        ``v_earth = q * v_sensor * conj(q)`` (VQF, PX4 vehicle_attitude, Android's rotation vector, ROS,
+        x-io, SciPy ``as_quat`` of a body->world rotation); ``sf.matrix_from_quaternion(q_wxyz)`` is then
+        the project's global->sensor R (``v_sensor = R @ v_earth``), and ``q`` is the project's own
+        quaternion of R. "earth->sensor": the conjugate (``v_sensor = q * v_earth * conj(q)``).
     vertical : "z-up" or "z-down" (the earth frame's third axis), None when the accelerometer sign is unknown.
     earth : right-handed earth frame, axes named by their earth directions ("ENU", "NED", "NWU", ...),
         None without a magnetometer (only the vertical is settled then).
@@ -62,7 +67,7 @@ def _tilt_fits(q: np.ndarray, a_unit: np.ndarray) -> list[tuple[float, str, str,
     for order in ORDERS:
         m = matrix_from_quaternion(_wxyz(q, order))
         for direction in DIRECTIONS:
-            z = m[:, :, 2] if direction == "earth->sensor" else m[:, 2, :]  # R @ e_z in sensor axes
+            z = m[:, :, 2] if direction == "sensor->earth" else m[:, 2, :]  # R @ e_z in sensor axes
             for u in (1, -1):
                 fits.append((_rms_angle_deg(u * z, a_unit), order, direction, u))
     return sorted(fits)
@@ -164,7 +169,7 @@ def infer_orientation(quat, accel, mag=None, *, accel_sign: str | None = None,
     if len(m) != len(q):
         raise ValueError(f"quat and mag must have the same rows, got {len(q)} and {len(m)}")
     r = matrix_from_quaternion(_wxyz(q_s, best[1]))
-    r = r if best[2] == "earth->sensor" else r.transpose(0, 2, 1)
+    r = r if best[2] == "sensor->earth" else r.transpose(0, 2, 1)
     earth, h_conf, off, ev["heading"] = _earth_from_heading(r, m[idx], finding.vertical)
     finding.earth, finding.heading_offset_deg = earth, off if earth else None
     finding.confidence = min(v_conf, h_conf) if earth else v_conf

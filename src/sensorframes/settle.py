@@ -143,7 +143,7 @@ class Settler:
                 source = f"{flag} {chosen}" if given is not None else f"the {SAYS[implied_origin]}'s {chosen}"
                 self.notes.append(warning(f"{what}: {source}, but the data suggest {value} ({why}; "
                                           f"confidence {conf:.2f})", flag))
-            return Settled(chosen, origin, f"{flag}" if given is not None else "", None)
+            return Settled(chosen, origin, flag if given is not None else "", None)
         if value is not None and conf >= STRONG:
             self.notes.append(info(f"{what} told from the data: {value} ({why}; confidence {conf:.2f})", flag))
             return Settled(value, Origin.DATA, why, conf)

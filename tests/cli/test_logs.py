@@ -299,16 +299,21 @@ def _attitude(accel: np.ndarray, mag: np.ndarray, earth: str) -> np.ndarray:
     return np.stack(axes, axis=-1)
 
 
-@pytest.mark.parametrize("order, direction, earth", [("wxyz", "earth->sensor", "NED"),
-                                                     ("xyzw", "sensor->earth", "ENU"),
-                                                     ("xyzw", "earth->sensor", "NWU")])
-def test_inspect_names_the_quaternion_convention(tmp_path, capsys, order, direction, earth):
+@pytest.mark.parametrize("order, direction, earth", [("xyzw", "sensor->earth", "ENU"),
+                                                     ("wxyz", "earth->sensor", "ENU"),
+                                                     ("wxyz", "sensor->earth", "NED"),
+                                                     ("xyzw", "earth->sensor", "NED"),
+                                                     ("wxyz", "sensor->earth", "NWU")])
+def test_inspect_names_the_quaternion_convention_in_the_fields_words(tmp_path, capsys, order, direction, earth):
+    """sensor->earth is v_earth = q v_sensor q* (VQF, PX4 vehicle_attitude, Android's rotation vector):
+    SciPy's active rotation taking sensor vectors to the earth, M.T; earth->sensor its inverse, M."""
+    from scipy.spatial.transform import Rotation
+
     ex = excerpt()
-    q = sf.quaternion_from_matrix(_attitude(ex["accel"], ex["mag"], earth))  # scalar first, earth->sensor
-    if direction == "sensor->earth":
-        q = q * np.array([1.0, -1.0, -1.0, -1.0])  # the conjugate: the inverse rotation
-    if order == "xyzw":
-        q = q[:, [1, 2, 3, 0]]
+    m = _attitude(ex["accel"], ex["mag"], earth)
+    q = Rotation.from_matrix(m.transpose(0, 2, 1) if direction == "sensor->earth" else m).as_quat()  # xyzw
+    if order == "wxyz":
+        q = q[:, [3, 0, 1, 2]]
     path = rewrite(tmp_path / "log.csv", "g", "acceleration", "x,y,z", "s")
     t = pacsv.read_csv(path)
     named = earth == "ENU"  # Sensor Logger's names, recognised without --quat

@@ -1,0 +1,170 @@
+"""Tests of ``sensorframes.recording`` and ``sensorframes.read_log``: one value for what a log means,
+read once, the same for Python and the command line.
+
+Expected values: the log's own numbers read with the standard library ``csv`` module, the note's
+axis relabelling written out by hand, the command line's output file, VQF called directly.
+"""
+
+from __future__ import annotations
+
+import builtins
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from logtools import run_cli
+
+import sensorframes as sf
+from sensorframes.cli import commands
+from sensorframes.settle import Origin, Unsettled
+
+SAMPLE = commands.sample_path()
+DATA = Path(__file__).resolve().parent / "data"
+EXCERPT = DATA / "xio_sensor_data_excerpt.csv"
+
+
+def csv_columns(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    def value(text: str):
+        return {"true": True, "false": False}.get(text, None) if text in ("true", "false") else float(text)
+
+    return {name: np.array([value(r[k]) for r in rows[1:]]) for k, name in enumerate(rows[0])}
+
+
+def test_the_bundled_sample_reads_into_a_recording():
+    rec = sf.read_log(SAMPLE)
+    c = csv_columns(SAMPLE)
+    assert rec.accel.shape == rec.gyro.shape == rec.mag.shape == (3000, 3) and rec.time.shape == (3000,)
+    np.testing.assert_array_equal(rec.accel[:, 1], c["Accelerometer Y (g)"])
+    np.testing.assert_array_equal(rec.mag[:, 2], c["Magnetometer Z (uT)"])
+    np.testing.assert_array_equal(rec.time, c["Time (s)"])
+    conv = rec.conventions
+    assert (conv.layout, conv.axes.value, conv.axes.origin) == ("x-io", "NWU", Origin.LAYOUT)
+    assert (conv.accel.sign.value, conv.accel.units.value, conv.gyro.units.value) == ("acceleration", "g", "deg/s")
+
+
+def test_readings_are_the_note_relabelling_written_out():
+    rec = sf.read_log(SAMPLE)
+    r = rec.readings("ned")
+    a, m = rec.accel, rec.mag
+    # x-io NWU -> NED: x = N, y = -W, z = -U; acceleration-positive -> NED's gravity-positive: the sign flips
+    np.testing.assert_array_equal(r.accel, -np.stack([a[:, 0], -a[:, 1], -a[:, 2]], axis=-1))
+    np.testing.assert_array_equal(r.mag, np.stack([m[:, 0], -m[:, 1], -m[:, 2]], axis=-1))
+    assert (r.accel_units, r.mag_units, r.gyro_units) == ("g", "uT", "deg/s")
+
+
+@pytest.mark.parametrize("method, frame", [("vqf", "ned"), ("vqf-offline", "win8"), ("ecompass", "android")])
+def test_recording_orient_equals_the_command_line(tmp_path, capsys, method, frame):
+    out = tmp_path / "o.csv"
+    code, _, err = run_cli(["orient", EXCERPT, "--method", method, "--frame", frame, "-o", out], capsys)
+    assert code == 0, err
+    cli = csv_columns(out)
+    table = sf.read_log(EXCERPT).orient(method=method, frame=frame)
+    assert list(table.columns) == list(cli)
+    q = table.quaternion
+    np.testing.assert_allclose(q, np.stack([cli[f"q{k}"] for k in range(4)], -1), atol=1e-9, rtol=0)
+    np.testing.assert_allclose(table["compass"], cli["compass"], atol=1e-9)
+    df = table.to_pandas() if _has("pandas") else None
+    if df is not None:
+        assert list(df.columns) == list(cli) and len(df) == len(q)
+
+
+def test_recording_orient_is_vqf_called_directly_on_the_readings():
+    vqf = pytest.importorskip("vqf")
+    rec = sf.read_log(SAMPLE)
+    table = rec.orient(method="vqf", frame="ned")
+    r = rec.readings("ned")
+    # VQF's own axes: ENU, rad/s, m/s^2 specific force (= acceleration-positive); NED -> ENU relabelling
+    to_enu = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
+    gyr = np.radians(r.gyro) @ to_enu.T
+    acc = -(r.accel @ to_enu.T) * sf.units.STANDARD_GRAVITY  # NED is gravity-positive
+    mag = r.mag @ to_enu.T
+    rate = 1.0 / np.median(np.diff(rec.time))
+    q = vqf.VQF(1.0 / rate).updateBatch(np.ascontiguousarray(gyr), np.ascontiguousarray(acc),
+                                         np.ascontiguousarray(mag))["quat9D"]
+    # VQF's sensor->earth quaternion: body vectors to ENU; the project's NED R = (NED<-ENU) A(q) ... transposed
+    from scipy.spatial.transform import Rotation
+
+    body_to_enu = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()
+    ned_from_enu = to_enu.T
+    R = (ned_from_enu @ body_to_enu @ to_enu.T).transpose(0, 2, 1)  # global (NED) -> sensor (NED axes)
+    np.testing.assert_allclose(sf.matrix_from_quaternion(table.quaternion), R, atol=1e-9)
+
+
+def _has(module: str) -> bool:
+    try:
+        __import__(module)
+    except ImportError:
+        return False
+    return True
+
+
+def test_units_and_recording_import_numpy_only():
+    code = ("import sys, sensorframes.units, sensorframes.recording, sensorframes.log_conventions, "
+            "sensorframes.settle, sensorframes.orientation, sensorframes.timebase; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'pyarrow', 'pandas', 'scipy', 'vqf', "
+            "'matplotlib', 'pyulog', 'imufusion', 'wmm_calculator', 'dask'}))")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "[]\n"
+
+
+def _count_opens(monkeypatch, path: Path) -> list:
+    opened: list = []
+    real = builtins.open
+
+    def counting(file, *args, **kwargs):
+        if isinstance(file, (str, Path)) and Path(file).resolve() == path.resolve():
+            opened.append(file)
+        return real(file, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", counting)
+    return opened
+
+
+@pytest.mark.parametrize("flags, most", [((), 2), (("--method", "ecompass"), 2), (("--mag-cal", "auto"), 3)])
+def test_an_orient_run_opens_its_input_at_most_twice(tmp_path, capsys, monkeypatch, flags, most):
+    opened = _count_opens(monkeypatch, EXCERPT)
+    code, _, err = run_cli(["orient", EXCERPT, *flags, "-o", tmp_path / "o.csv"], capsys)
+    assert code == 0, err
+    assert 1 <= len(opened) <= most, opened
+
+
+def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
+    from sensorframes.readers import merge
+
+    calls = []
+    real = merge.read_sensor_logger
+
+    def counting(*args, **kwargs):
+        calls.append(args)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(merge, "read_sensor_logger", counting)
+    folder = DATA / "layouts" / "sensor_logger"
+    code, _, err = run_cli(["orient", folder, "--accel-sign", "acceleration", "-o", tmp_path / "o.csv"], capsys)
+    assert code == 0, err
+    assert len(calls) == 1
+
+
+@pytest.mark.parametrize("command", ["inspect", "calibrate"])
+def test_inspect_and_calibrate_read_standard_input(command):
+    args = [sys.executable, "-m", "sensorframes.cli", command, "-"] + (["-q"] if command == "calibrate" else [])
+    with open(EXCERPT, "rb") as fh:
+        done = subprocess.run(args, stdin=fh, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    if command == "inspect":
+        assert "x-io" in done.stdout and "<stdin>" in done.stdout
+    else:
+        assert '"offset"' in done.stdout
+
+
+def test_what_nothing_settles_is_refused_naming_every_keyword():
+    path = DATA / "layouts" / "named.csv"
+    with pytest.raises(Unsettled) as exc:
+        sf.read_log(path, time_units="s")
+    text = str(exc.value)
+    assert {m.flag for m in exc.value.missing} <= {"accel_sign=", "accel_units=", "gyro_units=", "mag_axes="}
+    assert "accel_sign=" in text and "--accel-sign" not in text
