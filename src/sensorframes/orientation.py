@@ -22,12 +22,13 @@ from collections.abc import Mapping
 import numpy as np
 
 from .conversion import convert_vector
+from .euler import Angles
 from .frames import Frame
 from .log_conventions import LogConventions
 from .quaternion import matrix_from_quaternion, quaternion_from_matrix
 from .units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, convert
 
-ANGLE_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt")
+ANGLE_COLUMNS = Angles._fields
 """The frame's angles (:meth:`sensorframes.Frame.angles`), in degrees, in output order."""
 ORIENT_COLUMNS = (*ANGLE_COLUMNS, "inclination", "q0", "q1", "q2", "q3", "valid")
 """The columns an orientation table computes, after the pass-through time and gyroscope columns."""

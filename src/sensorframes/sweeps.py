@@ -27,7 +27,7 @@ JUMP_THRESHOLD = 90.0
 """A change larger than this between consecutive samples (degrees) counts as a jump."""
 
 SWEEPS = ("roll", "pitch", "yaw")
-ANGLES = ("roll", "pitch", "yaw", "compass")
+ANGLES = Angles._fields[:4]  # roll, pitch, yaw, compass
 
 
 def sweep_angles() -> np.ndarray:

@@ -16,11 +16,12 @@ import sensorframes as sf
 from sensorframes import conventions as registry
 
 from ..errors import UsageError
+from ..orientation import ANGLE_COLUMNS
 from ..readers.layouts import TIME_NAMES, time_column
 
 REPRESENTATIONS = ("quaternion", "matrix", "euler")
 MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
-EULER_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt")
+EULER_COLUMNS = ANGLE_COLUMNS
 _SIZES = {"quaternion": 4, "matrix": 9, "euler": 3}
 
 
@@ -100,8 +101,8 @@ def _candidates(lower: dict[str, str]) -> dict[str, tuple[tuple[str, ...], str]]
         found["quaternion"] = (tuple(lower[f"q{c}"] for c in "wxyz"), "wxyz")
     if all(c in lower for c in MATRIX_COLUMNS):
         found["matrix"] = (tuple(lower[c] for c in MATRIX_COLUMNS), "wxyz")
-    if all(c in lower for c in ("roll", "pitch", "yaw")):
-        found["euler"] = (tuple(lower[c] for c in ("roll", "pitch", "yaw")), "wxyz")
+    if all(c in lower for c in ANGLE_COLUMNS[:3]):
+        found["euler"] = (tuple(lower[c] for c in ANGLE_COLUMNS[:3]), "wxyz")
     return found
 
 

@@ -392,19 +392,20 @@ def _main(argv: Sequence[str] | None) -> int:
             signal.signal(signum, handler)
 
 
+def _run_table(args) -> int:
+    return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
+
+
+RUNNERS = {"orient": _run_table, "convert": _run_table, "calibrate": commands.run_calibrate,
+           "figures": commands.run_figures, "inspect": commands.run_inspect, "plot": commands.run_plot}
+"""The run function of each command."""
+
+
 def _dispatch(args, prog: str) -> int:
     """Run the command; every failure is one line on stderr and an exit code."""
     try:
         _check_stop()  # a signal that came while importing
-        if args.command in ("orient", "convert"):
-            return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
-        if args.command == "calibrate":
-            return commands.run_calibrate(args)
-        if args.command == "figures":
-            return commands.run_figures(args)
-        if args.command == "inspect":
-            return commands.run_inspect(args)
-        return commands.run_plot(args)
+        return RUNNERS[args.command](args)
     except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
         return _report_failure(exc, prog)
 
