@@ -56,11 +56,12 @@ def run_logs(n: int, repeats: int, rng) -> list[dict]:
         relabel = lambda v: np.ascontiguousarray(np.stack([v[:, 1], v[:, 0], -v[:, 2]], -1))  # noqa: E731
         gyr, acc, mag = relabel(np.radians(m["gyro"])), relabel(-m["accel"] * G), relabel(m["mag"])
         direct = median_time(lambda: vqf.VQF(1 / m["rate"]).updateBatch(gyr, acc, mag), repeats)
-        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"]), repeats)
+        units = {"gyro_units": "deg/s", "accel_units": "g"}  # motion()'s units
+        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], **units), repeats)
         rows.append(_row("fuse vqf", n, ours, direct, "vqf.VQF.updateBatch"))
         direct = median_time(lambda: vqf.offlineVQF(gyr, acc, mag, 1 / m["rate"]), repeats)
-        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], offline=True),
-                           repeats)
+        ours = median_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], **units,
+                                                offline=True), repeats)
         rows.append(_row("fuse vqf offline", n, ours, direct, "vqf.offlineVQF"))
     R, _ = sf.NED.ecompass(m["accel"], m["mag"])
     q = sf.quaternion_from_matrix(R)

@@ -8,6 +8,7 @@ written out below, from the NOTES quaternion->matrix rule written out below, and
 from __future__ import annotations
 
 import dataclasses
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -28,6 +29,14 @@ NWU = dataclasses.replace(sf.NED, name="nwu", axes="NWU", accelerometer="acceler
 FRAMES = [sf.NED, sf.ANDROID, sf.WIN8, NWU]
 IDS = [f.name for f in FRAMES]
 METHODS = ["vqf", "imufusion"]
+DEG_G = {"gyro_units": "deg/s", "accel_units": "g"}  # the simulated motion's and the x-io logs' units
+
+
+def run_child(code: str, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    """``python -c code args...`` with this checkout's package and nothing else on the path."""
+    src = str(Path(sf.__file__).resolve().parents[1])
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=timeout,
+                          env={"PYTHONPATH": src, "PATH": ""})
 
 
 def notes_matrix(q):
@@ -128,10 +137,10 @@ def test_simulated_gyro_is_the_derivative_of_the_truth(motion):
 @pytest.mark.parametrize("with_mag", [True, False], ids=["9D", "6D"])
 def test_same_motion_in_every_frame_is_the_same_orientation(motion, method, with_mag):
     _, _, gyro, accel, mag = motion
-    ned = fusion.fuse(sf.NED, gyro, accel, mag if with_mag else None, rate_hz=RATE, method=method)
+    ned = fusion.fuse(sf.NED, gyro, accel, mag if with_mag else None, rate_hz=RATE, **DEG_G, method=method)
     for frame in FRAMES[1:]:
         g, a, m = readings_in(frame, gyro, accel, mag)
-        res = fusion.fuse(frame, g, a, m if with_mag else None, rate_hz=RATE, method=method)
+        res = fusion.fuse(frame, g, a, m if with_mag else None, rate_hz=RATE, **DEG_G, method=method)
         assert res.uses_magnetometer is with_mag and (res.quaternion[:, 0] >= 0).all()
         back = sf.convert_quaternion(res.quaternion, frame, sf.NED)
         np.testing.assert_allclose(notes_matrix(back), notes_matrix(ned.quaternion), atol=1e-9, err_msg=frame.name)
@@ -145,7 +154,7 @@ def test_9d_against_the_simulated_truth(motion, method, offline, tolerance):
     t, R, gyro, accel, mag = motion
     for frame in FRAMES:
         g, a, m = readings_in(frame, gyro, accel, mag)
-        res = fusion.fuse(frame, g, a, m, rate_hz=RATE, method=method, offline=offline)
+        res = fusion.fuse(frame, g, a, m, rate_hz=RATE, **DEG_G, method=method, offline=offline)
         ned = sf.convert_matrix(notes_matrix(res.quaternion), frame, sf.NED)
         error = angle_deg(ned, R)[t > 5]  # after the start-up transient
         assert error.max() < tolerance, (frame.name, error.max())
@@ -160,11 +169,11 @@ def test_9d_against_the_simulated_truth(motion, method, offline, tolerance):
 @pytest.mark.parametrize("method", METHODS)
 def test_the_accelerometer_sign_is_read_from_the_frame(motion, method):
     _, _, gyro, accel, mag = motion
-    gravity = fusion.fuse(sf.NED, gyro, accel, mag, rate_hz=RATE, method=method)
-    acceleration = fusion.fuse(sf.NED.with_accelerometer("acceleration"), gyro, -accel, mag, rate_hz=RATE,
+    gravity = fusion.fuse(sf.NED, gyro, accel, mag, rate_hz=RATE, **DEG_G, method=method)
+    acceleration = fusion.fuse(sf.NED.with_accelerometer("acceleration"), gyro, -accel, mag, rate_hz=RATE, **DEG_G,
                                method=method)
     np.testing.assert_array_equal(acceleration.quaternion, gravity.quaternion)
-    wrong = fusion.fuse(sf.NED, gyro, -accel, mag, rate_hz=RATE, method=method)  # upside down
+    wrong = fusion.fuse(sf.NED, gyro, -accel, mag, rate_hz=RATE, **DEG_G, method=method)  # upside down
     assert np.abs(wrong.quaternion - gravity.quaternion).max() > 0.5
 
 
@@ -173,7 +182,7 @@ def test_still_flat_pointing_north_is_the_identity(method):
     n = 500
     for frame in FRAMES:
         g, a, m = readings_in(frame, np.zeros((n, 3)), np.tile([0.0, 0, 1], (n, 1)), np.tile(FIELD_NED, (n, 1)))
-        q = fusion.fuse(frame, g, a, m, rate_hz=RATE, method=method).quaternion
+        q = fusion.fuse(frame, g, a, m, rate_hz=RATE, **DEG_G, method=method).quaternion
         np.testing.assert_allclose(q[-1], [1, 0, 0, 0], atol=1e-6, err_msg=frame.name)
 
 
@@ -235,7 +244,7 @@ def test_real_data_equals_vqf_called_directly(xio, offline, with_mag):
     q_vqf = out["quat9D" if with_mag else "quat6D"]
     for frame, key, (g, a, m) in [(sf.NED, "vqf->ned", ned_readings(gyro, accel, mag)),
                                   (NWU, "vqf->nwu", (gyro, accel, mag))]:
-        res = fusion.fuse(frame, g, a, m if with_mag else None, rate_hz=rate, offline=offline)
+        res = fusion.fuse(frame, g, a, m if with_mag else None, rate_hz=rate, **DEG_G, offline=offline)
         np.testing.assert_allclose(notes_matrix(res.quaternion), expected_by_hand(q_vqf, key), atol=1e-9)
         assert (res.quaternion[:, 0] >= 0).all()
         # the bias is VQF's, rad/s in ENU labels -> deg/s in the frame's axes
@@ -250,7 +259,7 @@ def test_real_data_equals_vqf_called_directly(xio, offline, with_mag):
     # numbers (sign flips and one multiplication by pi/180 or 9.80665) and the output is a signed permutation.
     expected = q_vqf[:, [0, 2, 1, 3]] * [1, 1, 1, -1] * np.where(q_vqf[:, :1] < 0, -1, 1)
     res = fusion.fuse(sf.NED, *ned_readings(gyro, accel, mag)[:2], mag * [1, -1, -1] if with_mag else None,
-                      rate_hz=rate, offline=offline)
+                      rate_hz=rate, **DEG_G, offline=offline)
     np.testing.assert_array_equal(res.quaternion, expected)
 
 
@@ -267,7 +276,7 @@ def test_real_data_equals_imufusion_called_directly(with_mag):
             ahrs.update_no_magnetometer(gyro[k], accel[k])
         q[k] = ahrs.get_quaternion()
     g, a, m = ned_readings(gyro, accel, mag)
-    res = fusion.fuse(sf.NED, g, a, m if with_mag else None, rate_hz=rate, method="imufusion")
+    res = fusion.fuse(sf.NED, g, a, m if with_mag else None, rate_hz=rate, **DEG_G, method="imufusion")
     np.testing.assert_allclose(notes_matrix(res.quaternion), expected_by_hand(q, "imufusion->ned"), atol=1e-9)
     assert res.gyro_bias is None and res.rest is None and res.method == "imufusion"
 
@@ -281,7 +290,7 @@ def test_gyro_bias_is_in_the_frame_axes_and_input_units():
     for frame in FRAMES:
         g, a, m = readings_in(frame, gyro, accel, mag)
         expected, _, _ = readings_in(frame, bias_ned[None], bias_ned[None], bias_ned[None])
-        res = fusion.fuse(frame, g, a, m, rate_hz=RATE)
+        res = fusion.fuse(frame, g, a, m, rate_hz=RATE, **DEG_G)
         assert res.rest[-1]
         np.testing.assert_allclose(res.gyro_bias[-1], expected[0], atol=0.01, err_msg=frame.name)
         res_rad = fusion.fuse(frame, np.radians(g), a * G, m, rate_hz=RATE, gyro_units="rad/s", accel_units="m/s^2")
@@ -296,9 +305,9 @@ def test_chunked_equals_whole_bit_for_bit(method, with_mag):
     rate, gyro, accel, mag = load(SAMPLE)
     g, a, m = ned_readings(gyro, accel, mag)
     m = m if with_mag else None
-    whole = fusion.fuse(sf.NED, g, a, m, rate_hz=rate, method=method)
+    whole = fusion.fuse(sf.NED, g, a, m, rate_hz=rate, **DEG_G, method=method)
     for size in (1, 7, 1000):
-        stream = fusion.FusionStream(sf.NED, rate_hz=rate, method=method, use_mag=with_mag)
+        stream = fusion.FusionStream(sf.NED, rate_hz=rate, **DEG_G, method=method, use_mag=with_mag)
         parts = [stream.update(g[s:s + size], a[s:s + size], None if m is None else m[s:s + size])
                  for s in range(0, len(g), size)]
         assert stream.samples == len(g)
@@ -313,10 +322,10 @@ def test_chunked_equals_whole_bit_for_bit(method, with_mag):
 def test_stream_refuses_a_missing_or_unexpected_magnetometer():
     rate, gyro, accel, mag = load(EXCERPT)
     with pytest.raises(ValueError, match="mag is required"):
-        fusion.FusionStream(NWU, rate_hz=rate).update(gyro, accel)
+        fusion.FusionStream(NWU, rate_hz=rate, **DEG_G).update(gyro, accel)
     with pytest.raises(ValueError, match="mag must be None"):
-        fusion.FusionStream(NWU, rate_hz=rate, use_mag=False).update(gyro, accel, mag)
-    empty = fusion.FusionStream(NWU, rate_hz=rate).update(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
+        fusion.FusionStream(NWU, rate_hz=rate, **DEG_G, use_mag=False).update(gyro, accel, mag)
+    empty = fusion.FusionStream(NWU, rate_hz=rate, **DEG_G).update(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
     assert empty.quaternion.shape == (0, 4)
 
 
@@ -324,39 +333,167 @@ def test_stream_refuses_a_missing_or_unexpected_magnetometer():
 def test_bad_units_shapes_rate_method_and_params():
     rate, gyro, accel, mag = load(EXCERPT)
     with pytest.raises(ValueError, match="gyro_units must be one of 'deg/s', 'rad/s'"):
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, gyro_units="dps")
+        fusion.fuse(NWU, gyro, accel, rate_hz=rate, gyro_units="dps", accel_units="g")
     with pytest.raises(ValueError, match="accel_units must be one of 'g', 'm/s\\^2'"):
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, accel_units="m/s2")
-    for bad in (0, -5, np.nan, np.inf, "fast", None):
-        with pytest.raises(ValueError, match="rate_hz"):
-            fusion.fuse(NWU, gyro, accel, rate_hz=bad)
+        fusion.fuse(NWU, gyro, accel, rate_hz=rate, gyro_units="deg/s", accel_units="m/s2")
+    for bad in (0, -5, np.nan, np.inf):
+        with pytest.raises(ValueError, match="rate_hz must be a finite number > 0"):
+            fusion.fuse(NWU, gyro, accel, rate_hz=bad, **DEG_G)
+    for bad in ("fast", "100", None, True):
+        with pytest.raises(TypeError, match="rate_hz must be a real number"):
+            fusion.fuse(NWU, gyro, accel, rate_hz=bad, **DEG_G)
     with pytest.raises(ValueError, match=r"gyro must have shape \(N, 3\), got shape \(676, 2\)"):
-        fusion.fuse(NWU, gyro[:, :2], accel, rate_hz=rate)
+        fusion.fuse(NWU, gyro[:, :2], accel, rate_hz=rate, **DEG_G)
     with pytest.raises(ValueError, match="accel has 675 rows but gyro has 676"):
-        fusion.fuse(NWU, gyro, accel[1:], rate_hz=rate)
+        fusion.fuse(NWU, gyro, accel[1:], rate_hz=rate, **DEG_G)
     with pytest.raises(ValueError, match=r"mag must have shape"):
-        fusion.fuse(NWU, gyro, accel, mag[None], rate_hz=rate)
+        fusion.fuse(NWU, gyro, accel, mag[None], rate_hz=rate, **DEG_G)
     with pytest.raises(ValueError, match="method must be one of 'vqf', 'imufusion'"):
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, method="madgwick")
+        fusion.fuse(NWU, gyro, accel, rate_hz=rate, **DEG_G, method="madgwick")
     with pytest.raises(ValueError, match="offline=True is VQF's"):
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, method="imufusion", offline=True)
+        fusion.fuse(NWU, gyro, accel, rate_hz=rate, **DEG_G, method="imufusion", offline=True)
     with pytest.raises(ValueError, match="must not set gyrTs"):
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, params={"gyrTs": 0.1})
-    with pytest.raises(TypeError):  # the engine's own check of its parameter names
-        fusion.fuse(NWU, gyro, accel, rate_hz=rate, params={"tauAccel": 1.0})
+        fusion.fuse(NWU, gyro, accel, rate_hz=rate, **DEG_G, params={"gyrTs": 0.1})
     with pytest.raises(TypeError, match="sensorframes.Frame"):
-        fusion.fuse("ned", gyro, accel, rate_hz=rate)
+        fusion.fuse("ned", gyro, accel, rate_hz=rate, **DEG_G)
     with pytest.raises(ValueError, match="left-handed"):
-        fusion.fuse(dataclasses.replace(sf.NED, name="neu", axes="NEU"), gyro, accel, rate_hz=rate)
+        fusion.fuse(dataclasses.replace(sf.NED, name="neu", axes="NEU"), gyro, accel, rate_hz=rate, **DEG_G)
+
+
+# Issue 17 item 5: no default units. Radians per second read as x-io's deg/s turned the tilt by tens of degrees.
+@pytest.mark.parametrize("missing", ["gyro_units", "accel_units"])
+@pytest.mark.parametrize("call", ["fuse", "Frame.fuse", "offline", "FusionStream"])
+def test_units_have_no_default_and_the_refusal_names_the_choices(missing, call):
+    rate, gyro, accel, mag = load(EXCERPT)
+    given = {k: v for k, v in DEG_G.items() if k != missing}
+    choices = {"gyro_units": "'deg/s', 'rad/s'", "accel_units": "'g', 'm/s\\^2'"}[missing]
+    run = {"fuse": lambda: fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **given),
+           "Frame.fuse": lambda: sf.NED.fuse(gyro, accel, mag, rate_hz=rate, **given),
+           "offline": lambda: fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, offline=True, **given),
+           "FusionStream": lambda: fusion.FusionStream(NWU, rate_hz=rate, **given)}[call]
+    with pytest.raises(TypeError, match=f"{missing} is required.*{choices}.*no default"):
+        run()
+
+
+def test_the_units_change_the_result_as_the_factor_says():
+    """The same recording given in rad/s and m/s² is the same orientation; given as deg/s it is not."""
+    rate, gyro, accel, mag = load(SAMPLE)
+    deg = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G)
+    rad = fusion.fuse(NWU, np.radians(gyro), accel * G, mag, rate_hz=rate, gyro_units="rad/s", accel_units="m/s^2")
+    np.testing.assert_allclose(notes_matrix(rad.quaternion), notes_matrix(deg.quaternion), atol=1e-9)
+    misread = fusion.fuse(NWU, np.radians(gyro), accel, mag, rate_hz=rate, **DEG_G)  # what a default did
+    assert angle_deg(notes_matrix(misread.quaternion), notes_matrix(deg.quaternion)).max() > 5
+
+
+VQF_ARGUMENTS = ("tauAcc", "tauMag", "motionBiasEstEnabled", "restBiasEstEnabled", "magDistRejectionEnabled",
+                 "biasSigmaInit", "biasForgettingTime", "biasClip", "biasSigmaMotion", "biasVerticalForgettingFactor",
+                 "biasSigmaRest", "restMinT", "restFilterTau", "restThGyr", "restThAcc", "magCurrentTau", "magRefTau",
+                 "magNormTh", "magDipTh", "magNewTime", "magNewFirstTime", "magNewMinGyr", "magMinUndisturbedTime",
+                 "magMaxRejectionTime", "magRejectionFactor")
+
+
+def test_the_parameter_tables_are_the_engines_own_names():
+    # vqf.VQF's signature, as its docstring states it, less the sampling times the adapter sets
+    header = vqf.VQF.__doc__.splitlines()[0]
+    names = [a.split("=")[0].strip() for a in header[header.index("(") + 1:header.index(")")].split(",")]
+    assert tuple(n for n in names if not n.endswith("Ts")) == VQF_ARGUMENTS
+    from sensorframes import _fusion_params
+    assert tuple(_fusion_params.VQF) == VQF_ARGUMENTS
+    fields = {n for n in dir(imufusion.AhrsSettings()) if not n.startswith("_")} - {"sample_rate", "convention"}
+    assert set(_fusion_params.IMUFUSION) == fields
+
+
+@pytest.mark.parametrize(("method", "params", "error", "words"), [
+    ("vqf", {"tauAcc": 0}, ValueError, r"params\['tauAcc'\] must be a finite number > 0, got 0"),
+    ("vqf", {"tauAcc": -1.0}, ValueError, "tauAcc"),
+    ("vqf", {"restFilterTau": 0.0}, ValueError, r"restFilterTau.*> 0"),
+    ("vqf", {"tauMag": np.nan}, ValueError, "tauMag"),
+    ("vqf", {"biasForgettingTime": 0}, ValueError, "biasForgettingTime"),
+    ("vqf", {"magRejectionFactor": 0.5}, ValueError, r"magRejectionFactor.*>= 1"),
+    ("vqf", {"biasClip": -1}, ValueError, r"biasClip.*>= 0"),
+    ("vqf", {"tauAcc": "3"}, TypeError, r"tauAcc.*real number"),
+    ("vqf", {"tauAcc": True}, TypeError, r"tauAcc.*real number"),
+    ("vqf", {"restBiasEstEnabled": 1}, TypeError, r"restBiasEstEnabled.*True or False"),
+    ("vqf", {"tauAccel": 1.0}, ValueError, r"unknown vqf parameter 'tauAccel'; the parameters are tauAcc, tauMag"),
+    ("vqf", [("tauAcc", 1.0)], TypeError, "params must be a dict"),
+    ("imufusion", {"gain": np.nan}, ValueError, r"params\['gain'\] must be a finite number >= 0, got nan"),
+    ("imufusion", {"gain": -0.5}, ValueError, "gain"),
+    ("imufusion", {"acceleration_rejection": 120.0}, ValueError, r"acceleration_rejection.*in \[0, 90\]"),
+    ("imufusion", {"rejection_timeout": np.inf}, ValueError, "rejection_timeout"),
+    ("imufusion", {"rejection_timeout": 1e9}, ValueError, "more samples"),
+    ("imufusion", {"tauAcc": 1.0}, ValueError, "unknown imufusion parameter 'tauAcc'; the parameters are gain"),
+    ("imufusion", {"convention": 0}, ValueError, "must not set convention"),
+])
+def test_engine_parameters_are_checked_before_the_engine_runs(method, params, error, words):
+    """Issue 22 items 7 and 21: VQF's assertion aborted the interpreter; imufusion's NaN gain gave NaN."""
+    rate, gyro, accel, mag = load(EXCERPT)
+    for call in (lambda: fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G, method=method, params=params),
+                 lambda: fusion.FusionStream(NWU, rate_hz=rate, **DEG_G, method=method, params=params)):
+        with pytest.raises(error, match=words):
+            call()
+    if method == "vqf":
+        with pytest.raises(error, match=words):
+            fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G, offline=True, params=params)
+
+
+def test_tau_acc_zero_is_refused_in_a_process_that_survives():
+    """Had the check gone, VQF's C++ assertion would end this process: run it in a child."""
+    code = ("import sensorframes as sf\n"
+            "try:\n    sf.NED.fuse([[0, 0, 0]] * 3, [[0, 0, 1]] * 3, rate_hz=100, gyro_units='deg/s', "
+            "accel_units='g', params={'tauAcc': 0})\n"
+            "except ValueError as e:\n    print('refused:', e)")
+    proc = run_child(code)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("refused: params['tauAcc'] must be a finite number > 0, got 0")
+
+
+def test_every_accepted_boundary_runs_the_engine_to_finite_quaternions():
+    """The edge of each range the tables accept (0 where closed, a tiny value where open, -1 where any real
+    number goes), one parameter at a time, in a child process: no assertion, no NaN."""
+    from sensorframes import _fusion_params
+    cases = []
+    for method, table in _fusion_params.ENGINES.items():
+        for name, spec in table.items():
+            if spec.kind == "bool":
+                cases += [(method, name, False)]
+            elif spec.low is None:
+                cases += [(method, name, -1.0), (method, name, 0.0)]
+            else:
+                cases += [(method, name, 1e-9 if spec.low_open else spec.low)]
+                if spec.high is not None:
+                    cases += [(method, name, spec.high)]
+    code = ("import sys, json, numpy as np, sensorframes as sf\n"
+            "rng = np.random.default_rng(0)\n"
+            "g = rng.normal(0, 20, (300, 3)); a = np.tile([0, 0, 1.0], (300, 1)) + rng.normal(0, 0.3, (300, 3))\n"
+            "m = np.tile([19, 0, 46.0], (300, 1)) + rng.normal(0, 5, (300, 3))\n"
+            "for method, name, value in json.loads(sys.argv[1]):\n"
+            "    for offline in ((False, True) if method == 'vqf' else (False,)):\n"
+            "        q = sf.NED.fuse(g, a, m, rate_hz=100, gyro_units='deg/s', accel_units='g', method=method,\n"
+            "                        offline=offline, params={name: value}).quaternion\n"
+            "        print(method, name, value, offline, bool(np.isfinite(q).all()))\n")
+    proc = run_child(code, json.dumps(cases), timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.splitlines()
+    assert len(lines) == sum(2 if c[0] == "vqf" else 1 for c in cases)
+    assert all(line.endswith("True") for line in lines), [line for line in lines if not line.endswith("True")]
+
+
+def test_masked_readings_are_refused():
+    rate, gyro, accel, mag = load(EXCERPT)
+    masked = np.ma.masked_array(gyro, mask=np.zeros(gyro.shape, bool))
+    with pytest.raises(TypeError, match=r"gyro is a masked array.*np\.ma\.filled"):
+        fusion.fuse(NWU, masked, accel, mag, rate_hz=rate, **DEG_G)
+    with pytest.raises(TypeError, match="accel must hold real numbers, got dtype complex128"):
+        fusion.FusionStream(NWU, rate_hz=rate, **DEG_G).update(gyro, accel.astype(complex), mag)
 
 
 def test_params_reach_the_engine():
     rate, gyro, accel, mag = load(SAMPLE)
-    default = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate)
-    tuned = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, params={"tauAcc": 0.5, "tauMag": 1.0})
+    default = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G)
+    tuned = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G, params={"tauAcc": 0.5, "tauMag": 1.0})
     assert np.abs(tuned.quaternion - default.quaternion).max() > 1e-3
-    ahrs = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, method="imufusion", params={"gain": 0.1})
-    assert np.abs(ahrs.quaternion - fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate,
+    ahrs = fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G, method="imufusion", params={"gain": 0.1})
+    assert np.abs(ahrs.quaternion - fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G,
                                                 method="imufusion").quaternion).max() > 1e-3
 
 
@@ -366,22 +503,21 @@ def test_non_finite_rows_are_refused_naming_the_first(offline):
     accel = accel.copy()
     accel[[40, 90]] = np.nan
     with pytest.raises(ValueError, match="accel row 40 is not finite .*2 such rows"):
-        fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, offline=offline)
-    stream = fusion.FusionStream(NWU, rate_hz=rate)
+        fusion.fuse(NWU, gyro, accel, mag, rate_hz=rate, **DEG_G, offline=offline)
+    stream = fusion.FusionStream(NWU, rate_hz=rate, **DEG_G)
     stream.update(gyro[:30], accel[:30], mag[:30])
     with pytest.raises(ValueError, match="accel row 40 is not finite"):  # counted from the start of the stream
         stream.update(gyro[30:], accel[30:], mag[30:])
 
 
 def test_import_is_lazy_and_a_missing_engine_names_the_extra():
-    src = str(Path(sf.__file__).resolve().parents[1])
     code = ("import sys; import sensorframes, sensorframes.fusion as f; "
             "print('vqf' in sys.modules, 'imufusion' in sys.modules); "
             "sys.modules['vqf'] = None\n"
-            "try:\n    f.fuse(sensorframes.NED, [[0, 0, 0]], [[0, 0, 1]], rate_hz=100)\n"
+            "try:\n    f.fuse(sensorframes.NED, [[0, 0, 0]], [[0, 0, 1]], rate_hz=100, gyro_units='deg/s', "
+            "accel_units='g')\n"
             "except ImportError as e:\n    print(e)")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
-                          env={"PYTHONPATH": src, "PATH": ""})
+    proc = run_child(code)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[0] == "False False"

@@ -38,6 +38,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from . import _arrays, _fusion_params
+
 STANDARD_GRAVITY = 9.80665  # m/s² per g
 GyroUnits = Literal["deg/s", "rad/s"]
 AccelUnits = Literal["g", "m/s^2"]
@@ -51,8 +53,21 @@ _ENGINES = {
     "vqf": (np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]), 1.0, 1.0),  # ENU, rad/s, m/s²
     "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), math.pi / 180.0, STANDARD_GRAVITY),  # NWU, deg/s, g
 }
-_RESERVED = {"vqf": ("gyrTs", "accTs", "magTs"), "imufusion": ("sample_rate", "convention")}
 _EXTRA = 'pip install "sensorframes[fusion]"'
+
+
+class _Required:
+    """The default of a parameter that has none: a call without it is refused naming its choices."""
+
+    def __repr__(self) -> str:
+        return "<required>"
+
+
+REQUIRED: Any = _Required()
+"""Marks ``gyro_units`` and ``accel_units`` of :func:`fuse`, :class:`FusionStream` and ``Frame.fuse``: required,
+there is no default (a silent deg/s default turned radians into tilt errors of tens of degrees)."""
+
+_UNIT_WORDS = {"gyro_units": "the gyroscope's units", "accel_units": "the accelerometer's units"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,28 +97,14 @@ class FusionResult:
 
 
 def _choice(value: Any, allowed, name: str) -> str:
-    if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(repr(a) for a in allowed)}, got {value!r}")
-    return value
+    if value is REQUIRED:
+        raise TypeError(f"{name} is required ({_UNIT_WORDS[name]}): pass {name}= one of "
+                        f"{', '.join(repr(a) for a in allowed)}; there is no default")
+    return _arrays.one_of(value, allowed, name)
 
 
 def _rate(rate_hz: Any) -> float:
-    try:
-        rate = float(rate_hz)
-    except (TypeError, ValueError):
-        raise ValueError(f"rate_hz must be a finite number > 0 (samples per second), got {rate_hz!r}") from None
-    if not (math.isfinite(rate) and rate > 0):
-        raise ValueError(f"rate_hz must be a finite number > 0 (samples per second), got {rate_hz!r}")
-    return rate
-
-
-def _params(params: dict | None, method: str) -> dict:
-    params = {} if params is None else dict(params)
-    reserved = [key for key in _RESERVED[method] if key in params]
-    if reserved:
-        raise ValueError(f"params must not set {', '.join(reserved)}: the sample rate is rate_hz and the "
-                         f"earth convention is the adapter's")
-    return params
+    return _arrays.real_number(rate_hz, "rate_hz", low=0.0, low_open=True, unit="Hz (samples per second)")
 
 
 class _Convention:
@@ -162,9 +163,7 @@ def _gather(arr: np.ndarray, index: np.ndarray, factor: np.ndarray, rows: np.nda
 
 
 def _readings(value: Any, name: str, rows: int | None, offset: int) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{name} must hold real numbers, got dtype {arr.dtype}")
+    arr = _arrays.checked_array(value, name)  # masked, complex, bool, strings: TypeError
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"{name} must have shape (N, 3), got shape {arr.shape}")
     if rows is not None and arr.shape[0] != rows:
@@ -248,27 +247,32 @@ class FusionStream:
     frame : sensorframes.Frame
         The frame the readings are in (its sensor axes and accelerometer sign) and the quaternions are
         returned in (global->sensor in its earth axes). Any right-handed row works, e.g. an NWU frame.
-    rate_hz : float
+    rate_hz : float, required
         Sample rate in Hz (finite, > 0); every sample is one period after the last.
-    gyro_units : {"deg/s", "rad/s"}
-    accel_units : {"g", "m/s^2"}
-        1 g = 9.80665 m/s². The sign convention is ``frame.accelerometer``.
+    gyro_units : {"deg/s", "rad/s"}, required
+        The gyroscope's units; no default (a call without them is a ``TypeError`` naming the choices).
+    accel_units : {"g", "m/s^2"}, required
+        The accelerometer's units, 1 g = 9.80665 m/s²; no default. The sign convention is
+        ``frame.accelerometer``.
     method : {"vqf", "imufusion"}
+        The engine, default ``"vqf"``.
     use_mag : bool
         True: 9-axis fusion, every chunk must bring ``mag`` (yaw from magnetic north). False: 6-axis, no
         chunk may bring it (yaw starts arbitrary and drifts).
     params : dict, optional
         Engine parameters: keyword arguments of ``vqf.VQF`` (e.g. ``tauAcc``, ``magDistRejectionEnabled``)
         or fields of ``imufusion.AhrsSettings`` (e.g. ``gain``); the sample rate and convention are set here.
+        Each is checked first against its range (``sensorframes._fusion_params``: ``tauAcc`` > 0,
+        ``gain`` finite >= 0, ...); an unknown name is refused listing the known ones.
     """
 
-    def __init__(self, frame, *, rate_hz: float, gyro_units: GyroUnits = "deg/s", accel_units: AccelUnits = "g",
+    def __init__(self, frame, *, rate_hz: float, gyro_units: GyroUnits = REQUIRED, accel_units: AccelUnits = REQUIRED,
                  method: Method = "vqf", use_mag: bool = True, params: dict | None = None) -> None:
         method = _choice(method, tuple(_ENGINES), "method")
         rate = _rate(rate_hz)
         self._conv = _Convention(frame, method, _choice(gyro_units, tuple(_GYRO_RAD), "gyro_units"),
                                  _choice(accel_units, tuple(_ACCEL_MS2), "accel_units"))
-        self._engine = (_VQF if method == "vqf" else _Imufusion)(rate, _params(params, method))
+        self._engine = (_VQF if method == "vqf" else _Imufusion)(rate, _fusion_params.check(method, params, rate))
         self.method, self.use_mag, self.samples = method, bool(use_mag), 0
 
     def update(self, gyro, accel, mag=None) -> FusionResult:
@@ -297,8 +301,8 @@ class FusionStream:
         return result
 
 
-def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits = "deg/s",
-         accel_units: AccelUnits = "g", method: Method = "vqf", offline: bool = False,
+def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits = REQUIRED,
+         accel_units: AccelUnits = REQUIRED, method: Method = "vqf", offline: bool = False,
          params: dict | None = None) -> FusionResult:
     """Orientation of a sensor from its gyroscope, accelerometer and (optionally) magnetometer.
 
@@ -315,17 +319,20 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
     mag : array_like, shape (N, 3), optional
         Magnetometer, any unit. Without it the fusion is 6-axis: yaw has an arbitrary zero (where the
         filter started) and drifts; roll, pitch and tilt are still observed.
-    rate_hz : float
+    rate_hz : float, required
         Sample rate in Hz, finite and > 0; samples are taken as equally spaced.
-    gyro_units : {"deg/s", "rad/s"}
-    accel_units : {"g", "m/s^2"}
+    gyro_units : {"deg/s", "rad/s"}, required
+        The gyroscope's units; there is no default.
+    accel_units : {"g", "m/s^2"}, required
+        The accelerometer's units; there is no default.
     method : {"vqf", "imufusion"}
         ``"vqf"``: the VQF filter (bias estimation, rest detection, magnetic disturbance rejection).
         ``"imufusion"``: x-io Fusion's AHRS, a per-sample Python loop (slower; float32 inside).
     offline : bool
         VQF only: ``vqf.offlineVQF``, acausal (uses future samples too) over the whole recording.
     params : dict, optional
-        Engine parameters, see :class:`FusionStream` (for offline VQF the same names as ``vqf.VQF``).
+        Engine parameters, checked first, see :class:`FusionStream` (for offline VQF the same names as
+        ``vqf.VQF``).
 
     Returns
     -------
@@ -336,9 +343,13 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
 
     Raises
     ------
+    TypeError
+        ``gyro_units`` or ``accel_units`` not given (the message names the choices); ``rate_hz`` or a
+        parameter that is not a number; readings that are masked, complex or not numeric.
     ValueError
-        Bad shapes, units, method or rate; a non-finite reading (the first bad row is named: the engines
-        cannot take NaN, and no value is invented for it); ``offline`` with ``imufusion``.
+        Bad shapes, units, method or rate; an engine parameter unknown or outside its range; a non-finite
+        reading (the first bad row is named: the engines cannot take NaN, and no value is invented for it);
+        ``offline`` with ``imufusion``.
     ImportError
         The engine is not installed: ``pip install "sensorframes[fusion]"``.
     """
@@ -350,7 +361,8 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
         raise ValueError(f"offline=True is VQF's offline variant (method='vqf'), not available for {method!r}")
     conv = _Convention(frame, "vqf", _choice(gyro_units, tuple(_GYRO_RAD), "gyro_units"),
                        _choice(accel_units, tuple(_ACCEL_MS2), "accel_units"))
-    rate, params = _rate(rate_hz), _params(params, "vqf")
+    rate = _rate(rate_hz)
+    params = _fusion_params.check("vqf", params, rate)
     gyro, accel, mag = _inputs(gyro, accel, mag)
     offline_vqf = _import("vqf").offlineVQF
     out = offline_vqf(*conv.readings(gyro, accel, mag), 1.0 / rate, params)
