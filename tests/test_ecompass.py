@@ -286,7 +286,7 @@ def test_tilt_yaw_zero_in_own_convention_and_vertical_right(frame):
     rng = np.random.default_rng(5)
     R0 = frame.matrix(*_random_angles(rng, 300))
     accel = frame.gravity_reading(R0) * 3.0
-    T = frame.tilt(accel, g=3.0)
+    T = frame.tilt_matrix(accel, g=3.0)
     np.testing.assert_allclose(np.einsum("...ji,...jk->...ik", T, T), np.broadcast_to(np.eye(3), T.shape), atol=1e-12)
     # the vertical is right: the accelerometer reading of T is the input's direction
     np.testing.assert_allclose(frame.gravity_reading(T), accel / 3.0, atol=1e-12)
@@ -310,12 +310,12 @@ def test_tilt_yaw_zero_in_own_convention_and_vertical_right(frame):
 
 def test_tilt_known_poses_and_degenerate():
     # NED nose up 30 degrees (pitch 30): gravity-positive x reads -sin 30
-    T = sf.NED.tilt([-0.5, 0, np.sqrt(3) / 2])
+    T = sf.NED.tilt_matrix([-0.5, 0, np.sqrt(3) / 2])
     np.testing.assert_allclose(T, sf.NED.matrix(0, 30, 0), atol=1e-15)
     # Windows 8 roll beyond 90 (upside down and rolled) is written with restricted roll and pitch 180
-    a = sf.WIN8.angles(sf.WIN8.tilt(sf.WIN8.gravity_reading(sf.WIN8.matrix(120, 0, 0))))
+    a = sf.WIN8.angles(sf.WIN8.tilt_matrix(sf.WIN8.gravity_reading(sf.WIN8.matrix(120, 0, 0))))
     assert a.roll == pytest.approx(-60.0) and abs(a.pitch) == pytest.approx(180.0)
-    out = sf.ANDROID.tilt([[0, 0, 0], [0, 0, 0.01], [np.nan, 0, 1], [0, 0, 1]])
+    out = sf.ANDROID.tilt_matrix([[0, 0, 0], [0, 0, 0.01], [np.nan, 0, 1], [0, 0, 1]])
     assert np.isnan(out[:3]).all() and np.isfinite(out[3]).all()
 
 

@@ -87,3 +87,27 @@ def test_a_user_row_with_defaults():
     for bad in ({"rotation": 2}, {"compass": 0}, {"outer": "yaw"}, {"restricted": "yaw"}):
         with pytest.raises(ValueError):
             sf.Frame("bad", axes="NED", **bad)
+
+
+def test_the_facade_has_explicit_keyword_only_options_each_documented():
+    """Issue 17 item 7: no ``**options`` on Frame's methods; every option keyword-only and in the docstring."""
+    import inspect
+    methods = {n: m for n, m in vars(sf.Frame).items() if callable(m) and not n.startswith("_")}
+    assert {"matrix", "quaternion", "angles", "angles_from_quaternion", "alternate", "ecompass", "tilt_matrix",
+            "mag_compass", "gravity_reading", "fuse", "with_accelerometer"} <= set(methods)
+    assert "tilt" not in methods  # a matrix, not the angle Angles.tilt: renamed without a shim
+    readings = {"roll", "pitch", "yaw", "R", "q", "angles", "accel", "mag", "gyro", "sign"}
+    for name, method in methods.items():
+        params = list(inspect.signature(method).parameters.values())[1:]
+        doc = method.__doc__.split("Parameters\n", 1)[-1].split("Returns\n", 1)[0]
+        for p in params:
+            assert p.kind is not inspect.Parameter.VAR_KEYWORD, f"{name}(**{p.name})"
+            assert p.name in doc, f"{name}: {p.name} is not documented"
+            if p.name not in readings:
+                assert p.kind is inspect.Parameter.KEYWORD_ONLY, f"{name}: {p.name} is not keyword-only"
+    with pytest.raises(TypeError):
+        sf.NED.ecompass([0, 0, 1.0], [20, 0, 40.0], 9.81)  # g only by name
+    R, _ = sf.NED.ecompass([0, 0, 9.81], [20, 0, 40.0], g=9.81, free_fall=0.5, min_horizontal=0.01)
+    np.testing.assert_allclose(R, sf.NED.ecompass([0, 0, 1.0], [20, 0, 40.0])[0], atol=1e-15)
+    with pytest.raises(ValueError, match="free_fall must be a finite number in \\[0, 1\\)"):
+        sf.NED.tilt_matrix([0, 0, 1.0], free_fall=1.5)

@@ -104,13 +104,14 @@ def test_frame_of_axis_letters_says_they_are_not_a_frame():
 
 
 def test_tilt_docstrings_say_they_return_a_matrix():
-    for doc in (sf.NED.tilt.__doc__, sf.ecompass.tilt.__doc__):
+    for doc in (sf.NED.tilt_matrix.__doc__, sf.ecompass.tilt_matrix.__doc__):
         first = doc.strip().splitlines()[0]
         assert "matrix" in first and "(..., 3, 3)" in first and "not an angle" in first
     # which is true: a 3x3 rotation, the angle is .angles(R).tilt
-    R = sf.NED.tilt([0.0, np.sin(np.radians(20)), np.cos(np.radians(20))])
+    R = sf.NED.tilt_matrix([0.0, np.sin(np.radians(20)), np.cos(np.radians(20))])
     assert R.shape == (3, 3) and sf.is_rotation(R)
     assert sf.NED.angles(R).tilt == pytest.approx(20.0)
+    assert not hasattr(sf.NED, "tilt") and not hasattr(sf.ecompass, "tilt")  # renamed, no shim
 
 
 # -- (e) Android SensorManager.getAngleChange ---------------------------------------------------------

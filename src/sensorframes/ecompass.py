@@ -45,6 +45,14 @@ MIN_HORIZONTAL = 1e-3
 """Default: a field whose horizontal part is below ``MIN_HORIZONTAL * |m|`` (within about 0.06
 degrees of the vertical) gives no heading."""
 
+def _gravity(g: float) -> float:
+    return _arrays.real_number(g, "g", low=0.0, low_open=True)
+
+
+def _fraction(value: float, name: str) -> float:
+    return _arrays.real_number(value, name, low=0.0, high=1.0, high_open=True)
+
+
 def _down(frame: Frame, a: np.ndarray) -> np.ndarray:
     """Unit DOWN direction in sensor coordinates (unnormalised sign fixed by the frame)."""
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -172,12 +180,13 @@ def ecompass(
         the frame's sign (``frame.accelerometer``; use ``frame.with_accelerometer`` for data of the
         other sign); any consistent units (e.g. g and uT); they broadcast against each other.
     g : float
-        One gravity in the units of ``accel``, e.g. 1.0 (default) for g, 9.80665 for m/s².
+        One gravity in the units of ``accel``, finite and > 0, e.g. 1.0 (default) for g, 9.80665
+        for m/s².
     free_fall : float
-        ``|a| < free_fall * g`` is free fall (default :data:`FREE_FALL`, 0.1).
+        ``|a| < free_fall * g`` is free fall; in [0, 1) (default :data:`FREE_FALL`, 0.1).
     min_horizontal : float
-        A horizontal field part below ``min_horizontal * |m|`` gives no heading (default
-        :data:`MIN_HORIZONTAL`, 1e-3: within about 0.06 degrees of the vertical).
+        A horizontal field part below ``min_horizontal * |m|`` gives no heading; in [0, 1)
+        (default :data:`MIN_HORIZONTAL`, 1e-3: within about 0.06 degrees of the vertical).
 
     Returns
     -------
@@ -187,7 +196,14 @@ def ecompass(
     inclination : numpy.ndarray, shape (...)
         Geomagnetic inclination δ in degrees, ``atan2(m.D, |m_horizontal|)`` in [-90, 90], positive
         when the field points below the horizon.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``g``, ``free_fall`` or ``min_horizontal`` not a number or outside its range (named).
     """
+    threshold = _fraction(free_fall, "free_fall") * _gravity(g)
+    min_horizontal = _fraction(min_horizontal, "min_horizontal")
     dtype = _arrays.result_dtype(accel, mag)
     a = _arrays.as_vectors(accel, "accel", 3, dtype)
     m = _arrays.as_vectors(mag, "mag", 3, dtype)
@@ -204,7 +220,6 @@ def ecompass(
     t = np.empty((8, size), dtype=dtype)
     columns = _basis_columns(frame)
     sign = frame.accelerometer_sign
-    threshold = free_fall * g
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
         for lo in range(0, n, _arrays.BLOCK):
             hi = min(n, lo + _arrays.BLOCK)
@@ -216,7 +231,7 @@ def ecompass(
     return R.reshape(shape + (3, 3)), inclination.reshape(shape)
 
 
-def tilt(frame: Frame, accel: ArrayLike, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
+def tilt_matrix(frame: Frame, accel: ArrayLike, *, g: float = 1.0, free_fall: float = FREE_FALL) -> np.ndarray:
     """Accelerometer-only orientation matrix ``R`` ``(..., 3, 3)``, not an angle (the reference's ``f3DOFTilt*``).
 
     The accelerometer fixes the vertical only, so R's z column (the frame's global z axis seen from
@@ -231,16 +246,22 @@ def tilt(frame: Frame, accel: ArrayLike, *, g: float = 1.0, free_fall: float = F
         Accelerometer readings in the frame's sensor axes, with the frame's accelerometer sign, in
         any units.
     g, free_fall : float
-        As in :func:`ecompass`: one gravity in the units of ``accel`` (default 1.0) and the
-        free-fall fraction (default 0.1).
+        As in :func:`ecompass`: one gravity in the units of ``accel`` (finite, > 0; default 1.0)
+        and the free-fall fraction (in [0, 1); default 0.1).
 
     Returns
     -------
     numpy.ndarray, shape (..., 3, 3)
-        Global->sensor ``R`` (``v_sensor = R @ v_global``): ``frame.angles(tilt(a))`` has yaw 0 and
-        roll and pitch in the frame's ranges (the Windows 8 result uses its restricted roll branch,
-        -90 <= roll < 90). A NaN, infinite, zero or free-fall reading gives NaN.
+        Global->sensor ``R`` (``v_sensor = R @ v_global``): ``frame.angles(tilt_matrix(a))`` has
+        yaw 0 and roll and pitch in the frame's ranges (the Windows 8 result uses its restricted
+        roll branch, -90 <= roll < 90). A NaN, infinite, zero or free-fall reading gives NaN.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``g`` or ``free_fall`` not a number or outside its range (named).
     """
+    g, free_fall = _gravity(g), _fraction(free_fall, "free_fall")
     dtype = _arrays.result_dtype(accel)
     a = _arrays.as_vectors(accel, "accel", 3).astype(np.float64, copy=False)
     down = _down(frame, a)
@@ -274,7 +295,7 @@ def mag_compass(frame: Frame, mag: ArrayLike, *, min_horizontal: float = MIN_HOR
     mag : array_like, shape (..., 3)
         Magnetometer readings in the frame's sensor axes, any units.
     min_horizontal : float
-        As in :func:`ecompass` (default :data:`MIN_HORIZONTAL`, 1e-3).
+        As in :func:`ecompass`, in [0, 1) (default :data:`MIN_HORIZONTAL`, 1e-3).
 
     Returns
     -------
@@ -290,7 +311,7 @@ def mag_compass(frame: Frame, mag: ArrayLike, *, min_horizontal: float = MIN_HOR
     return R
 
 
-def gravity_reading(frame: Frame, R: ArrayLike, g: float = 1.0) -> np.ndarray:
+def gravity_reading(frame: Frame, R: ArrayLike, *, g: float = 1.0) -> np.ndarray:
     """What a still accelerometer reads ``(..., 3)`` at global->sensor orientation ``R`` ``(..., 3, 3)``.
 
     Parameters
@@ -300,7 +321,7 @@ def gravity_reading(frame: Frame, R: ArrayLike, g: float = 1.0) -> np.ndarray:
     R : array_like, shape (..., 3, 3)
         Global->sensor matrices (``v_sensor = R @ v_global``) of ``frame``.
     g : float
-        Sets the units: one gravity, 1.0 (default) for g, 9.80665 for m/s².
+        Sets the units: one gravity, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
 
     Returns
     -------
@@ -309,7 +330,13 @@ def gravity_reading(frame: Frame, R: ArrayLike, g: float = 1.0) -> np.ndarray:
         Android z = +1 g, Windows 8 z = -1 g; gravity-positive frames read +g on an axis pointing
         down, acceleration-positive frames -g). A matrix with a NaN or infinite element gives NaN in
         all three components.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``g`` is not a number (``"1"``, ``True``) or not finite and > 0.
     """
+    g = _gravity(g)
     R = _arrays.as_matrices(R, "R")
     flat = frame.accelerometer_flat.astype(R.dtype) * R.dtype.type(g)
     with np.errstate(over="ignore", invalid="ignore"):

@@ -21,68 +21,10 @@ from numpy.typing import ArrayLike
 
 from . import ecompass as _ecompass
 from . import euler, fusion
+from ._axes import earth_axes
+from .fusion import REQUIRED, AccelUnits, GyroUnits, Method
 
 AccelerometerSign = Literal["gravity", "acceleration"]
-_DIRECTIONS = {"N": (0, 1), "S": (0, -1), "E": (1, 1), "W": (1, -1), "D": (2, 1), "U": (2, -1)}
-
-
-def earth_axes(axes: str) -> np.ndarray:
-    """3x3 matrix whose row n is the earth direction of axis n in (North, East, Down) terms.
-
-    Parameters
-    ----------
-    axes : str
-        Three letters from N, S, E, W, U, D (case-insensitive): the earth directions of the x, y, z
-        axes, one of north/south, one of east/west and one of up/down, e.g. ``"NED"``, ``"ENU"``,
-        ``"NWU"``. The set must be right-handed (x cross y = z, as N x E = D).
-
-    Returns
-    -------
-    numpy.ndarray, shape (3, 3)
-        Signed permutation matrix, float64, determinant always +1; e.g. ``"ENU"`` gives rows
-        (0, 1, 0), (1, 0, 0), (0, 0, -1).
-
-    Raises
-    ------
-    ValueError
-        Not three such letters, a direction named twice, or a left-handed set: e.g. ``"ESU"``
-        (E x S points down) is no rotation of any frame's axes; the message lists the right-handed
-        sets one letter or one swap away.
-    """
-    if not isinstance(axes, str) or len(axes) != 3 or any(c not in _DIRECTIONS for c in axes.upper()):
-        raise ValueError(f"axes must be three letters from N, S, E, W, U, D, got {axes!r}")
-    rows = _rows(axes.upper())
-    if sorted(np.flatnonzero(rows.any(axis=0))) != [0, 1, 2] or np.count_nonzero(rows) != 3:
-        raise ValueError(f"axes {axes!r} must name each of north/south, east/west and up/down once")
-    if np.linalg.det(rows) < 0:
-        raise ValueError(f"axes {axes!r} are left-handed (x cross y = -z), so no rotation relates them to a "
-                         f"frame; right-handed sets: {', '.join(_right_handed_neighbours(axes.upper()))} "
-                         "(one axis reversed, or two axes swapped)")
-    return rows
-
-
-_OPPOSITE = {"N": "S", "S": "N", "E": "W", "W": "E", "U": "D", "D": "U"}
-
-
-def _rows(letters: str) -> np.ndarray:
-    rows = np.zeros((3, 3))
-    for n, letter in enumerate(letters):
-        col, sign = _DIRECTIONS[letter]
-        rows[n, col] = sign
-    return rows
-
-
-def _right_handed_neighbours(letters: str) -> list[str]:
-    """The axis sets one change from a left-handed ``letters``: each axis reversed, then each pair swapped."""
-    flipped = [letters[:n] + _OPPOSITE[letters[n]] + letters[n + 1:] for n in range(3)]
-    swapped = []
-    for a, b in ((0, 1), (0, 2), (1, 2)):
-        s = list(letters)
-        s[a], s[b] = s[b], s[a]
-        swapped.append("".join(s))
-    return flipped + swapped  # each changes the sign of the determinant once: all right-handed
-
-
 @dataclasses.dataclass(frozen=True)
 class Frame:
     """One coordinate system: its conventions as data, and the operations that read them.
@@ -190,7 +132,7 @@ class Frame:
         -------
         Frame
             A copy with only ``accelerometer`` changed (axes, angles and title unchanged), for
-            :meth:`ecompass`, :meth:`tilt`, :meth:`gravity_reading` and :meth:`fuse` on such data.
+            :meth:`ecompass`, :meth:`tilt_matrix`, :meth:`gravity_reading` and :meth:`fuse` on such data.
 
         Raises
         ------
@@ -239,7 +181,7 @@ class Frame:
         """
         return euler.quaternion_from_angles(self, roll, pitch, yaw)
 
-    def angles(self, R: ArrayLike, continuous: bool = False,
+    def angles(self, R: ArrayLike, *, continuous: bool = False,
                previous: Sequence[ArrayLike] | None = None) -> euler.Angles:
         """:class:`Angles` (degrees) of global->sensor matrices; see :func:`euler.angles_from_matrix`.
 
@@ -250,12 +192,12 @@ class Frame:
         ----------
         R : array_like, shape (..., 3, 3)
             Global->sensor matrices (``v_sensor = R @ v_global``) of this frame.
-        continuous : bool
+        continuous : bool, keyword-only
             False: each sample's Euler solution in this frame's ranges. True: axis 0 is time; each
             sample takes whichever of its two solutions (:meth:`alternate`) is nearer the previous
             sample and 360-degree jumps are unwrapped, so traces have no jumps (ranges then do not
             apply; compass follows yaw).
-        previous : sequence of array_like, optional
+        previous : sequence of array_like, optional, keyword-only
             With ``continuous``: the last (roll, pitch, yaw) (or :class:`Angles`) of an earlier chunk
             of the same series, so that chunks give the same traces as one piece.
 
@@ -275,7 +217,7 @@ class Frame:
         """
         return euler.angles_from_matrix(self, R, continuous=continuous, previous=previous)
 
-    def angles_from_quaternion(self, q: ArrayLike, continuous: bool = False,
+    def angles_from_quaternion(self, q: ArrayLike, *, continuous: bool = False,
                                previous: Sequence[ArrayLike] | None = None) -> euler.Angles:
         """:class:`Angles` (degrees) of scalar-first quaternions ``(..., 4)``.
 
@@ -284,8 +226,11 @@ class Frame:
         q : array_like, shape (..., 4)
             Global->sensor quaternions (q0, q1, q2, q3) of this frame, scalar first, any sign and
             any non-zero norm (normalised first).
-        continuous, previous
-            As for :meth:`angles`.
+        continuous : bool, keyword-only
+            As for :meth:`angles`: False, each sample in the frame's ranges; True, axis 0 is time and
+            the traces are continuous.
+        previous : sequence of array_like, optional, keyword-only
+            As for :meth:`angles`: the last (roll, pitch, yaw) of an earlier chunk.
 
         Returns
         -------
@@ -312,7 +257,8 @@ class Frame:
         return euler.alternate(self, angles)
 
     # -- orientation from sensors (ecompass.py) --------------------------------------------------
-    def ecompass(self, accel: ArrayLike, mag: ArrayLike, **options: float) -> tuple[np.ndarray, np.ndarray]:
+    def ecompass(self, accel: ArrayLike, mag: ArrayLike, *, g: float = 1.0, free_fall: float = _ecompass.FREE_FALL,
+                 min_horizontal: float = _ecompass.MIN_HORIZONTAL) -> tuple[np.ndarray, np.ndarray]:
         """Tilt-compensated eCompass ``(R, inclination_deg)``; see :func:`ecompass.ecompass`.
 
         The reference's ``feCompassNED/Android/Win8`` (6-DOF), for any frame of the table. Both
@@ -325,11 +271,13 @@ class Frame:
             Accelerometer and magnetometer readings in this frame's sensor axes, with this frame's
             accelerometer sign (use :meth:`with_accelerometer` for the other); any consistent units
             (e.g. g and uT); they broadcast against each other.
-        **options : float
-            ``g`` (default 1.0): one gravity in the units of ``accel`` (9.80665 for m/s²);
-            ``free_fall`` (default 0.1): ``|a| < free_fall * g`` is free fall; ``min_horizontal``
-            (default 1e-3): a horizontal field part below ``min_horizontal * |m|`` (within about
-            0.06 degrees of the vertical) gives no heading.
+        g : float, keyword-only
+            One gravity in the units of ``accel``, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
+        free_fall : float, keyword-only
+            ``|a| < free_fall * g`` is free fall; in [0, 1), default 0.1.
+        min_horizontal : float, keyword-only
+            A horizontal field part below ``min_horizontal * |m|`` gives no heading; in [0, 1),
+            default 1e-3 (a field within about 0.06 degrees of the vertical).
 
         Returns
         -------
@@ -339,22 +287,28 @@ class Frame:
         inclination : numpy.ndarray, shape (...)
             Geomagnetic inclination δ in degrees, [-90, 90], positive when the field points below
             the horizon.
-        """
-        return _ecompass.ecompass(self, accel, mag, **options)
 
-    def tilt(self, accel: ArrayLike, **options: float) -> np.ndarray:
+        Raises
+        ------
+        TypeError, ValueError
+            A parameter that is not a number or is outside its range (named); bad shapes or dtypes.
+        """
+        return _ecompass.ecompass(self, accel, mag, g=g, free_fall=free_fall, min_horizontal=min_horizontal)
+
+    def tilt_matrix(self, accel: ArrayLike, *, g: float = 1.0, free_fall: float = _ecompass.FREE_FALL) -> np.ndarray:
         """Accelerometer-only orientation matrix ``(..., 3, 3)`` (global->sensor, yaw 0), not an angle.
 
-        See :func:`ecompass.tilt` (the reference's ``f3DOFTilt*``); the tilt angle from the vertical
-        is ``self.angles(R).tilt`` (degrees).
+        See :func:`ecompass.tilt_matrix` (the reference's ``f3DOFTilt*``); the tilt angle from the
+        vertical is ``self.angles(R).tilt`` (degrees).
 
         Parameters
         ----------
         accel : array_like, shape (..., 3)
             Accelerometer readings in this frame's sensor axes and accelerometer sign, any units.
-        **options : float
-            ``g`` (default 1.0, one gravity in the units of ``accel``) and ``free_fall`` (default
-            0.1), as for :meth:`ecompass`.
+        g : float, keyword-only
+            One gravity in the units of ``accel``, finite and > 0 (default 1.0), as for :meth:`ecompass`.
+        free_fall : float, keyword-only
+            ``|a| < free_fall * g`` is free fall; in [0, 1), default 0.1.
 
         Returns
         -------
@@ -364,9 +318,9 @@ class Frame:
             (Windows 8: restricted roll, -90 <= roll < 90). NaN for a NaN, infinite, zero or
             free-fall reading.
         """
-        return _ecompass.tilt(self, accel, **options)
+        return _ecompass.tilt_matrix(self, accel, g=g, free_fall=free_fall)
 
-    def mag_compass(self, mag: ArrayLike, **options: float) -> np.ndarray:
+    def mag_compass(self, mag: ArrayLike, *, min_horizontal: float = _ecompass.MIN_HORIZONTAL) -> np.ndarray:
         """Level magnetometer compass (device flat); see :func:`ecompass.mag_compass`.
 
         The reference's ``f3DOFMagnetometerMatrix*``: :meth:`ecompass` with the accelerometer
@@ -376,8 +330,9 @@ class Frame:
         ----------
         mag : array_like, shape (..., 3)
             Magnetometer readings in this frame's sensor axes, any units.
-        **options : float
-            ``min_horizontal`` (default 1e-3), as for :meth:`ecompass`.
+        min_horizontal : float, keyword-only
+            A field part in the sensor x-y plane below ``min_horizontal * |m|`` gives no heading;
+            in [0, 1), default 1e-3.
 
         Returns
         -------
@@ -386,17 +341,17 @@ class Frame:
             the field's component in the sensor x-y plane. NaN for a field with no horizontal part
             (below ``min_horizontal * |m|``), a zero field or a NaN/infinite element.
         """
-        return _ecompass.mag_compass(self, mag, **options)
+        return _ecompass.mag_compass(self, mag, min_horizontal=min_horizontal)
 
-    def gravity_reading(self, R: ArrayLike, g: float = 1.0) -> np.ndarray:
+    def gravity_reading(self, R: ArrayLike, *, g: float = 1.0) -> np.ndarray:
         """What a still accelerometer reads at orientation R; see :func:`ecompass.gravity_reading`.
 
         Parameters
         ----------
         R : array_like, shape (..., 3, 3)
             Global->sensor matrices (``v_sensor = R @ v_global``) of this frame.
-        g : float
-            One gravity in the output units: 1.0 for g, 9.80665 for m/s².
+        g : float, keyword-only
+            One gravity in the output units, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
 
         Returns
         -------
@@ -405,24 +360,33 @@ class Frame:
             z = +1 g, Windows 8 z = -1 g): +g on an axis pointing down for a gravity-positive
             accelerometer, -g for an acceleration-positive one.
         """
-        return _ecompass.gravity_reading(self, R, g)
+        return _ecompass.gravity_reading(self, R, g=g)
 
     # -- gyro-aided fusion (fusion.py) -----------------------------------------------------------
-    def fuse(self, gyro: ArrayLike, accel: ArrayLike, mag: ArrayLike | None = None,
-             **options: Any) -> fusion.FusionResult:
+    def fuse(self, gyro: ArrayLike, accel: ArrayLike, mag: ArrayLike | None = None, *, rate_hz: float,
+             gyro_units: GyroUnits = REQUIRED, accel_units: AccelUnits = REQUIRED, method: Method = "vqf",
+             offline: bool = False, params: dict[str, Any] | None = None) -> fusion.FusionResult:
         """Gyro-aided orientation (VQF or imufusion) in this frame's conventions; see :func:`fusion.fuse`.
 
         Parameters
         ----------
         gyro, accel : array_like, shape (N, 3)
             Angular rate (right-hand rule about each sensor axis) and accelerometer, in this frame's
-            sensor axes and accelerometer sign.
+            sensor axes and accelerometer sign; every value finite.
         mag : array_like, shape (N, 3), optional
             Magnetometer, any unit; without it the fusion is 6-axis (yaw arbitrary and drifting).
-        **options
-            ``rate_hz`` (required, Hz, > 0), ``gyro_units`` ("deg/s" or "rad/s"), ``accel_units``
-            ("g" or "m/s^2"), ``method`` ("vqf" or "imufusion"), ``offline`` (VQF only, acausal),
-            ``params`` (engine parameters): see :func:`fusion.fuse`.
+        rate_hz : float, keyword-only, required
+            Sample rate in Hz, finite and > 0 (samples equally spaced).
+        gyro_units : {"deg/s", "rad/s"}, keyword-only, required
+            The gyroscope's units; there is no default.
+        accel_units : {"g", "m/s^2"}, keyword-only, required
+            The accelerometer's units (1 g = 9.80665 m/s²); there is no default.
+        method : {"vqf", "imufusion"}, keyword-only
+            The engine (default VQF).
+        offline : bool, keyword-only
+            VQF only: the acausal ``vqf.offlineVQF`` over the whole recording.
+        params : dict, optional, keyword-only
+            Engine parameters, checked first (names and ranges): see :func:`fusion.fuse`.
 
         Returns
         -------
@@ -432,12 +396,17 @@ class Frame:
 
         Raises
         ------
+        TypeError
+            ``gyro_units`` or ``accel_units`` not given (the message names the choices); a reading or
+            parameter that is not a real number.
         ValueError
-            Bad shapes, units, method or rate, or a non-finite reading (the first bad row is named).
+            Bad shapes, units, method, rate or engine parameter, or a non-finite reading (the first
+            bad row is named).
         ImportError
             The engine is not installed: ``pip install "sensorframes[fusion]"``.
         """
-        return fusion.fuse(self, gyro, accel, mag, **options)
+        return fusion.fuse(self, gyro, accel, mag, rate_hz=rate_hz, gyro_units=gyro_units, accel_units=accel_units,
+                           method=method, offline=offline, params=params)
 
 
 NED = Frame("ned", axes="NED", accelerometer="gravity", rotation=+1, sequence="xy",
