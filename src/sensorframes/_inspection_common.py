@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from . import _arrays
+
 STRONG = 0.8
 MAX_SAMPLES = 50_000  # rows looked at by the per-sample statistics of large logs
 
@@ -57,7 +59,7 @@ def clip01(x: float) -> float:
 
 def vectors(value, name: str) -> np.ndarray:
     """(n, 3) float array of a vector column triple; ValueError naming ``name`` otherwise."""
-    arr = np.asarray(value, dtype=float)
+    arr = _arrays.as_real(value, name, np.dtype(np.float64))  # masked, complex, strings: TypeError
     if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
         raise ValueError(f"{name} must be an (n, 3) array of x, y, z columns, got shape {arr.shape}")
     return arr

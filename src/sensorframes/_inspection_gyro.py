@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from . import _arrays
 from ._inspection_common import (
     Finding,
     clip01,
@@ -106,7 +107,7 @@ def _units_from_scale(k: float) -> tuple[str | None, float, dict]:
 
 
 def _time_base(dt_or_t, n: int) -> np.ndarray:
-    t = np.asarray(dt_or_t, dtype=float)
+    t = _arrays.as_real(dt_or_t, "dt_or_t", np.dtype(np.float64))
     if t.ndim == 0:
         if not t > 0:
             raise ValueError(f"dt must be a positive number of seconds, got {float(t)}")

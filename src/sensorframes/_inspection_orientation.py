@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from . import _arrays
 from ._inspection_common import Finding, clip01, direction_spread_deg, norms, sample_index, still_rows, unit, vectors
 from .frames import earth_axes
 from .quaternion import matrix_from_quaternion
@@ -124,7 +125,7 @@ def infer_orientation(quat, accel, mag=None, *, accel_sign: str | None = None,
     that vertical, the one whose north, after removing the constant heading offset, tracks the
     field's horizontal direction with the offset nearest 0 (|offset| < 45 deg assumed).
     """
-    q = np.asarray(quat, dtype=float)
+    q = _arrays.as_real(quat, "quat", np.dtype(np.float64))  # masked, complex, strings: TypeError
     if q.ndim != 2 or q.shape[1] != 4:
         raise ValueError(f"quat must be an (n, 4) array of quaternion columns in file order, got shape {q.shape}")
     a = vectors(accel, "accel")

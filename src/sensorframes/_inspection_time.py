@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from . import _arrays
 from ._inspection_common import Finding, clip01
 
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}  # seconds per unit
@@ -151,7 +152,7 @@ def infer_time(t, *, unit_hint: str | None = None) -> TimeFinding:
 
 def _as_numbers(t) -> np.ndarray:
     """NumPy datetime64/timedelta64 columns become their int64 nanoseconds; other columns as given."""
-    t = np.asarray(t)
+    t = _arrays.checked_array(t, "time", kinds="iufmM")  # masked, complex, bool, strings: TypeError
     if t.dtype.kind in "mM":
         return t.astype(f"{t.dtype.kind}8[ns]").view(np.int64)
     return t

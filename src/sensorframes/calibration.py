@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _arrays
 from ._magfit import (
     MAX_STANDARD_ERROR,
     MIN_NORMAL_CONDITION,
@@ -146,7 +147,7 @@ class MagCalibration:
         ValueError
             ``mag`` is not of shape (..., 3).
         """
-        m = np.asarray(mag, dtype=np.float64)
+        m = _arrays.as_real(mag, "mag", np.dtype(np.float64))  # masked or complex: TypeError
         if m.shape[-1:] != (3,):
             raise ValueError(f"magnetometer readings must have shape (..., 3), got {m.shape}")
         return (m - self.offset) @ self.soft_iron.T
@@ -249,7 +250,7 @@ def field_directions_coverage(vectors: Any) -> float:
     float
         Visited cells / 288, in [0, 1].
     """
-    v = np.asarray(vectors, dtype=np.float64).reshape(-1, 3)
+    v = _arrays.as_real(vectors, "vectors", np.dtype(np.float64)).reshape(-1, 3)
     n = np.linalg.norm(v, axis=1)
     v = v[n > 0] / n[n > 0, None]
     band = np.minimum(((v[:, 2] + 1.0) * 0.5 * COVERAGE_TILT_BANDS).astype(np.int64), COVERAGE_TILT_BANDS - 1)
@@ -261,7 +262,7 @@ def field_directions_coverage(vectors: Any) -> float:
 
 
 def _clean(mag: Any, model: int) -> tuple[np.ndarray, int]:
-    m = np.asarray(mag, dtype=np.float64)
+    m = _arrays.as_real(mag, "mag", np.dtype(np.float64))  # masked or complex: TypeError
     if m.ndim != 2 or m.shape[1] != 3:
         raise ValueError(f"magnetometer readings must have shape (N, 3), got {m.shape}")
     finite = np.all(np.isfinite(m), axis=1)

@@ -64,11 +64,19 @@ class Angles(NamedTuple):
 # angles -> matrix, quaternion
 
 
+def _degrees(roll, pitch, yaw, dtype):
+    """The three angles as real arrays of ``dtype``, reduced exactly into (-360, 360) degrees.
+
+    ``np.fmod`` in degrees is exact, so a huge angle (1e20) gives the matrix of its remainder (280)
+    instead of the rounding noise of ``1e20 * pi/180``; angles inside the range are unchanged.
+    """
+    return tuple(_arrays.reduce_degrees(_arrays.as_real(v, n, dtype))
+                 for v, n in ((roll, "roll"), (pitch, "pitch"), (yaw, "yaw")))
+
+
 def _internal_angles(frame: Frame, roll, pitch, yaw, dtype):
-    """(a, b, c) in radians: s * (outer, middle, yaw)."""
-    roll = _arrays.as_real(roll, "roll", dtype)
-    pitch = _arrays.as_real(pitch, "pitch", dtype)
-    yaw = _arrays.as_real(yaw, "yaw", dtype)
+    """(a, b, c) in radians: s * (outer, middle, yaw), each reduced in degrees first (:func:`_degrees`)."""
+    roll, pitch, yaw = _degrees(roll, pitch, yaw, dtype)
     _arrays.broadcast_shape(roll=roll.shape, pitch=pitch.shape, yaw=yaw.shape)
     outer, middle = (roll, pitch) if frame.outer == "roll" else (pitch, roll)
     scale = dtype.type(frame.rotation * _arrays.DEG)
@@ -86,7 +94,8 @@ def matrix_from_angles(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: Arr
     frame : Frame
         The coordinate system (its rotation sense, Euler sequence and outer angle).
     roll, pitch, yaw : array_like
-        Degrees, in ``frame``'s convention; any real values (no range is enforced); they broadcast
+        Degrees, in ``frame``'s convention; any real values (no range is enforced: each is reduced
+        exactly modulo 360 in degrees first, so 1e20 gives the matrix of 280); they broadcast
         against each other.
 
     Returns
@@ -96,9 +105,7 @@ def matrix_from_angles(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: Arr
         float32, else float64. A sample with a NaN or infinite angle gives a NaN matrix.
     """
     dtype = _arrays.result_dtype(roll, pitch, yaw)
-    roll = _arrays.as_real(roll, "roll", dtype)
-    pitch = _arrays.as_real(pitch, "pitch", dtype)
-    yaw = _arrays.as_real(yaw, "yaw", dtype)
+    roll, pitch, yaw = _degrees(roll, pitch, yaw, dtype)
     shape = _arrays.broadcast_shape(roll=roll.shape, pitch=pitch.shape, yaw=yaw.shape)
     outer, middle = (roll, pitch) if frame.outer == "roll" else (pitch, roll)
     flat = [np.broadcast_to(v, shape).reshape(-1) for v in (outer, middle, yaw)]
@@ -215,6 +222,7 @@ def angles_from_matrix(
         (angles to ~1e-5 degree-consistent rounding), everything else in float64.
     """
     R = _arrays.as_matrices(R, "R")
+    previous = _previous(previous)
     if R.ndim == 2 and R.dtype == np.float64 and not continuous:
         return Angles(*(np.array(v) for v in _kernels.angles_one(frame, R)))
     outs = _kernels.angles_batch(frame, R.shape[:-2], R.dtype, _kernels.matrix_elements(R))
@@ -243,6 +251,7 @@ def angles_from_quaternion(
         As :func:`angles_from_matrix` of ``matrix_from_quaternion(q)``, degrees.
     """
     q = _arrays.as_vectors(q, "q", 4)
+    previous = _previous(previous)
     if q.ndim == 1:
         return angles_from_matrix(frame, matrix_from_quaternion(q), continuous=continuous, previous=previous)
     outs = _kernels.angles_batch(frame, q.shape[:-1], q.dtype, _kernels.quaternion_elements(frame, q))
@@ -271,14 +280,13 @@ def alternate(frame: Frame, angles: Sequence[ArrayLike]) -> Angles:
     """
     roll, pitch, yaw = tuple(angles)[:3]
     dtype = _arrays.result_dtype(roll, pitch, yaw)
-    roll, pitch, yaw = (_arrays.as_real(v, n, dtype) for v, n in zip((roll, pitch, yaw), ("roll", "pitch", "yaw")))
-    roll, pitch, yaw = np.broadcast_arrays(roll, pitch, yaw)
+    roll, pitch, yaw = np.broadcast_arrays(*_degrees(roll, pitch, yaw, dtype))
     outer, middle = (roll, pitch) if frame.outer == "roll" else (pitch, roll)
     with np.errstate(invalid="ignore"):  # inf input: NaN below, no warning
         outer2, middle2, yaw2 = _angles.other_solution(outer, middle, yaw)
         outer2, middle2, yaw2 = _angles.wrap180(outer2), _angles.wrap180(middle2), _angles.wrap360(yaw2)
     if len(tuple(angles)) >= 5:
-        tilt = np.asarray(tuple(angles)[4], dtype=dtype)
+        tilt = _arrays.as_real(tuple(angles)[4], "tilt", dtype)
     else:
         tilt = np.degrees(np.arccos(np.clip(matrix_from_angles(frame, roll, pitch, yaw)[..., 2, 2], -1, 1)))
     roll2, pitch2 = (outer2, middle2) if frame.outer == "roll" else (middle2, outer2)
@@ -287,6 +295,17 @@ def alternate(frame: Frame, angles: Sequence[ArrayLike]) -> Angles:
     if bad.any():  # a non-finite angle: NaN in every output of that sample
         out = [np.where(bad, np.nan, np.broadcast_to(v, bad.shape)).astype(dtype) for v in out]
     return Angles(*out)
+
+
+def _previous(previous):
+    """``previous`` checked at the entry (real arrays: masked or complex refused, even for an empty chunk)."""
+    if previous is None:
+        return None
+    values = tuple(previous)
+    if len(values) < 3:
+        raise ValueError(f"previous must hold (roll, pitch, yaw), got {len(values)} values")
+    return tuple(_arrays.as_real(v, n, np.dtype(np.float64))
+                 for v, n in zip(values[:3], ("previous roll", "previous pitch", "previous yaw")))
 
 
 def _continuous(frame: Frame, outer, middle, yaw, previous, bad):

@@ -49,9 +49,9 @@ def lpf_orientation(
         Global->sensor orientation quaternions, scalar first, any sign and non-zero norm (normalised
         first); axis 0 is time and any further leading axes are independent streams.
     lpf : float
-        Filter coefficient in (0, 1] (1: no filtering).
+        Filter coefficient, a real number in (0, 1] (1: no filtering).
     dt : float
-        Sample interval in seconds, > 0.
+        Sample interval in seconds, finite and > 0.
     initial : array_like, shape (..., 4), optional
         The last filtered quaternion of an earlier chunk: sample 0 is then filtered from it too, so
         that chunks give the whole stream's result.
@@ -67,16 +67,17 @@ def lpf_orientation(
 
     Raises
     ------
+    TypeError
+        ``lpf`` or ``dt`` not a real number (a string such as ``"0.5"``, a bool, None); ``q`` or
+        ``initial`` masked, complex or not numeric.
     ValueError
-        ``q`` not of shape (N, ..., 4), ``lpf`` outside (0, 1], or ``dt`` not positive.
+        ``q`` not of shape (N, ..., 4), ``lpf`` outside (0, 1] or NaN, or ``dt`` not finite and > 0.
     """
+    lpf = _arrays.real_number(lpf, "lpf", low=0.0, low_open=True, high=1.0)
+    dt = _arrays.real_number(dt, "dt", low=0.0, low_open=True, unit="s")
     q = _arrays.as_vectors(q, "q", 4)
     if q.ndim < 2:
         raise ValueError(f"q must have shape (N, ..., 4) with time on axis 0, got shape {q.shape}")
-    if not 0.0 < float(lpf) <= 1.0:
-        raise ValueError(f"lpf must be in (0, 1], got {lpf!r}")
-    if not float(dt) > 0.0:
-        raise ValueError(f"dt must be positive, got {dt!r}")
     dtype = q.dtype
     qn = quat_normalize(q.astype(np.float64, copy=False))
     state = None
@@ -89,9 +90,9 @@ def lpf_orientation(
     if qn.shape[0] == 0:
         out, omega = qn.copy(), np.empty(qn.shape[:-1] + (3,))
     elif qn.ndim == 2:
-        out, omega = _lpf_stream(qn, float(lpf), 1.0 / float(dt), state)
+        out, omega = _lpf_stream(qn, lpf, 1.0 / dt, state)
     else:
-        out, omega = _lpf_streams(qn, float(lpf), 1.0 / float(dt), state)
+        out, omega = _lpf_streams(qn, lpf, 1.0 / dt, state)
     return out.astype(dtype, copy=False), omega.astype(dtype, copy=False)
 
 

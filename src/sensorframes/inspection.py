@@ -17,11 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from . import _arrays
 from ._inspection_common import STRONG, Finding, jsonable, remap_matrix
 from ._inspection_gyro import GyroFinding, infer_gyroscope
 from ._inspection_orientation import OrientationFinding, infer_orientation
 from ._inspection_sensors import AccelFinding, MagFinding, infer_accelerometer, infer_magnetometer
-from ._inspection_time import TimeFinding, infer_time, seconds_since_first
+from ._inspection_time import TIME_UNITS, TimeFinding, infer_time, seconds_since_first
 
 __all__ = [
     "STRONG",
@@ -149,13 +150,22 @@ def inspect_arrays(time=None, accel=None, gyro=None, mag=None, quat=None, *, hem
 
     Parameters
     ----------
-    time : optional (n,) time column (any unit; int64 kept exact).
+    time : optional (n,) time column (any unit; int64 kept exact; datetime64/timedelta64 read as ns).
     accel, gyro, mag : optional (n, 3) sensor columns x, y, z in file order, any units.
     quat : optional (n, 4) quaternion columns in file order.
     hemisphere : "north"/"south" magnetic hemisphere of the log (from its location), or None to
         assume north (reported; the accelerometer sign then stays below ``STRONG``).
-    time_unit : optional hint for the time column's unit.
-    rate_hz : sample rate to use when there is no time column (needed for the gyroscope).
+    time_unit : optional hint for the time column's unit: "s", "ms", "us" or "ns".
+    rate_hz : sample rate in Hz (finite, > 0) to use when there is no time column (needed for the
+        gyroscope).
+
+    Raises
+    ------
+    TypeError
+        A column that is masked, complex or not numeric; ``rate_hz`` that is not a number.
+    ValueError
+        Columns of different lengths or shapes; ``hemisphere`` or ``time_unit`` not one of its
+        choices; ``rate_hz`` not finite and > 0.
 
     Returns
     -------
@@ -163,6 +173,7 @@ def inspect_arrays(time=None, accel=None, gyro=None, mag=None, quat=None, *, hem
     in the accelerometer's axes before the dip gives the accelerometer sign; otherwise identical
     axes are assumed and the sign's confidence is capped (``evidence["sign"]["mag_axes_assumed"]``).
     """
+    _check_inputs(dict(time=time, accel=accel, gyro=gyro, mag=mag, quat=quat), hemisphere, time_unit, rate_hz)
     rows = _rows(time=time, accel=accel, gyro=gyro, mag=mag, quat=quat)
     t_found = infer_time(time, unit_hint=time_unit) if time is not None else None
     if t_found is not None and t_found.unit is None and gyro is not None and accel is not None:
@@ -183,6 +194,20 @@ def inspect_arrays(time=None, accel=None, gyro=None, mag=None, quat=None, *, hem
                                     sign_confidence=a_found.sign_confidence if a_found else 0.0)
     rate = t_found.rate_hz if t_found is not None and t_found.rate_hz else rate_hz
     return Inspection(rows, rate, t_found, a_found, g_found, m_found, o_found)
+
+
+def _check_inputs(columns: dict, hemisphere, time_unit, rate_hz) -> None:
+    """Every input of :func:`inspect_arrays` before any is read: columns of real numbers (not masked or
+    complex; the time may be datetime64 or timedelta64), options refused naming their choices or range."""
+    for name, column in columns.items():
+        if column is not None:
+            _arrays.checked_array(column, name, kinds="iufmM" if name == "time" else "iuf")
+    if hemisphere is not None:
+        _arrays.one_of(hemisphere, ("north", "south"), "hemisphere")
+    if time_unit is not None:
+        _arrays.one_of(time_unit, TIME_UNITS, "time_unit")
+    if rate_hz is not None:
+        _arrays.real_number(rate_hz, "rate_hz", low=0.0, low_open=True, unit="Hz")
 
 
 def _gyro(gyro, accel, time, t_found, rate_hz, mag) -> GyroFinding:

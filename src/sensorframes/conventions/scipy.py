@@ -119,7 +119,8 @@ def angles_to_scipy(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayL
     frame : Frame
         The frame whose convention the angles are in.
     roll, pitch, yaw : array_like
-        Euler angles in degrees (any values); they broadcast against each other.
+        Euler angles in degrees (any real values, reduced exactly modulo 360 first); they broadcast
+        against each other.
 
     Returns
     -------
@@ -130,10 +131,15 @@ def angles_to_scipy(frame: Frame, roll: ArrayLike, pitch: ArrayLike, yaw: ArrayL
     ------
     ImportError
         SciPy is not installed.
+    TypeError
+        An angle array that is masked, complex or not numeric.
     """
     from scipy.spatial.transform import Rotation
 
     es = euler_sequence(frame)
-    values = {"roll": np.asarray(roll, float), "pitch": np.asarray(pitch, float), "yaw": np.asarray(yaw, float)}
+    # real arrays (masked, complex, strings refused), reduced exactly modulo 360 in degrees before
+    # SciPy turns them into radians, as Frame.matrix does
+    values = {name: _arrays.reduce_degrees(_arrays.as_real(v, name, np.dtype(np.float64)))
+              for name, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))}
     angles = np.stack(np.broadcast_arrays(*(s * values[n] for n, s in zip(es.order, es.signs))), axis=-1)
     return Rotation.from_euler(es.seq, angles, degrees=True)
