@@ -15,7 +15,9 @@ Conventions (NOTES, "Conventions fixed for the project"):
   the same vector, in degrees, as SciPy's ``as_rotvec`` of the active rotation ``R.T``.
 
 Functions that need a unit quaternion normalise their input; a zero quaternion, or any NaN or
-infinite element, gives NaN in that sample's outputs.
+infinite element, gives NaN in that sample's outputs. A matrix that is not a rotation (farther than
+``ROTATION_TOL`` = 1e-2 from one: a zero, singular, scaled, reflected or arbitrary matrix) has no
+quaternion and gives NaN; :func:`sensorframes.orthonormalize` repairs one first, when that is meant.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _arrays
+from ._arrays import ROTATION_TOL
 from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
 
 
@@ -247,8 +250,11 @@ def quaternion_from_matrix(R: ArrayLike) -> np.ndarray:
     -------
     numpy.ndarray, shape (..., 4)
         Unit quaternions, scalar first, q0 >= 0; for a rotation R, ``matrix_from_quaternion(q)`` is
-        R to rounding. A matrix that is not quite orthonormal gives the quaternion of a nearby
-        rotation. A matrix with a NaN or infinite element gives NaN.
+        R to rounding. A matrix within :data:`ROTATION_TOL` (1e-2) of a rotation (``max|R Rᵀ - I|
+        <= 1e-2`` and ``det R > 0``: float32 rounding, drift) gives the quaternion of a nearby
+        rotation; any other matrix (zero, singular, scaled, a reflection, arbitrary numbers) gives
+        NaN, as does a matrix with a NaN or infinite element. ``sf.orthonormalize(R)`` first gives
+        the quaternion of the nearest rotation instead.
     """
     R = _arrays.as_matrices(R, "R")
     lead = R.shape[:-2]
@@ -260,6 +266,7 @@ def quaternion_from_matrix(R: ArrayLike) -> np.ndarray:
             # every row of the tournament holds each element of R (as t, d or s): a non-finite
             # element makes the chosen row non-finite, which the normalisation turns into NaN
             q[lo : lo + _arrays.BLOCK] = _normalize_block(_shepperd_block(flat[lo : lo + _arrays.BLOCK]))
+    q[~_arrays.near_rotation(flat, ROTATION_TOL)] = np.nan  # not a rotation: no quaternion
     return q.reshape(lead + (4,))
 
 
@@ -299,7 +306,8 @@ def rotvec_from_matrix(R: ArrayLike) -> np.ndarray:
     -------
     numpy.ndarray, shape (..., 3)
         ``rotvec_from_quaternion(quaternion_from_matrix(R))``: angle in [0, 180] degrees times unit
-        axis; NaN where R has a NaN or infinite element.
+        axis; NaN where R has a NaN or infinite element or is not a rotation (as for
+        :func:`quaternion_from_matrix`).
     """
     return rotvec_from_quaternion(quaternion_from_matrix(R))
 

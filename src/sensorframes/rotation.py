@@ -29,13 +29,17 @@ def is_rotation(R: ArrayLike, tol: float = 1e-6) -> np.ndarray:
     -------
     numpy.ndarray of bool, shape (...)
         True for an orthonormal matrix with det > 0 (not a reflection); False for a sample with a
-        NaN or infinite element.
+        NaN or infinite element. (:func:`sensorframes.quaternion_from_matrix` reads as a rotation
+        exactly the matrices ``is_rotation(R, tol=1e-2)`` accepts.)
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``tol`` is not a finite number >= 0.
     """
     R = _arrays.as_matrices(R, "R")
-    with np.errstate(invalid="ignore", over="ignore"):
-        err = np.abs(R @ np.swapaxes(R, -1, -2) - np.eye(3, dtype=R.dtype)).max(axis=(-2, -1))
-        det = np.linalg.det(R) if R.size else np.zeros(R.shape[:-2])
-    return (err <= tol) & (det > 0) & _arrays.finite_rows(R, 2)
+    tol = _arrays.real_number(tol, "tol", low=0.0)
+    return _arrays.near_rotation(R, tol)
 
 
 def orthonormalize(R: ArrayLike) -> np.ndarray:

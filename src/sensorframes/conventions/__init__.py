@@ -153,7 +153,8 @@ def from_matrix(conv: str | Convention, R, representation: Representation, order
     The inverse of :func:`to_matrix`: quaternions ``(..., 4)`` in ``order`` (default
     ``conv.default_order``; the project's q0 >= 0, or W >= 0 for a conjugated convention),
     matrices ``(..., 3, 3)`` (transposed where the convention is), or for ``"euler"`` the frame's
-    :class:`~sensorframes.Angles` (``continuous`` and ``previous`` as in ``Frame.angles``).
+    :class:`~sensorframes.Angles` (``continuous`` and ``previous`` as in ``Frame.angles``). A matrix that
+    is not a rotation has no quaternion (NaN, as :func:`sensorframes.quaternion_from_matrix`).
     """
     conv, order = _checked(conv, representation, order)
     R = _arrays.as_matrices(R, "R")

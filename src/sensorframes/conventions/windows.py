@@ -39,7 +39,8 @@ def orientation_sensor(R: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     -------
     quaternion_wxyz : numpy.ndarray, shape (..., 4)
         Windows ``SensorQuaternion`` (W, X, Y, Z), scalar first, W >= 0: ``conj(q)`` of the
-        project's quaternion of R.
+        project's quaternion of R; NaN where R is not a rotation (as
+        :func:`sensorframes.quaternion_from_matrix`).
     matrix : numpy.ndarray, shape (..., 3, 3)
         Windows ``SensorRotationMatrix``, sensor->world: ``R.T``.
     """
