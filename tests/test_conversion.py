@@ -137,3 +137,26 @@ def test_shapes_and_dtypes():
         sf.convert_vector(np.ones(4), "NED", "ENU", "gyroscope")
     with pytest.raises(TypeError):
         sf.convert_matrix(np.eye(3), 3, sf.NED)
+
+
+def test_quaternion_relabelling_is_the_matrix_conversion_for_every_right_handed_axis_set():
+    """convert_quaternion relabels q's vector part; its matrix is C R Cᵀ with C from the axis letters by hand."""
+    import itertools
+    letters = ["".join(p) for p in itertools.product("NS", "EW", "UD")]
+    sets = [s for p in letters for s in {"".join(x) for x in itertools.permutations(p)}]
+    right = [s for s in sets if np.linalg.det(_rows_by_hand(s)) > 0]
+    assert len(right) == 24
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(50, 4))
+    R = sf.matrix_from_quaternion(q)
+    for src, dst in zip(right, right[5:] + right[:5]):
+        C = _rows_by_hand(dst) @ _rows_by_hand(src).T
+        out = sf.convert_quaternion(q, src, dst)
+        assert (out[:, 0] >= 0).all()
+        np.testing.assert_allclose(sf.matrix_from_quaternion(out), C @ R @ C.T, atol=1e-14)
+
+
+def _rows_by_hand(axes: str) -> np.ndarray:
+    """Row n: the (N, E, D) direction of axis letter n, written out (not through earth_axes)."""
+    unit = {"N": (1, 0, 0), "S": (-1, 0, 0), "E": (0, 1, 0), "W": (0, -1, 0), "D": (0, 0, 1), "U": (0, 0, -1)}
+    return np.array([unit[c] for c in axes], dtype=float)

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from . import _arrays
 from .frames import FRAMES, AccelerometerSign, Frame, earth_axes, frame
-from .quaternion import matrix_from_quaternion, quaternion_from_matrix
+from .quaternion import quat_normalize
 
 System = Frame | str
 Kind = Literal["accelerometer", "magnetometer", "gyroscope"]
@@ -182,7 +182,10 @@ def convert_matrix(R: ArrayLike, src: System, dst: System) -> np.ndarray:
 def convert_quaternion(q: ArrayLike, src: System, dst: System) -> np.ndarray:
     """Scalar-first quaternions ``(..., 4)`` of ``src`` as quaternions of ``dst`` (q0 >= 0).
 
-    The quaternion of :func:`convert_matrix` of the quaternion's matrix; input is normalised.
+    The quaternion of :func:`convert_matrix` of the quaternion's matrix, without forming it: with C the
+    signed permutation of :func:`conversion_matrix` (a rotation, det +1), ``C R Cᵀ`` is the rotation by
+    the same angle about the relabelled axis, whose quaternion is ``(q0, C @ (q1, q2, q3))``; so the
+    result is the normalised input relabelled, exactly.
 
     Parameters
     ----------
@@ -200,4 +203,10 @@ def convert_quaternion(q: ArrayLike, src: System, dst: System) -> np.ndarray:
         Unit quaternions, scalar first, q0 >= 0, of the same orientation in ``dst`` axes; NaN for
         a zero or non-finite quaternion.
     """
-    return quaternion_from_matrix(convert_matrix(matrix_from_quaternion(q), src, dst))
+    q = quat_normalize(q)  # unit, q0 >= 0; NaN for a zero or non-finite quaternion
+    C = conversion_matrix(src, dst)
+    source = np.argmax(np.abs(C), axis=1)  # dst axis r is src axis source[r] times its sign
+    out = np.empty_like(q)
+    out[..., 0] = q[..., 0]
+    out[..., 1:] = q[..., 1 + source] * C[np.arange(3), source].astype(q.dtype)
+    return out
