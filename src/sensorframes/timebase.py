@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 
+from ._arrays import checked_array
 from .units import TIME
 
 GAP_FACTOR = 2.0
@@ -25,7 +26,7 @@ IRREGULAR_SHARE = 0.01
 
 def as_numbers(t) -> np.ndarray:
     """A time column as numbers: datetime64/timedelta64 become int64 nanoseconds, the rest as given."""
-    t = np.asarray(t)
+    t = checked_array(t, "time", kinds="iufmM")  # masked, complex, bool, strings: TypeError
     if t.dtype.kind in "mM":
         return t.astype(f"{t.dtype.kind}8[ns]").view(np.int64)
     return t
