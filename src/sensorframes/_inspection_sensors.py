@@ -115,7 +115,7 @@ def infer_accelerometer(accel, mag=None, *, hemisphere: str | None = None) -> Ac
     Returns
     -------
     AccelFinding. Units: the median |a| over the quietest half of the samples is ~1 ("g") or
-    ~9.80665 ("m/s^2") within 20 %, else None. Sign: an acceleration-positive sensor reads +1 g
+    ~``STANDARD_GRAVITY`` ("m/s^2") within 20 %, else None. Sign: an acceleration-positive sensor reads +1 g
     along the earth's up, so in the northern magnetic hemisphere (field below the horizon) a.m < 0;
     gravity-positive gives a.m > 0; reversed in the south; a nearly horizontal field gives None.
     """

@@ -180,8 +180,8 @@ def ecompass(
         the frame's sign (``frame.accelerometer``; use ``frame.with_accelerometer`` for data of the
         other sign); any consistent units (e.g. g and uT); they broadcast against each other.
     g : float
-        One gravity in the units of ``accel``, finite and > 0, e.g. 1.0 (default) for g, 9.80665
-        for m/s².
+        One gravity in the units of ``accel``, finite and > 0, e.g. 1.0 (default) for g,
+        ``sensorframes.units.STANDARD_GRAVITY`` for m/s².
     free_fall : float
         ``|a| < free_fall * g`` is free fall; in [0, 1) (default :data:`FREE_FALL`, 0.1).
     min_horizontal : float
@@ -321,7 +321,8 @@ def gravity_reading(frame: Frame, R: ArrayLike, *, g: float = 1.0) -> np.ndarray
     R : array_like, shape (..., 3, 3)
         Global->sensor matrices (``v_sensor = R @ v_global``) of ``frame``.
     g : float
-        Sets the units: one gravity, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
+        Sets the units: one gravity, finite and > 0: 1.0 (default) for g,
+        ``sensorframes.units.STANDARD_GRAVITY`` for m/s².
 
     Returns
     -------

@@ -272,7 +272,8 @@ class Frame:
             accelerometer sign (use :meth:`with_accelerometer` for the other); any consistent units
             (e.g. g and uT); they broadcast against each other.
         g : float, keyword-only
-            One gravity in the units of ``accel``, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
+            One gravity in the units of ``accel``, finite and > 0: 1.0 (default) for g,
+            ``units.STANDARD_GRAVITY`` for m/s².
         free_fall : float, keyword-only
             ``|a| < free_fall * g`` is free fall; in [0, 1), default 0.1.
         min_horizontal : float, keyword-only
@@ -351,7 +352,8 @@ class Frame:
         R : array_like, shape (..., 3, 3)
             Global->sensor matrices (``v_sensor = R @ v_global``) of this frame.
         g : float, keyword-only
-            One gravity in the output units, finite and > 0: 1.0 (default) for g, 9.80665 for m/s².
+            One gravity in the output units, finite and > 0: 1.0 (default) for g,
+            ``units.STANDARD_GRAVITY`` for m/s².
 
         Returns
         -------
@@ -380,7 +382,7 @@ class Frame:
         gyro_units : {"deg/s", "rad/s"}, keyword-only, required
             The gyroscope's units; there is no default.
         accel_units : {"g", "m/s^2"}, keyword-only, required
-            The accelerometer's units (1 g = 9.80665 m/s²); there is no default.
+            The accelerometer's units (``sensorframes.units.ACCELERATION``); there is no default.
         method : {"vqf", "imufusion"}, keyword-only
             The engine (default VQF).
         offline : bool, keyword-only

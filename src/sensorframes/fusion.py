@@ -33,25 +33,24 @@ with the gyroscope bias.
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Literal
 
 import numpy as np
 
 from . import _arrays, _fusion_params
+from .units import ACCELERATION, ANGULAR_RATE
 
-STANDARD_GRAVITY = 9.80665  # m/s² per g
 GyroUnits = Literal["deg/s", "rad/s"]
 AccelUnits = Literal["g", "m/s^2"]
 Method = Literal["vqf", "imufusion"]
 
-_GYRO_RAD = {"deg/s": math.pi / 180.0, "rad/s": 1.0}  # input unit -> rad/s
-_ACCEL_MS2 = {"g": STANDARD_GRAVITY, "m/s^2": 1.0}  # input unit -> m/s²
+_GYRO_RAD = {u: ANGULAR_RATE.factor(u, "rad/s") for u in ANGULAR_RATE.units}  # input unit -> rad/s
+_ACCEL_MS2 = {u: ACCELERATION.factor(u, "m/s^2") for u in ACCELERATION.units}  # input unit -> m/s²
 # each engine: (earth rows in North, East, Down terms, its gyroscope unit in rad/s, its accelerometer unit in m/s²)
 # (factors chosen so that the usual cases, e.g. g -> m/s² for VQF, are one exact multiplication)
 _ENGINES = {
     "vqf": (np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]), 1.0, 1.0),  # ENU, rad/s, m/s²
-    "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), math.pi / 180.0, STANDARD_GRAVITY),  # NWU, deg/s, g
+    "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), _GYRO_RAD["deg/s"], _ACCEL_MS2["g"]),  # NWU deg/s g
 }
 _EXTRA = 'pip install "sensorframes[fusion]"'
 
@@ -252,7 +251,7 @@ class FusionStream:
     gyro_units : {"deg/s", "rad/s"}, required
         The gyroscope's units; no default (a call without them is a ``TypeError`` naming the choices).
     accel_units : {"g", "m/s^2"}, required
-        The accelerometer's units, 1 g = 9.80665 m/s²; no default. The sign convention is
+        The accelerometer's units (``sensorframes.units.ACCELERATION``); no default. The sign convention is
         ``frame.accelerometer``.
     method : {"vqf", "imufusion"}
         The engine, default ``"vqf"``.
@@ -315,7 +314,7 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
     gyro : array_like, shape (N, 3)
         Angular rate, right-hand rule about each sensor axis, in ``gyro_units``.
     accel : array_like, shape (N, 3)
-        Accelerometer in ``accel_units`` (1 g = 9.80665 m/s²).
+        Accelerometer in ``accel_units`` (``sensorframes.units.ACCELERATION``).
     mag : array_like, shape (N, 3), optional
         Magnetometer, any unit. Without it the fusion is 6-axis: yaw has an arbitrary zero (where the
         filter started) and drifts; roll, pitch and tilt are still observed.
