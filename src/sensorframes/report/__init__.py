@@ -1,0 +1,11 @@
+"""A log's report: one self-contained, interactive HTML page (``pip install 'sensorframes[report]'``).
+
+Fill a :class:`ReportData` (plain values: the orientation columns, the magnetometer, the findings and
+the summary) and call :func:`render` or :func:`write`. This package is never imported by ``import
+sensorframes``; plotly is imported only when a page is rendered.
+"""
+
+from .data import LEVELS, SOURCES, Finding, Note, ReportData
+from .html import render, write
+
+__all__ = ["LEVELS", "SOURCES", "Finding", "Note", "ReportData", "render", "write"]

@@ -1,0 +1,215 @@
+"""One self-contained HTML page from a :class:`~sensorframes.report.data.ReportData`.
+
+The page embeds plotly.js, its own script and style and every figure's data: it fetches nothing (no
+``src``/``href`` to the network, no web font), so it opens offline with a double click. A time slider
+turns the 3D device and moves a cursor line on every time plot. plotly is imported only when a page
+is rendered (``pip install 'sensorframes[report]'``).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import tempfile
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..frames import FRAMES
+from . import figures
+from .data import Finding, ReportData
+from .decimate import bucket_size
+from .replay import earth_labels, screen_face
+
+MAX_POINTS = 4000
+"""Default runs per time series (each keeps its minimum, maximum and first gap: at most 3 points per run)."""
+SPHERE_POINTS = 3000
+"""Default readings of each magnetometer series on the sphere."""
+REPLAY_STEPS = 3000
+"""Default steps of the time slider."""
+
+
+def _asset(name: str) -> str:
+    return (files("sensorframes.report") / "assets" / name).read_text(encoding="utf-8")
+
+
+def _script_json(value) -> str:
+    """JSON safe inside a ``<script>`` element (no ``</`` that could close it)."""
+    text = value if isinstance(value, str) else json.dumps(value, allow_nan=False, separators=(",", ":"))
+    return text.replace("</", "<\\/")
+
+
+def _confidence(c: float | None) -> str:
+    if c is None:
+        return "<span class=\"muted\">&ndash;</span>"
+    weak = " weak" if c < 0.8 else ""
+    return (f"<span class=\"confidence{weak}\" title=\"confidence {c:.2f}{' (weak)' if weak else ''}\">"
+            f"<span class=\"bar\"><span style=\"width:{100 * c:.0f}%\"></span></span>{c:.2f}</span>")
+
+
+def findings_table(findings: tuple[Finding, ...]) -> str:
+    """The findings as an HTML table: what, value, from (source), confidence, evidence."""
+    if not findings:
+        return "<p class=\"caption\">No findings were given.</p>"
+    rows = "".join(
+        f"<tr><td>{html.escape(f.item)}</td><td class=\"value\">{html.escape(f.value)}</td>"
+        f"<td><span class=\"source {f.source}\">{f.source}</span></td><td>{_confidence(f.confidence)}</td>"
+        f"<td class=\"evidence\">{html.escape(f.evidence)}</td></tr>"
+        for f in findings)
+    return ("<table class=\"findings\"><thead><tr><th>what</th><th>value</th><th>from</th><th>confidence</th>"
+            f"<th>evidence</th></tr></thead><tbody>{rows}</tbody></table>")
+
+
+def _duration(data: ReportData) -> str:
+    if data.time is None:
+        return "no time column (plots against the sample number)"
+    return f"over {data.time[-1] - data.time[0]:.6g} s"
+
+
+def decimation_note(data: ReportData, max_points: int, sphere_points: int, steps: int) -> str:
+    """What the page leaves out of a large log, with the counts (empty when it shows every row)."""
+    n = data.rows
+    k = bucket_size(n, max_points)
+    parts = []
+    if k > 1:
+        runs = -(-n // k)
+        parts.append(f"the time plots keep, of each of {runs:,} runs of {k:,} rows, the smallest and the largest "
+                     "value and the first invalid row (at most "
+                     f"{3 * runs:,} points per line; the envelope and every gap stay visible)")
+    mags = [m for m in (data.mag_raw, data.mag_calibrated) if m is not None]
+    if mags and n > sphere_points:
+        parts.append(f"the sphere shows {sphere_points:,} evenly spaced readings of each series")
+    if n > steps:
+        parts.append(f"the replay steps through {steps:,} evenly spaced rows")
+    if not parts:
+        return ""
+    return (f"<p class=\"decimated\">This log has {n:,} rows; decimated for the page: {'; '.join(parts)}. "
+            "The summary is computed from every row.</p>")
+
+
+def _figure(div_id: str, fig, *, timeplot: bool) -> str:
+    attr = " data-timeplot" if timeplot else ""
+    return (f"<div id=\"{div_id}\" class=\"figure\" data-figure=\"{div_id}-json\"{attr}></div>"
+            f"<script type=\"application/json\" id=\"{div_id}-json\">{_script_json(fig.to_json())}</script>")
+
+
+def _header(data: ReportData) -> str:
+    f = FRAMES[data.frame]
+    invalid = int(np.count_nonzero(~data.valid))
+    north = "magnetic north" + (", and true north (true_heading)" if data.true_heading is not None else "")
+    return (f"<header class=\"page\"><h1>sensorframes report: <span class=\"log\">{html.escape(data.log)}</span></h1>"
+            f"<p>{data.rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
+            f"frame <b>{html.escape(f.title)}</b> &middot; method <b>{html.escape(data.method)}</b> &middot; "
+            f"{invalid:,} invalid rows &middot; headings from {north}</p></header>")
+
+
+def _notes(data: ReportData) -> str:
+    if not data.notes:
+        return ""
+    items = "".join(f"<li class=\"{n.level}\">{html.escape(n.message)}</li>" for n in data.notes)
+    return f"<ul class=\"notes\">{items}</ul>"
+
+
+def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> str:
+    field = _figure("field", figures.field_figure(data, max_points), timeplot=True)
+    field_caption = ("|B| of the readings against the field model's total intensity, the dip (the orientation's "
+                     "inclination column) against the model's, and VQF's disturbance flag where given.")
+    right = f"<section><h2>The field over time</h2><p class=\"caption\">{field_caption}</p>{field}</section>"
+    if data.mag_raw is None and data.mag_calibrated is None:
+        return f"<div class=\"row\">{right}<section><h2>Magnetometer</h2><p class=\"caption\">No magnetometer " \
+               "readings were given.</p></section></div>"
+    sphere = _figure("sphere", figures.sphere_figure(data, sphere_points), timeplot=False)
+    caption = (f"Readings in uT in the sensor axes of frame {html.escape(data.frame)}: raw ones lie on a sphere "
+               "off the origin (hard iron) or an ellipsoid (soft iron), calibrated ones on a sphere about it.")
+    return (f"<div class=\"row\"><section><h2>Magnetometer on the sphere</h2><p class=\"caption\">{caption}</p>"
+            f"{sphere}</section>{right}</div>")
+
+
+def _time_control(data: ReportData, frames_json: dict) -> str:
+    last = len(frames_json["t"]) - 1
+    return ("<div class=\"controls\"><button id=\"play\" type=\"button\">Play</button>"
+            f"<input id=\"time-slider\" type=\"range\" min=\"0\" max=\"{last}\" step=\"1\" value=\"0\" "
+            "aria-label=\"time\"><output id=\"time-readout\" for=\"time-slider\"></output></div>")
+
+
+def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int = SPHERE_POINTS,
+           replay_steps: int = REPLAY_STEPS) -> str:
+    """The report page of ``data`` as one HTML string (UTF-8 text, plotly.js embedded).
+
+    Parameters
+    ----------
+    data : ReportData
+    max_points : runs per time series; each keeps at most 3 rows (minimum, maximum, first gap), so a
+        line has at most ``3 * max_points`` points (a log of up to ``max_points`` rows is drawn whole).
+    sphere_points : readings of each magnetometer series on the 3D sphere (evenly spaced).
+    replay_steps : steps of the time slider (evenly spaced rows, first and last included).
+
+    Returns
+    -------
+    str: the page. Its figures: heading and tilt, roll and pitch, the field over time, the magnetometer
+    sphere (when readings are given) and the 3D replay. Headings are drawn on one turn centred on
+    their mean direction with ticks modulo 360, the line broken where it crosses the opposite
+    direction (``figures.heading_axis``), never drawn across the plot.
+    """
+    from plotly.offline import get_plotlyjs
+
+    rows = figures.replay_steps(data, replay_steps)
+    frames_json = figures.replay_frames(data, rows)
+    frames_json.update(time_label="t =" if data.time is not None else "sample", time_unit=" s" if data.time
+                       is not None else "", time_digits=3 if data.time is not None else 0)
+    heading = _figure("heading", figures.heading_figure(data, max_points), timeplot=True)
+    attitude = _figure("attitude", figures.attitude_figure(data, max_points), timeplot=True)
+    replay = _figure("replay", figures.replay_figure(data, int(rows[0])), timeplot=False)
+    summary = "\n".join(data.summary) or "(no summary given)"
+    replay_caption = (f"The device, a phone-shaped box lying flat with its top edge to the north at the identity "
+                      f"orientation (dark face up: the screen, {screen_face(data.frame)}), turned by the quaternion at "
+                      f"the slider's time, in the earth axes of frame {html.escape(data.frame)} "
+                      f"({', '.join(earth_labels(data.frame))}).")
+    body = f"""{_header(data)}
+{_time_control(data, frames_json)}
+<main>
+{decimation_note(data, max_points, sphere_points, len(rows))}
+<div class="row"><section><h2>What was read and inferred</h2>{findings_table(data.findings)}{_notes(data)}</section>
+<section><h2>3D replay</h2><p class="caption">{replay_caption}</p>{replay}</section></div>
+<section><h2>Heading and tilt</h2><p class="caption">Heading on one turn centred on the log's mean direction
+(rounded to N, E, S or W), ticks labelled modulo 360&deg;: the line breaks where the heading crosses the opposite
+direction, never across the plot. Invalid rows are gaps. Click a plot to move the slider there.</p>{heading}</section>
+<section><h2>Roll and pitch</h2><p class="caption">In frame {html.escape(data.frame)}'s ranges; a wrap at
+&plusmn;180&deg; breaks the line.</p>{attitude}</section>
+{_magnetometer_row(data, max_points, sphere_points)}
+<section><h2>Summary</h2><pre class="summary">{html.escape(summary)}</pre></section>
+</main>
+<footer>Made by sensorframes {__version__}. Self-contained: this file fetches nothing and opens offline.</footer>"""
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>sensorframes report: {html.escape(data.log)}</title>
+<style>{_asset("report.css")}</style>
+<script>{get_plotlyjs()}</script>
+</head><body>
+{body}
+<script type="application/json" id="replay-frames">{_script_json(frames_json)}</script>
+<script>{_asset("report.js")}</script>
+</body></html>
+"""
+
+
+def write(data: ReportData, path: str | os.PathLike, **options) -> Path:
+    """Render ``data`` (:func:`render`, ``options`` passed on) and write it to ``path`` atomically.
+
+    The page goes to a temporary file beside ``path`` that is renamed into place, so a failed
+    render never leaves a partial file. Returns the path written.
+    """
+    path = Path(path)
+    text = render(data, **options)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
