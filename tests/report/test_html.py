@@ -148,8 +148,9 @@ def test_replay_frames_hold_the_turned_box_at_each_step():
     d = synthetic(sf.NED.quaternion(0.0, 0.0, yaw), np.arange(20) * 0.5)
     frames = figures.replay_frames(d, np.arange(20))
     assert frames["t"][15] == 7.5
-    np.testing.assert_allclose(frames["tips"][15][0], [0, 1, 0], atol=1e-4)  # yaw 90 in NED: x points east
-    np.testing.assert_allclose(frames["tips"][0][0], [1, 0, 0], atol=1e-4)
+    # the scene is (east, north, up): yaw 90 in NED points x east, yaw 0 north
+    np.testing.assert_allclose(frames["tips"][15][0], [1, 0, 0], atol=1e-4)
+    np.testing.assert_allclose(frames["tips"][0][0], [0, 1, 0], atol=1e-4)
     assert frames["readout"]["compass"][15] == 90.0
 
 

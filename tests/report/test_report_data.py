@@ -105,7 +105,7 @@ def test_envelope_keeps_extremes_and_first_gap_of_every_run(n, buckets):
     k = decimate.bucket_size(n, buckets)
     expected = set(range(n)) if k == 1 else envelope_by_hand(y, k)
     assert set(idx.tolist()) == expected
-    assert np.all(np.diff(idx) > 0) and len(idx) <= 3 * buckets or k == 1
+    assert np.all(np.diff(idx) > 0) and (k == 1 or len(idx) <= 3 * buckets)
 
 
 def test_unwrapped_and_wrapped_are_inverse_modulo_360():
@@ -168,12 +168,40 @@ def test_ned_yaw_90_points_device_x_east_and_pitch_lifts_the_nose():
     np.testing.assert_allclose(wing, [0, 0, 1], atol=1e-12)  # positive roll: right wing (y) down
 
 
-def test_box_corners_follow_the_device_axes():
-    q = sf.NED.quaternion(10.0, -20.0, 123.0)
-    corners = replay.box_in_earth("ned", q)
-    body = replay.box_vertices("ned")
+@pytest.mark.parametrize("frame", [sf.NED, sf.ANDROID, sf.WIN8], ids=lambda f: f.name)
+def test_box_corners_follow_the_device_axes(frame):
+    q = frame.quaternion(10.0, -20.0, 123.0)
+    corners = replay.box_in_scene(frame.name, q)
+    body = replay.box_vertices(frame.name)
     R = sf.matrix_from_quaternion(q)
-    np.testing.assert_allclose(corners @ R.T, body, atol=1e-12)  # back in sensor axes: v_sensor = R v_global
+    C = replay.to_scene(frame.name)
+    np.testing.assert_allclose(corners @ C @ R.T, body, atol=1e-12)  # back in sensor axes: v_sensor = R v_global
+
+
+def test_the_scene_is_east_north_up_for_every_frame():
+    # NED's x is north, y east, z down; Android's and Windows 8's x east, y north, z up (README table)
+    np.testing.assert_array_equal(replay.to_scene("ned"), [[0, 1, 0], [1, 0, 0], [0, 0, -1]])
+    np.testing.assert_array_equal(replay.to_scene("android"), np.eye(3))
+    np.testing.assert_array_equal(replay.to_scene("win8"), np.eye(3))
+    # NED yaw 90: the device's x axis points east, the scene's x
+    np.testing.assert_allclose(replay.axes_in_scene("ned", sf.NED.quaternion(0, 0, 90))[0], [1, 0, 0], atol=1e-12)
+    # Android yaw 90: compass 90, the top edge (y) points east
+    np.testing.assert_allclose(replay.axes_in_scene("android", sf.ANDROID.quaternion(0, 0, 90))[1], [1, 0, 0],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", [sf.NED, sf.ANDROID, sf.WIN8], ids=lambda f: f.name)
+def test_the_device_z_axis_leans_by_the_tilt(frame):
+    """Tilt is the angle between the sensor z axis and the vertical (README): in the scene (z up) the device's
+    z axis has height cos(tilt), negated in NED, whose z points down at identity."""
+    from conftest import random_rotations
+
+    R = random_rotations(200, seed=5)
+    q = sf.quaternion_from_matrix(R)
+    tilt = frame.angles(R).tilt
+    height = replay.axes_in_scene(frame.name, q)[:, 2, 2]
+    down_at_identity = sf.earth_axes(frame.axes)[2, 2]  # +1 when sensor z is down at identity
+    np.testing.assert_allclose(height, -down_at_identity * np.cos(np.radians(tilt)), atol=1e-9)
 
 
 @pytest.mark.parametrize("frame", ["ned", "android", "win8"])
@@ -198,8 +226,6 @@ def test_faces_are_outward():
             assert normal @ outward > 0, face
 
 
-def test_earth_labels_and_directions():
+def test_earth_labels():
     assert replay.earth_labels("ned") == ("x: north", "y: east", "z: down")
     assert replay.earth_labels("android") == ("x: east", "y: north", "z: up")
-    np.testing.assert_array_equal(replay.earth_direction("ned", "U"), [0, 0, -1])
-    np.testing.assert_array_equal(replay.earth_direction("win8", "N"), [0, 1, 0])

@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..frames import FRAMES
 from .data import ReportData
 from .decimate import circular_mean, envelope_index, even_index, unwrapped, wrap_breaks, wrapped
-from .replay import AXIS_LENGTH, FACES, TRIANGLES, box_in_earth, device_axes, earth_direction, earth_labels, screen_face
+from .replay import AXIS_LENGTH, FACES, TRIANGLES, axes_in_scene, box_in_scene, earth_labels, screen_face, to_scene
 
 COLOURS = {"compass": "#7b3fa0", "true_heading": "#1b7837", "tilt": "#0f7c8c", "roll": "#1f6fb4",
            "pitch": "#e07b18", "raw": "#9a9a9a", "calibrated": "#1f6fb4", "model": "#222222",
@@ -226,14 +225,15 @@ def replay_steps(data: ReportData, steps: int) -> np.ndarray:
 
 
 def replay_figure(data: ReportData, step: int):
-    """The device at row ``step``: a phone-shaped box with its x, y, z axes, in the frame's earth axes.
+    """The device at row ``step``: a phone-shaped box with its x, y, z axes, and the frame's earth axes.
 
+    Drawn in scene coordinates (east, north, up: :func:`~sensorframes.report.replay.to_scene`).
     Traces: 0 the box (mesh), 1-3 the device's x, y, z axes (origin to tip, labelled at the tip),
-    then the earth's axes (fixed). The page's slider rewrites traces 0-3 (see ``replay_frames``).
+    then the frame's global axes (fixed). The page's slider rewrites traces 0-3 (see ``replay_frames``).
     """
     go, _ = plotly_modules()
-    corners = box_in_earth(data.frame, data.quaternion[step])
-    axes = device_axes(data.quaternion[step]) * AXIS_LENGTH
+    corners = box_in_scene(data.frame, data.quaternion[step])
+    axes = axes_in_scene(data.frame, data.quaternion[step]) * AXIS_LENGTH
     screen = screen_face(data.frame)
     colours = [c for face in FACES for c in ("#1d2b4f" if face == screen else "#9aa5b8",) * 2]
     fig = go.Figure(go.Mesh3d(x=corners[:, 0], y=corners[:, 1], z=corners[:, 2], i=TRIANGLES[:, 0],
@@ -243,35 +243,33 @@ def replay_figure(data: ReportData, step: int):
         fig.add_trace(go.Scatter3d(x=[0, axes[k, 0]], y=[0, axes[k, 1]], z=[0, axes[k, 2]], mode="lines+text",
                                    text=["", f"device {a}"], textfont=dict(color=COLOURS[a], size=13),
                                    line=dict(color=COLOURS[a], width=7), name=f"device {a}", hoverinfo="skip"))
-    reach = 1.35
-    letters = FRAMES[data.frame].axes.upper()
+    reach = 1.2
+    earth = to_scene(data.frame) * 0.95 * reach  # the frame's axes, labelled inside the scene's box
     for k, title in enumerate(earth_labels(data.frame)):
-        end = np.zeros(3)
-        end[k] = reach
-        fig.add_trace(go.Scatter3d(x=[0, end[0]], y=[0, end[1]], z=[0, end[2]], mode="lines+text",
-                                   text=["", letters[k]], textfont=dict(color="#555555", size=14),
+        axis, direction = title.split(": ")
+        line = np.outer([-1.0, 0.0, 0.75, 1.0], earth[:, k])  # labelled three quarters out: text is not clipped
+        fig.add_trace(go.Scatter3d(x=line[:, 0], y=line[:, 1], z=line[:, 2], mode="lines+text",
+                                   text=["", "", f"{direction} ({axis})", ""], textfont=dict(color="#555555", size=12),
                                    line=dict(color="#888888", width=2, dash="dash"), name=title,
                                    showlegend=False, hoverinfo="skip"))
-    up, north, east = (earth_direction(data.frame, c) for c in "UNE")
-    eye = -1.1 * north - 0.65 * east + 0.85 * up
     ranges = dict(range=[-reach, reach], showbackground=True, backgroundcolor="#f6f7f9", zeroline=False,
                   showticklabels=False, ticks="", showspikes=False)
-    titles = earth_labels(data.frame)
     fig.update_layout(**base_layout(470, hovermode=False, showlegend=False, margin=dict(l=0, r=0, t=10, b=0)),
-                      scene=dict(aspectmode="cube", xaxis=dict(title=dict(text=titles[0]), **ranges),
-                                 yaxis=dict(title=dict(text=titles[1]), **ranges),
-                                 zaxis=dict(title=dict(text=titles[2]), **ranges),
-                                 camera=dict(up=dict(zip("xyz", up.tolist())), eye=dict(zip("xyz", eye.tolist())))),
+                      scene=dict(aspectmode="cube", xaxis=dict(title=dict(text="east"), **ranges),
+                                 yaxis=dict(title=dict(text="north"), **ranges),
+                                 zaxis=dict(title=dict(text="up"), **ranges),
+                                 camera=dict(eye=dict(x=-0.8, y=-1.3, z=0.9))),
                       uirevision="replay")
     return fig
 
 
 def replay_frames(data: ReportData, rows: np.ndarray) -> dict:
-    """What the slider steps through, as JSON-ready lists: per step its time, the box's corners (8 x 3),
-    the device's axis tips (3 x 3; None for an invalid row), and the angles the page reads out."""
+    """What the slider steps through, as JSON-ready lists: per step its row and time, the box's corners
+    (8 x 3) and the device's axis tips (3 x 3) in scene coordinates (east, north, up; None for an
+    invalid row), and the angles the page reads out."""
     x, _ = time_axis(data)
-    corners = np.round(box_in_earth(data.frame, data.quaternion[rows]), 4)
-    tips = np.round(device_axes(data.quaternion[rows]) * AXIS_LENGTH, 4)
+    corners = np.round(box_in_scene(data.frame, data.quaternion[rows]), 4)
+    tips = np.round(axes_in_scene(data.frame, data.quaternion[rows]) * AXIS_LENGTH, 4)
     ok = data.valid[rows] & np.isfinite(corners).all(axis=(1, 2))
     readout = {name: np.round(masked(data, name)[rows], 2) for name in ("compass", "tilt", "roll", "pitch")}
     if data.true_heading is not None:

@@ -164,10 +164,9 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     attitude = _figure("attitude", figures.attitude_figure(data, max_points), timeplot=True)
     replay = _figure("replay", figures.replay_figure(data, int(rows[0])), timeplot=False)
     summary = "\n".join(data.summary) or "(no summary given)"
-    replay_caption = (f"The device, a phone-shaped box lying flat with its top edge to the north at the identity "
-                      f"orientation (dark face up: the screen, {screen_face(data.frame)}), turned by the quaternion at "
-                      f"the slider's time, in the earth axes of frame {html.escape(data.frame)} "
-                      f"({', '.join(earth_labels(data.frame))}).")
+    replay_caption = (f"The device at the slider's time: a phone-shaped box, dark face its screen "
+                      f"({screen_face(data.frame)}; up, top edge north, at the identity), with frame "
+                      f"{html.escape(data.frame)}'s earth axes ({', '.join(earth_labels(data.frame))}).")
     body = f"""{_header(data)}
 {_time_control(data, frames_json)}
 <main>

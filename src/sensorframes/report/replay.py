@@ -1,16 +1,17 @@
 """The 3D replay's geometry: a phone-shaped box turned by the orientation, in the frame's earth axes. NumPy only.
 
 The quaternion is global->sensor: ``v_sensor = R @ v_global`` with ``R = matrix_from_quaternion(q)``.
-A point fixed to the device at ``b`` (sensor coordinates) is at ``R.T @ b`` in earth coordinates, so
-the device's x, y, z axes seen from the earth are the rows of ``R``. The scene's axes are the frame's
-global axes (NED: x north, y east, z down; Android and Windows 8: x east, y north, z up).
+A point fixed to the device at ``b`` (sensor coordinates) is at ``R.T @ b`` in the frame's global
+coordinates, so the device's x, y, z axes seen from the earth are the rows of ``R``. The scene is drawn
+in :data:`SCENE_AXES` (x east, y north, z up, whatever the frame: a 3D view's vertical is up), with the
+frame's own global axes drawn in it as labelled arrows (NED: x north, y east, z down).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..frames import FRAMES
+from ..frames import FRAMES, earth_axes
 from ..quaternion import matrix_from_quaternion
 
 HALF_SIZE = {"forward": 0.62, "lateral": 0.32, "vertical": 0.05}
@@ -19,6 +20,8 @@ top edge), width (the axis pointing east) and thickness (the vertical axis), in 
 drawn are :data:`AXIS_LENGTH` long)."""
 AXIS_LENGTH = 1.0
 """Length of the device's axis arrows in the scene."""
+SCENE_AXES = "ENU"
+"""The 3D scene's x, y, z: east, north, up."""
 
 _DIRECTION_NAMES = {"N": "north", "S": "south", "E": "east", "W": "west", "U": "up", "D": "down"}
 
@@ -78,22 +81,26 @@ def device_axes(q: np.ndarray) -> np.ndarray:
     return matrix_from_quaternion(np.asarray(q, dtype=np.float64))
 
 
-def box_in_earth(frame: str, q: np.ndarray) -> np.ndarray:
-    """(..., 8, 3) corners of :func:`box_vertices` turned by ``q``, in ``frame``'s global coordinates (``b @ R``)."""
-    return np.einsum("vj,...jk->...vk", box_vertices(frame), device_axes(q))
+def to_scene(frame: str) -> np.ndarray:
+    """(3, 3) ``C`` with ``v_scene = C @ v_global``: ``frame``'s global coordinates in :data:`SCENE_AXES`.
+
+    A rotation (det +1); column k is the frame's global axis k in the scene, e.g. NED's z (down) is
+    (0, 0, -1) and its x (north) (0, 1, 0).
+    """
+    return earth_axes(SCENE_AXES) @ FRAMES[frame].earth.T
+
+
+def axes_in_scene(frame: str, q: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) the device's x, y, z axes (rows) turned by ``q``, in scene coordinates (:data:`SCENE_AXES`)."""
+    return device_axes(q) @ to_scene(frame).T
+
+
+def box_in_scene(frame: str, q: np.ndarray) -> np.ndarray:
+    """(..., 8, 3) corners of :func:`box_vertices` turned by ``q``, in scene coordinates (``b @ R @ C.T``)."""
+    return np.einsum("vj,...jk->...vk", box_vertices(frame), axes_in_scene(frame, q))
 
 
 def earth_labels(frame: str) -> tuple[str, str, str]:
-    """The scene's x, y, z axis titles for ``frame``: e.g. NED ``("x: north", "y: east", "z: down")``."""
+    """Names of ``frame``'s global x, y, z axes: e.g. NED ``("x: north", "y: east", "z: down")``."""
     axes = FRAMES[frame].axes.upper()
     return tuple(f"{'xyz'[n]}: {_DIRECTION_NAMES[a]}" for n, a in enumerate(axes))  # type: ignore[return-value]
-
-
-def earth_direction(frame: str, letter: str) -> np.ndarray:
-    """(3,) the earth direction ``letter`` (N, E, D, S, W or U) in ``frame``'s global coordinates.
-
-    E.g. up in NED is (0, 0, -1), in ENU (0, 0, 1); north in ENU is (0, 1, 0).
-    """
-    column, sign = {"N": (0, 1.0), "E": (1, 1.0), "D": (2, 1.0), "S": (0, -1.0), "W": (1, -1.0),
-                    "U": (2, -1.0)}[letter.upper()]
-    return sign * FRAMES[frame].earth[:, column]
