@@ -16,7 +16,7 @@ pytest.importorskip("plotly")
 
 from sample_report import sample_report_data  # noqa: E402
 
-from sensorframes.report import Finding, ReportData, figures, render, write  # noqa: E402
+from sensorframes.report import Finding, ReportData, angles, figures, render, write  # noqa: E402
 
 MAX_BYTES = 20_000_000
 
@@ -121,17 +121,17 @@ def test_heading_lines_never_cross_the_plot():
     compass = fig.data[0]
     y = np.asarray(compass.y, dtype=float)
     assert np.nanmax(np.abs(np.diff(y))) < 180.0
-    axis = figures.heading_axis([d.compass])
+    axis = angles.heading_axis([d.compass])
     assert axis["hi"] - axis["lo"] == 360.0 and np.nanmin(y) >= axis["lo"] and np.nanmax(y) <= axis["hi"]
 
 
 def test_heading_axis_is_centred_on_the_mean_direction():
     near_north = np.array([355.0, 358.0, 2.0, 6.0])
-    axis = figures.heading_axis([near_north])
+    axis = angles.heading_axis([near_north])
     assert (axis["lo"], axis["hi"]) == (-180.0, 180.0)
     assert axis["range"][0] < -5.0 and axis["range"][1] > 6.0 and axis["range"][1] - axis["range"][0] >= 40.0
     assert "N 0" in axis["ticktext"] and "350" in axis["ticktext"]
-    west = figures.heading_axis([np.array([250.0, 280.0, 300.0])])
+    west = angles.heading_axis([np.array([250.0, 280.0, 300.0])])
     assert (west["lo"], west["hi"]) == (90.0, 450.0)
 
 

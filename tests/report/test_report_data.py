@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import sensorframes as sf
-from sensorframes.report import Finding, Note, ReportData, decimate, replay
+from sensorframes.report import Finding, Note, ReportData, angles, decimate, replay
 
 
 def orientation(n: int = 10, frame=sf.NED, **extra) -> ReportData:
@@ -110,19 +110,19 @@ def test_envelope_keeps_extremes_and_first_gap_of_every_run(n, buckets):
 
 def test_unwrapped_and_wrapped_are_inverse_modulo_360():
     y = np.array([350.0, 355.0, np.nan, 5.0, 10.0, 190.0])
-    u = decimate.unwrapped(y)
+    u = angles.unwrapped(y)
     np.testing.assert_allclose(u, [350, 355, np.nan, 365, 370, 550])
-    np.testing.assert_allclose(decimate.wrapped(u, -180.0), [-10, -5, np.nan, 5, 10, -170])
-    for angles, mean in (([350.0, 10.0], 0.0), ([80.0, 100.0, np.nan], 90.0), ([170.0, 200.0], 185.0)):
-        got = decimate.circular_mean(angles)
-        assert 0.0 <= got < 360.0 and abs((got - mean + 180.0) % 360.0 - 180.0) < 1e-9, (angles, got)
-    assert decimate.circular_mean([np.nan]) is None
+    np.testing.assert_allclose(angles.wrapped(u, -180.0), [-10, -5, np.nan, 5, 10, -170])
+    for values, mean in (([350.0, 10.0], 0.0), ([80.0, 100.0, np.nan], 90.0), ([170.0, 200.0], 185.0)):
+        got = angles.circular_mean(values)
+        assert 0.0 <= got < 360.0 and abs((got - mean + 180.0) % 360.0 - 180.0) < 1e-9, (values, got)
+    assert angles.circular_mean([np.nan]) is None
 
 
 def test_wrap_breaks_cut_the_line_at_the_edges_it_crosses():
     x = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
     y = np.array([340.0, 350.0, 10.0, 20.0, 350.0])  # 350 -> 10 crosses 360 going up; 20 -> 350 crosses 0 down
-    xs, ys = decimate.wrap_breaks(x, y, 0.0, 360.0)
+    xs, ys = angles.wrap_breaks(x, y, 0.0, 360.0)
     # 350 -> 10 is 20 degrees the short way, 10 of them before 360: the crossing is half-way, at x = 1.5
     np.testing.assert_allclose(xs, [0, 1, 1.5, 1.5, 1.5, 2, 3, 3 + 20 / 30, 3 + 20 / 30, 3 + 20 / 30, 4])
     np.testing.assert_allclose(ys, [340, 350, 360, np.nan, 0, 10, 20, 0, np.nan, 360, 350])
@@ -134,7 +134,7 @@ def test_wrap_breaks_cut_the_line_at_the_edges_it_crosses():
 def test_wrap_breaks_leave_a_line_without_wraps_alone():
     x = np.arange(4.0)
     y = np.array([-170.0, -10.0, 150.0, 170.0])  # steps of 160 degrees: no wrap on [-180, 180]
-    xs, ys = decimate.wrap_breaks(x, y, -180.0, 180.0)
+    xs, ys = angles.wrap_breaks(x, y, -180.0, 180.0)
     np.testing.assert_array_equal(xs, x)
     np.testing.assert_array_equal(ys, y)
 

@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .angles import heading_axis, unwrapped, wrap_breaks, wrapped
 from .data import ReportData
-from .decimate import circular_mean, envelope_index, even_index, unwrapped, wrap_breaks, wrapped
+from .decimate import envelope_index, even_index
 from .replay import AXIS_LENGTH, FACES, TRIANGLES, axes_in_scene, box_in_scene, earth_labels, screen_face, to_scene
 
 COLOURS = {"compass": "#7b3fa0", "true_heading": "#1b7837", "tilt": "#0f7c8c", "roll": "#1f6fb4",
            "pitch": "#e07b18", "raw": "#9a9a9a", "calibrated": "#1f6fb4", "model": "#222222",
            "disturbed": "#c0392b", "x": "#d62728", "y": "#2ca02c", "z": "#1f4fd6"}
 FONT = "system-ui, -apple-system, 'Segoe UI', Roboto, 'Helvetica Neue', Arial, sans-serif"
-CARDINAL = {0: "N", 90: "E", 180: "S", 270: "W"}
-MIN_HEADING_SPAN = 40.0
-"""Degrees: the heading axis shows at least this much, so that a steady heading's noise is not magnified."""
 
 
 def plotly_modules():
@@ -70,32 +68,6 @@ def base_layout(height: int, **extra) -> dict:
                   legend=dict(orientation="h", x=0, y=1.02, yanchor="bottom", xanchor="left"))
     layout.update(extra)
     return layout
-
-
-def heading_axis(headings: list[np.ndarray]) -> dict:
-    """A wrap-aware heading axis for the given heading columns (degrees in [0, 360), NaN gaps).
-
-    The axis spans one turn centred on the headings' circular mean rounded to N, E, S or W (``centre``),
-    ``lo = centre - 180`` to ``hi = centre + 180``, so a line breaks only where the heading crosses
-    the direction opposite that, at least 135 degrees from the mean; its ticks are labelled modulo
-    360 (with N, E, S, W). The range shown is the headings' extent (at least :data:`MIN_HEADING_SPAN`).
-
-    Returns
-    -------
-    ``{"lo", "hi", "range", "tickvals", "ticktext"}``.
-    """
-    mean = circular_mean(np.concatenate(headings))
-    centre = 0.0 if mean is None else 90.0 * (round(mean / 90.0) % 4)
-    lo, hi = centre - 180.0, centre + 180.0
-    values = np.concatenate([wrapped(h, lo) for h in headings])
-    values = values[np.isfinite(values)]
-    a, b = (float(values.min()), float(values.max())) if values.size else (lo, hi)
-    mid, half = 0.5 * (a + b), max(0.5 * (b - a) * 1.1, 0.5 * MIN_HEADING_SPAN)
-    a, b = max(lo - 5.0, mid - half), min(hi + 5.0, mid + half)
-    step = 10.0 if b - a <= 60 else 30.0 if b - a <= 150 else 45.0
-    ticks = np.arange(np.ceil(a / step) * step, b + 1e-9, step)
-    text = [f"{CARDINAL[int(v % 360)]} {v % 360:g}" if v % 90 == 0 else f"{v % 360:g}" for v in ticks]
-    return {"lo": lo, "hi": hi, "range": [a, b], "tickvals": ticks.tolist(), "ticktext": text}
 
 
 def heading_figure(data: ReportData, buckets: int):

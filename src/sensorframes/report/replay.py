@@ -37,7 +37,7 @@ TRIANGLES = np.array([t for face in FACES.values() for t in face], dtype=np.int6
 """The 12 triangles of :data:`FACES` in its order, for a mesh."""
 
 
-def _role(frame: str, group: str) -> tuple[int, float]:
+def _role(frame: str, group: int) -> tuple[int, float]:
     """The sensor axis of ``frame`` that points along the earth axis ``group`` (0 N-S, 1 E-W, 2 D-U) at
     identity, and the sign that makes it point north, east or up."""
     earth = FRAMES[frame].earth
