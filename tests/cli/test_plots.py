@@ -125,15 +125,16 @@ def test_plot_orientation_formats_time_columns_and_gaps(tmp_path, name, time_nam
         pq.write_table(table, src)
     else:
         write_csv(table, src)
-    x, label, cols = plots.load_orientation(src)
+    f = plots.load_orientation(src)
+    cols = f.columns
     n = len(valid)
     if time_name:
-        assert label == time_name
-        np.testing.assert_allclose(x, np.arange(n) * 0.01)
+        assert f.time_column == time_name and f.time_unit == "s"
+        np.testing.assert_allclose(f.time, np.arange(n) * 0.01)
     else:
-        assert label == "sample"
-        np.testing.assert_array_equal(x, np.arange(n))
-    np.testing.assert_array_equal(cols["valid"], valid)
+        assert f.time_column is None and f.time_unit is None
+        np.testing.assert_array_equal(f.time, np.arange(n))
+    np.testing.assert_array_equal(f.valid, valid)
     for a in ("roll", "pitch", "yaw", "compass", "tilt"):
         assert np.isnan(cols[a][~valid]).all()
         np.testing.assert_allclose(cols[a][valid], getattr(ang, a)[valid], rtol=0, atol=1e-9)
@@ -145,9 +146,9 @@ def test_plot_orientation_formats_time_columns_and_gaps(tmp_path, name, time_nam
 def test_plot_orientation_explicit_output_and_text_flags(tmp_path):
     src = tmp_path / "log.csv"
     src.write_text("roll,pitch,yaw,compass,inclination,valid\n1,2,3,3,60,true\n4,5,6,6,61,false\n7,8,9,9,62,True\n")
-    x, label, cols = plots.load_orientation(src)
-    np.testing.assert_array_equal(cols["valid"], [True, False, True])
-    np.testing.assert_array_equal(cols["pitch"], [2, np.nan, 8])
+    f = plots.load_orientation(src)
+    np.testing.assert_array_equal(f.valid, [True, False, True])
+    np.testing.assert_array_equal(f.columns["pitch"], [2, np.nan, 8])
     out = plots.plot_orientation(src, tmp_path / "sub" / "view.png")
     assert out == tmp_path / "sub" / "view.png" and out.read_bytes()[:8] == PNG_SIGNATURE
 
@@ -160,3 +161,120 @@ def test_plot_orientation_rejects_other_files(tmp_path):
     assert not (tmp_path / "raw.png").exists()
     with pytest.raises(UsageError, match="no such file"):
         plots.plot_orientation(tmp_path / "missing.csv")
+
+
+# ---------------------------------------------------------------------------------------------
+# any time base, the wrap-aware heading panel, true heading, the title
+
+EPOCH_NS = 1_772_366_400_000_000_000  # 2026-03-01 12:00:00 UTC in ns
+
+
+def with_time(table, name: str, values) -> pa.Table:
+    """``table`` with its time column replaced by ``name`` holding ``values``."""
+    table = table.drop_columns([c for c in table.column_names if c in ("Time (s)",)])
+    return table.add_column(0, name, pa.array(values))
+
+
+TIME_BASES = {  # name: (column name, its unit, values for rows 0..n-1 at 100 Hz)
+    "ns since the epoch": ("time_ns", "ns", lambda n: EPOCH_NS + np.arange(n, dtype=np.int64) * 10_000_000),
+    "ns since the epoch, unit not in the name": ("timestamp", "ns", lambda n: EPOCH_NS
+                                                 + np.arange(n, dtype=np.int64) * 10_000_000),
+    "ms since the epoch": ("time_ms", "ms", lambda n: EPOCH_NS // 1_000_000 + np.arange(n, dtype=np.int64) * 10),
+    "us since boot": ("time_us", "us", lambda n: 123_456_789 + np.arange(n, dtype=np.int64) * 10_000),
+    "s since the epoch": ("Time (s)", "s", lambda n: 1_772_366_400.0 + np.arange(n) * 0.01),
+}
+
+
+def drawn_lines(fig) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """(x, y) of every line of every panel, as matplotlib holds them."""
+    return [[(np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)) for line in ax.get_lines()]
+            for ax in fig.axes]
+
+
+@pytest.mark.parametrize("base", list(TIME_BASES), ids=lambda b: b.replace(" ", "-"))
+def test_plot_draws_any_time_base_as_much_as_seconds(tmp_path, base):
+    import pyarrow.parquet as pq
+
+    table, ang, valid = orient_table(n=600)
+    n = table.num_rows
+    pq.write_table(table, tmp_path / "seconds.parquet")  # 'Time (s)' from 0, 0.01 s apart
+    name, unit, values = TIME_BASES[base]
+    src = tmp_path / "other.csv"
+    write_csv(with_time(table, name, values(n)), src)
+    ref = drawn_lines(plots.draw_orientation(tmp_path / "seconds.parquet"))
+    got = drawn_lines(plots.draw_orientation(src))
+    assert [len(panel) for panel in got] == [len(panel) for panel in ref] and sum(map(len, ref)) >= 4
+    for ref_panel, got_panel in zip(ref, got):
+        for (rx, ry), (gx, gy) in zip(ref_panel, got_panel):
+            assert np.isfinite(ry).sum() > n // 2  # the reference draws its rows (the bug drew none)
+            assert gx.shape == rx.shape and np.isfinite(gy).sum() == np.isfinite(ry).sum()
+            np.testing.assert_allclose(gx, rx, atol=1e-6)  # seconds since the first sample in both
+            np.testing.assert_array_equal(gy, ry)
+    f = plots.load_orientation(src)
+    np.testing.assert_allclose(f.time, np.arange(n) * 0.01, atol=1e-6)
+    assert f.time_unit == unit and f.time_unit_from == ("data" if name == "timestamp" else "column name")
+    assert f.time_base == ("offset" if "boot" in base else "epoch")
+    label = plots.draw_orientation(src).axes[-1].get_xlabel()
+    assert label.startswith("time since the first sample (s)")
+    if "epoch" in base:
+        assert "since the epoch, starting 2026-03-01 12:00:00 UTC" in label
+    out = plots.plot_orientation(src)
+    check_png(out, min_bytes=20_000)
+
+
+def test_plot_labels_long_logs_in_minutes_and_unknown_units_as_they_are(tmp_path):
+    table, _, _ = orient_table(n=100)
+    write_csv(with_time(table, "time_ms", np.arange(100) * 10_000), tmp_path / "long.csv")  # 10 s apart
+    fig = plots.draw_orientation(tmp_path / "long.csv")
+    assert fig.axes[-1].get_xlabel().startswith("time since the first sample (min)")
+    np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_xdata()[:3], [0, 10 / 60, 20 / 60])
+    write_csv(with_time(table, "t", np.arange(100) * 0.2), tmp_path / "odd.csv")  # 5 Hz in s or 5 kHz in ms
+    fig = plots.draw_orientation(tmp_path / "odd.csv")
+    assert fig.axes[-1].get_xlabel() == "t since its first value (its unit could not be told)"
+
+
+def heading_panel(fig):
+    return next(ax for ax in fig.axes if "compass" in ax.get_ylabel())
+
+
+def test_heading_near_north_is_not_split_between_the_panel_edges(tmp_path):
+    n = 400
+    compass = np.where(np.arange(n) % 2 == 0, 358.0, 2.0) + np.linspace(-1, 1, n)  # around north
+    src = tmp_path / "north.csv"
+    src.write_text("time,roll,pitch,yaw,compass,tilt,inclination,valid\n" + "".join(
+        f"{k * 0.01:.2f},0,0,{c % 360:.3f},{c % 360:.3f},0,60,true\n" for k, c in enumerate(compass)))
+    ax = heading_panel(plots.draw_orientation(src))
+    (line,) = ax.get_lines()
+    y = np.asarray(line.get_ydata(), float)
+    assert np.isfinite(y).sum() == n  # every row drawn, no break inserted: north is mid-panel
+    assert np.nanmax(np.abs(np.diff(y))) < 10.0  # no line across the panel
+    lo, hi = ax.get_ylim()
+    assert lo < -3.0 and hi > 3.0 and hi - lo < 90.0  # around 0, not the whole 0..360
+    assert "N 0" in [t.get_text() for t in ax.get_yticklabels()]
+
+
+def test_heading_turning_round_breaks_at_the_edges_and_true_heading_is_drawn(tmp_path):
+    n = 720
+    compass = (np.arange(n) * 2.5) % 360.0  # five turns
+    true = (compass + 12.0) % 360.0
+    src = tmp_path / "turning.csv"
+    src.write_text("time,roll,pitch,yaw,compass,tilt,inclination,valid,declination,true_heading\n" + "".join(
+        f"{k * 0.01:.2f},0,0,{c},{c},0,60,true,12,{t}\n" for k, (c, t) in enumerate(zip(compass, true))))
+    fig = plots.draw_orientation(src, frame="ned", method="ecompass")
+    ax = heading_panel(fig)
+    assert [line.get_label() for line in ax.get_lines()] == ["compass", "true_heading"]
+    assert ax.get_ylabel() == "compass / true_heading (deg)"
+    lo, hi = ax.get_ylim()
+    for line in ax.get_lines():
+        y = np.asarray(line.get_ydata(), float)
+        assert np.nanmax(np.abs(np.diff(y))) < 180.0  # broken where it wraps: never across the panel
+        assert np.isnan(y).sum() >= 4 and np.nanmin(y) >= lo - 1e-9 and np.nanmax(y) <= hi + 1e-9
+    assert "frame ned, method ecompass" in fig.get_suptitle()
+
+
+def test_title_says_what_the_file_holds_and_infers_no_frame(tmp_path):
+    table, _, _ = orient_table(n=50)
+    write_csv(table, tmp_path / "o.csv")
+    title = plots.draw_orientation(tmp_path / "o.csv").get_suptitle()
+    assert title.startswith("o.csv: 50 rows, 7 invalid rows (gaps); frame and method not recorded in the file")
+    assert "holds roll, pitch, yaw, compass, tilt, inclination" in title

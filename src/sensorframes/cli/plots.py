@@ -7,6 +7,8 @@ atomic writer (:func:`sensorframes.cli.tables.write.write_atomically`).
 
 from __future__ import annotations
 
+import dataclasses
+import datetime
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,12 +18,15 @@ import numpy as np
 import sensorframes as sf
 from sensorframes.sweeps import ANGLES, JUMP_THRESHOLD, SWEEPS, behaviour_table, figure_number, sweep_angles, sweeps
 
+from ..report.angles import heading_axis, wrap_breaks, wrapped
 from .errors import DataError
-from .layouts import time_column
+from .layouts import time_column, time_unit
+from .methods import TIME_FACTORS, seconds
 from .tables.read import Reader
 from .tables.write import write_atomically
 
-COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple"}
+COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple",
+           "true_heading": "tab:brown"}
 
 
 
@@ -168,7 +173,12 @@ def draw_comparison(out_png: str | os.PathLike, frames: Sequence[sf.Frame | str]
 # ---------------------------------------------------------------------------------------------
 # orientation logs
 
-PLOT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination")
+PLOT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "true_heading")
+"""The columns of an ``orient`` output that :func:`plot_orientation` draws (degrees)."""
+ORIENTATION_COLUMNS = ("roll", "pitch", "yaw", "compass", "inclination")
+"""A file with none of these is not an orientation file."""
+HEADINGS = ("compass", "true_heading", "yaw")
+"""The heading panel's columns, in drawing order (yaw only where it differs from compass, as in Windows 8)."""
 
 
 def default_png(path: Path) -> Path:
@@ -181,7 +191,7 @@ def default_png(path: Path) -> Path:
 
 
 PLOT_LIMIT = 1e12
-"""Values (degrees or time) beyond this magnitude are drawn as gaps: no axis can span them."""
+"""Angles (degrees) beyond this magnitude are drawn as gaps: no axis can span them."""
 
 
 def _drawable(v: np.ndarray) -> np.ndarray:
@@ -190,24 +200,70 @@ def _drawable(v: np.ndarray) -> np.ndarray:
         return np.abs(v) <= PLOT_LIMIT
 
 
-def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str, np.ndarray]]:
+@dataclasses.dataclass
+class OrientationFile:
+    """What :func:`load_orientation` read from an ``orient`` output.
+
+    Attributes
+    ----------
+    names : every column name of the file, in order.
+    time : (n,) float64: seconds since the first time stamp (NaN where the time is not finite), or the
+        column's own values less its first where its unit is unknown, or the sample index without a
+        time column.
+    time_column : the time column's name, or None.
+    time_unit : "s", "ms", "us" or "ns" (None: unknown or no time column); ``time_unit_from`` says
+        how it was known: "column name" (``Time (s)``, ``time_ns``) or "data" (``sf.inspection.infer_time``).
+    time_base : "epoch", "since start" or "offset" (e.g. since boot), as ``infer_time`` tells it, or None.
+    start_epoch_s : the first time stamp as Unix seconds when the base is the epoch, else None.
+    columns : float arrays (degrees) of the present :data:`PLOT_COLUMNS`, NaN on invalid rows.
+    valid : (n,) bool (all true when the file has no ``valid`` column).
+    """
+
+    names: list[str]
+    time: np.ndarray
+    time_column: str | None
+    time_unit: str | None
+    time_unit_from: str | None
+    time_base: str | None
+    start_epoch_s: float | None
+    columns: dict[str, np.ndarray]
+    valid: np.ndarray
+
+
+def _time_base(raw: np.ndarray, name: str) -> tuple[np.ndarray, str | None, str | None, str | None, float | None]:
+    """(time as in :class:`OrientationFile`, unit, how the unit is known, base, start as Unix seconds)."""
+    finite = np.isfinite(raw)
+    unit, source = time_unit(name), "column name"
+    base = None
+    if finite.sum() >= 3:
+        found = sf.inspection.infer_time(raw[finite], unit_hint=unit)
+        base = found.base
+        if unit is None and found.unit is not None:
+            unit, source = found.unit, "data"
+    rel = np.full(raw.shape, np.nan)
+    if not finite.any():
+        return rel, unit, source if unit else None, base, None
+    rel[finite] = seconds(raw[finite], unit) if unit else raw[finite] - raw[finite][0]
+    start = float(raw[finite][0]) * TIME_FACTORS[unit] if unit and base == "epoch" else None
+    return rel, unit, source if unit else None, base, start
+
+
+def load_orientation(path: str | os.PathLike) -> OrientationFile:
     """Read the columns :func:`plot_orientation` draws from an ``orient`` output file.
 
-    ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader.
-    Returns ``(x, x_label, columns)``: the time column (a name of
-    :data:`~sensorframes.cli.layouts.TIME_NAMES`, matched case-insensitively) or the sample index
-    when there is none, and float arrays of the present columns among ``roll, pitch, yaw, compass,
-    tilt, inclination`` (degrees), with rows whose ``valid`` flag is false (or 0) set to NaN (and
-    values that are not finite or beyond :data:`PLOT_LIMIT`), and
-    ``columns["valid"]`` (bool; all true when the file has no ``valid`` column). Raises
-    :class:`UsageError` for a missing file and :class:`DataError` naming the file and the columns
-    found when no angle column is present, or for a malformed row.
+    ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader. The
+    time column is a name of :data:`~sensorframes.cli.layouts.TIME_NAMES` (matched case-insensitively)
+    in any unit and base: seconds, ms, us or ns, since the epoch, since boot or since the start; its
+    unit from its name, else from its values (:func:`sensorframes.inspection.infer_time`). Rows whose
+    ``valid`` flag is false (or 0) and angles that are not finite or beyond :data:`PLOT_LIMIT` are
+    NaN. Raises :class:`UsageError` for a missing file and :class:`DataError` naming the file and the
+    columns found when no orientation column is present, or for a malformed row.
     """
     path = Path(path)
     with Reader(path) as reader:
-        names = reader.names
+        names = list(reader.names)
         lower = {n.lower(): n for n in names}
-        if not any(c in lower for c in ("roll", "pitch", "yaw", "compass", "inclination")):
+        if not any(c in lower for c in ORIENTATION_COLUMNS):
             raise DataError(f"not an orientation file: columns found are {', '.join(names) or '(none)'}; "
                             "expected roll, pitch, yaw, compass, tilt, inclination, valid (from `sensorframes orient`)",
                             str(path))
@@ -221,74 +277,111 @@ def load_orientation(path: str | os.PathLike) -> tuple[np.ndarray, str, dict[str
                 parts[c].append(np.asarray(chunk.columns[c]))
     data = {c: np.concatenate(v) for c, v in parts.items()}
     n = len(next(iter(data.values())))
-    valid = data[flags[0]] if flags else np.ones(n, dtype=bool)
-    out = {c: np.where(valid & _drawable(data[lower[c]]), data[lower[c]], np.nan) for c in PLOT_COLUMNS
-           if c in lower}
-    out["valid"] = valid
+    valid = data[flags[0]].astype(bool) if flags else np.ones(n, dtype=bool)
+    columns = {c: np.where(valid & _drawable(data[lower[c]]), data[lower[c]], np.nan) for c in PLOT_COLUMNS
+               if c in lower}
     if time_col:
-        return np.where(_drawable(data[time_col]), data[time_col], np.nan), time_col, out
-    return np.arange(n, dtype=float), "sample", out
+        time, unit, source, base, start = _time_base(np.asarray(data[time_col], dtype=np.float64), time_col)
+    else:
+        time, unit, source, base, start = np.arange(n, dtype=np.float64), None, None, None, None
+    return OrientationFile(names, time, time_col, unit, source, base, start, columns, valid)
 
 
-def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None = None,
-                     overwrite: bool = True) -> Path:
-    """Draw roll, pitch, yaw/compass and inclination of an ``orient`` output file as a PNG.
+def _time_label(f: OrientationFile) -> tuple[float, str]:
+    """(divisor, x label): seconds since the first sample shown in s, min or h by the span, and what the
+    time column held."""
+    if f.time_column is None:
+        return 1.0, "sample (no time column)"
+    if f.time_unit is None:
+        return 1.0, f"{f.time_column} since its first value (its unit could not be told)"
+    span = float(np.nanmax(f.time)) if np.isfinite(f.time).any() else 0.0
+    scale, shown = (3600.0, "h") if span > 3 * 3600 else (60.0, "min") if span > 300 else (1.0, "s")
+    base = {"epoch": "since the epoch", "since start": "since the start", "offset": "from an offset (e.g. boot)"}
+    held = f"'{f.time_column}': {f.time_unit} {base.get(f.time_base or '', '')}".rstrip()
+    if f.start_epoch_s is not None:
+        start = datetime.datetime.fromtimestamp(f.start_epoch_s, datetime.timezone.utc)
+        held += f", starting {start:%Y-%m-%d %H:%M:%S} UTC"
+    return scale, f"time since the first sample ({shown}); {held}"
 
-    ``path``: ``.csv``, ``.csv.gz`` or ``.parquet`` with columns ``roll, pitch, yaw, compass, tilt,
-    inclination, q0..q3, valid`` (degrees) and optionally a time column (:func:`load_orientation`).
-    Four panels against time (or sample index): roll; pitch; compass heading (and yaw where it
-    differs, as in Windows 8); geomagnetic inclination. Rows flagged invalid are gaps; so are jumps
-    of more than :data:`JUMP_THRESHOLD` degrees between consecutive rows (range wraps and Euler
-    solution changes), so that no vertical line crosses the plot. ``out_png`` defaults to the input's
-    name with ``.png``; without ``overwrite`` a file that appears there during the drawing is
-    left alone (the command line checks an existing one first). Returns the path written.
-    """
+
+def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray]) -> list[str]:
+    """Compass, true heading and (where it differs from compass) yaw on one turn centred on their mean,
+    each line broken where it crosses an end (no line across the panel). Returns the names drawn."""
+    from matplotlib.ticker import FixedLocator
+
+    names = [c for c in HEADINGS if c in data]
+    if "yaw" in names and "compass" in data and np.allclose(data["yaw"], data["compass"], equal_nan=True):
+        names.remove("yaw")  # yaw is the compass heading in NED and Android: one line
+    if not names:
+        return []
+    axis = heading_axis([data[c] for c in names])
+    for k, name in enumerate(names):
+        xs, ys = wrap_breaks(x, wrapped(data[name], axis["lo"]), axis["lo"], axis["hi"])
+        ax.plot(xs, ys, label=name, color=COLOURS.get(name, "tab:red"), lw=1.0 if k == 0 else 0.8,
+                ls="-" if k == 0 else "--")
+    ax.set_ylim(*axis["range"])
+    ax.yaxis.set_major_locator(FixedLocator(axis["tickvals"]))
+    ax.set_yticklabels(axis["ticktext"])
+    return names
+
+
+def _title(path: Path, f: OrientationFile, frame: str | None, method: str | None) -> str:
+    n = f.time.size
+    invalid = int(np.count_nonzero(~f.valid))
+    gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
+    said = [f"frame {frame}"] if frame else []
+    said += [f"method {method}"] if method else []
+    told = ", ".join(said) if said else "frame and method not recorded in the file"
+    return f"{path.name}: {n} rows, {gaps}; {told}\nholds {', '.join(f.columns)}"
+
+
+def draw_orientation(path: str | os.PathLike, *, frame: str | None = None, method: str | None = None):
+    """The figure :func:`plot_orientation` saves (a ``matplotlib.figure.Figure``), see there."""
     Figure = _figure_class()
     path = Path(path)
-    x, xlabel, data = load_orientation(path)
-    out = default_png(path) if out_png is None else Path(out_png)
-    n = x.size
-    invalid = int(np.count_nonzero(~data.pop("valid")))
-    panels = [
-        ("roll", ["roll"]),
-        ("pitch", ["pitch"]),
-        ("heading", ["compass", "yaw"]),
-        ("inclination", ["inclination"]),
-    ]
+    f = load_orientation(path)
+    scale, xlabel = _time_label(f)
+    x = f.time / scale
     fig = Figure(figsize=(9.0, 7.5), layout="constrained")
-    axes = fig.subplots(len(panels), 1, sharex=True)
-    for ax, (title, names) in zip(axes, panels):
-        drawn = []
-        for name in names:
-            if name not in data:
-                continue
-            y = data[name]
-            if name == "yaw" and "compass" in data and np.allclose(y, data["compass"], equal_nan=True):
-                continue  # yaw is the compass heading in NED and Android: one line
-            xs, ys = _broken(x, y) if name != "inclination" else (x, y)
-            style = {"lw": 1.0, "color": COLOURS.get(name, "tab:red")}
-            if drawn:
-                style.update(lw=0.8, ls="--")
-            ax.plot(xs, ys, label=name, **style)
-            drawn.append(name)
-        if "compass" in drawn and "yaw" not in drawn and "yaw" in data:
-            drawn[drawn.index("compass")] = "compass = yaw"
-        if title == "heading" and drawn:
-            from matplotlib.ticker import MultipleLocator
-
-            lo, hi = ax.get_ylim()
-            if lo >= -20.0 and hi <= 380.0:  # headings in [0, 360): show the whole circle
-                ax.set_ylim(-10.0, 370.0)
-            if 180.0 < hi - lo < 90.0 * 40:  # a step of 90 degrees, while the ticks stay few
-                ax.yaxis.set_major_locator(MultipleLocator(90.0))
-        ax.set_ylabel(f"{' / '.join(drawn) or title} (deg)")
+    axes = fig.subplots(4, 1, sharex=True)
+    for ax, name in zip(axes, ("roll", "pitch", "heading", "inclination")):
+        if name == "heading":
+            drawn = _heading_panel(ax, x, f.columns)
+        elif name in f.columns:
+            xs, ys = _broken(x, f.columns[name]) if name != "inclination" else (x, f.columns[name])
+            ax.plot(xs, ys, label=name, lw=1.0, color=COLOURS.get(name, "tab:red"))
+            drawn = [name]
+        else:
+            drawn = []
+        ax.set_ylabel(f"{' / '.join(drawn) or name} (deg)")
         if len(drawn) > 1:
             ax.legend(loc="upper right", fontsize=8)
         if not drawn:
-            ax.text(0.5, 0.5, f"no {title} column", transform=ax.transAxes, ha="center", va="center")
+            ax.text(0.5, 0.5, f"no {name} column", transform=ax.transAxes, ha="center", va="center")
         ax.grid(True, color="0.9", lw=0.6)
     axes[-1].set_xlabel(xlabel)
-    gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
-    fig.suptitle(f"{path.name}: {n} rows, {gaps}", fontsize=11)
-    return _save(fig, out, dpi=100, overwrite=overwrite)
+    fig.suptitle(_title(path, f, frame, method), fontsize=10)
+    return fig
 
+
+def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None = None,
+                     overwrite: bool = True, *, frame: str | None = None, method: str | None = None) -> Path:
+    """Draw roll, pitch, heading and inclination of an ``orient`` output file as a PNG.
+
+    ``path``: ``.csv``, ``.csv.gz`` or ``.parquet`` with columns ``roll, pitch, yaw, compass, tilt,
+    inclination, q0..q3, valid`` (degrees), optionally ``true_heading`` and a time column in any unit
+    and base (:func:`load_orientation`). Four panels against the time since the first sample (s, min
+    or h by the span; the sample index without a time column): roll; pitch; heading (compass,
+    true_heading when present, and yaw where it differs, as in Windows 8) on one turn centred on
+    their mean direction, broken where a line crosses its ends (no line across the panel);
+    geomagnetic inclination. Rows flagged invalid are gaps; so are jumps of more than
+    :data:`JUMP_THRESHOLD` degrees of roll and pitch (range wraps and Euler solution changes). The
+    title says the rows, the invalid ones, the columns held and ``frame`` and ``method`` when the
+    caller gives them (an ``orient`` output does not record them; nothing is inferred).
+    ``out_png`` defaults to the input's name with ``.png``; without ``overwrite`` a file that appears
+    there during the drawing is left alone (the command line checks an existing one first). Returns
+    the path written.
+    """
+    path = Path(path)
+    out = default_png(path) if out_png is None else Path(out_png)
+    return _save(draw_orientation(path, frame=frame, method=method), out, dpi=100, overwrite=overwrite)
