@@ -269,12 +269,14 @@ def test_heading_turning_round_breaks_at_the_edges_and_true_heading_is_drawn(tmp
         y = np.asarray(line.get_ydata(), float)
         assert np.nanmax(np.abs(np.diff(y))) < 180.0  # broken where it wraps: never across the panel
         assert np.isnan(y).sum() >= 4 and np.nanmin(y) >= lo - 1e-9 and np.nanmax(y) <= hi + 1e-9
-    assert "frame ned, method ecompass" in fig.get_suptitle()
+    assert fig.get_suptitle() == "turning.csv: 720 rows, no invalid rows; frame ned, method ecompass"
+    assert fig.axes[0].get_title(loc="left") == "holds roll, pitch, yaw, compass, tilt, inclination, true_heading"
 
 
 def test_title_says_what_the_file_holds_and_infers_no_frame(tmp_path):
     table, _, _ = orient_table(n=50)
     write_csv(table, tmp_path / "o.csv")
-    title = plots.draw_orientation(tmp_path / "o.csv").get_suptitle()
-    assert title.startswith("o.csv: 50 rows, 7 invalid rows (gaps); frame and method not recorded in the file")
-    assert "holds roll, pitch, yaw, compass, tilt, inclination" in title
+    fig = plots.draw_orientation(tmp_path / "o.csv")
+    assert fig.get_suptitle() == "o.csv: 50 rows, 7 invalid rows (gaps)"
+    assert fig.axes[0].get_title(loc="left") == ("holds roll, pitch, yaw, compass, tilt, inclination; "
+                                                 "frame and method not recorded in the file")

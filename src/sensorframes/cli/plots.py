@@ -325,14 +325,15 @@ def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray]) -> list[str]:
     return names
 
 
-def _title(path: Path, f: OrientationFile, frame: str | None, method: str | None) -> str:
-    n = f.time.size
+def _titles(path: Path, f: OrientationFile, frame: str | None, method: str | None) -> tuple[str, str]:
+    """(the figure's title: rows, invalid rows and the frame and method the caller gave; the first panel's:
+    the columns the file holds, and that it does not record a frame or method when none was given)."""
     invalid = int(np.count_nonzero(~f.valid))
     gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
-    said = [f"frame {frame}"] if frame else []
-    said += [f"method {method}"] if method else []
-    told = ", ".join(said) if said else "frame and method not recorded in the file"
-    return f"{path.name}: {n} rows, {gaps}; {told}\nholds {', '.join(f.columns)}"
+    said = ([f"frame {frame}"] if frame else []) + ([f"method {method}"] if method else [])
+    title = f"{path.name}: {f.time.size} rows, {gaps}" + (f"; {', '.join(said)}" if said else "")
+    held = f"holds {', '.join(f.columns)}" + ("" if said else "; frame and method not recorded in the file")
+    return title, held
 
 
 def draw_orientation(path: str | os.PathLike, *, frame: str | None = None, method: str | None = None):
@@ -360,7 +361,9 @@ def draw_orientation(path: str | os.PathLike, *, frame: str | None = None, metho
             ax.text(0.5, 0.5, f"no {name} column", transform=ax.transAxes, ha="center", va="center")
         ax.grid(True, color="0.9", lw=0.6)
     axes[-1].set_xlabel(xlabel)
-    fig.suptitle(_title(path, f, frame, method), fontsize=10)
+    title, held = _titles(path, f, frame, method)
+    fig.suptitle(title, fontsize=11)
+    axes[0].set_title(held, fontsize=8.5, loc="left", color="0.3")
     return fig
 
 
@@ -376,8 +379,9 @@ def plot_orientation(path: str | os.PathLike, out_png: str | os.PathLike | None 
     their mean direction, broken where a line crosses its ends (no line across the panel);
     geomagnetic inclination. Rows flagged invalid are gaps; so are jumps of more than
     :data:`JUMP_THRESHOLD` degrees of roll and pitch (range wraps and Euler solution changes). The
-    title says the rows, the invalid ones, the columns held and ``frame`` and ``method`` when the
-    caller gives them (an ``orient`` output does not record them; nothing is inferred).
+    title says the rows, the invalid ones and ``frame`` and ``method`` when the caller gives them (an
+    ``orient`` output does not record them, and nothing is inferred); the first panel's title says
+    the columns the file holds.
     ``out_png`` defaults to the input's name with ``.png``; without ``overwrite`` a file that appears
     there during the drawing is left alone (the command line checks an existing one first). Returns
     the path written.
