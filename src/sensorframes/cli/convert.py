@@ -15,13 +15,13 @@ import numpy as np
 import sensorframes as sf
 from sensorframes import conventions as registry
 
-from .errors import UsageError
-from .layouts import time_column
-from .orient import last_valid
+from ..errors import UsageError
+from ..orientation import ANGLE_COLUMNS
+from ..readers.layouts import TIME_NAMES, time_column
 
 REPRESENTATIONS = ("quaternion", "matrix", "euler")
 MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
-EULER_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt")
+EULER_COLUMNS = ANGLE_COLUMNS
 _SIZES = {"quaternion": 4, "matrix": 9, "euler": 3}
 
 
@@ -44,14 +44,38 @@ class ConvertSpec:
     passthrough: tuple[str, ...] = ()
     continuous: bool = False
 
+    notes = ()
+    whole_file = False
+
     @property
     def numeric(self) -> tuple[str, ...]:
         return self.src_columns
 
     @property
+    def outputs(self) -> tuple[str, ...]:
+        return self.passthrough
+
+    @property
+    def computed(self) -> tuple[str, ...]:
+        return self.output_names()[len(self.passthrough):]
+
+    @property
+    def time_column(self) -> str | None:
+        return next((p for p in self.passthrough if p in TIME_NAMES), None)
+
+    @property
     def stateful(self) -> bool:
         """Continuous traces carry the last angles from one chunk to the next."""
         return self.continuous
+
+    def prepare(self, source) -> tuple[ConvertSpec, list[str]]:
+        return self, []
+
+    def chunk(self, columns: dict, previous):
+        return convert_chunk(self, columns, previous)
+
+    def summary_lines(self, state) -> list[str]:
+        return []
 
     def describe(self) -> str:
         src = self.src_repr + (f" ({self.src_order})" if self.src_repr == "quaternion" else "")
@@ -77,8 +101,8 @@ def _candidates(lower: dict[str, str]) -> dict[str, tuple[tuple[str, ...], str]]
         found["quaternion"] = (tuple(lower[f"q{c}"] for c in "wxyz"), "wxyz")
     if all(c in lower for c in MATRIX_COLUMNS):
         found["matrix"] = (tuple(lower[c] for c in MATRIX_COLUMNS), "wxyz")
-    if all(c in lower for c in ("roll", "pitch", "yaw")):
-        found["euler"] = (tuple(lower[c] for c in ("roll", "pitch", "yaw")), "wxyz")
+    if all(c in lower for c in ANGLE_COLUMNS[:3]):
+        found["euler"] = (tuple(lower[c] for c in ANGLE_COLUMNS[:3]), "wxyz")
     return found
 
 
@@ -171,8 +195,10 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
     if spec.dst_repr == "euler":
         for name, v in zip(names, values):
             out[name] = v
-        if spec.continuous:
-            previous = last_valid(values, np.isfinite(values.roll), previous)
+        valid = np.isfinite(values.roll)
+        if spec.continuous and valid.any():
+            k = np.flatnonzero(valid)[-1]
+            previous = (values.roll[k], values.pitch[k], values.yaw[k])
         return out, previous
     flat = np.ascontiguousarray(values).reshape(len(src), -1)
     for k, name in enumerate(names):

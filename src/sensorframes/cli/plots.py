@@ -2,7 +2,7 @@
 
 Figures are drawn on matplotlib's Agg canvas (``matplotlib.figure.Figure``, no pyplot), so no GUI
 is ever opened and the user's matplotlib backend is left alone. Every PNG goes through the one
-atomic writer (:func:`sensorframes.cli.tables.write.write_atomically`).
+atomic writer (:func:`sensorframes.cli.write.write_atomically`).
 """
 
 from __future__ import annotations
@@ -18,12 +18,13 @@ import numpy as np
 import sensorframes as sf
 from sensorframes.sweeps import ANGLES, JUMP_THRESHOLD, SWEEPS, behaviour_table, figure_number, sweep_angles, sweeps
 
+from ..errors import DataError
+from ..readers.layouts import time_column, time_unit
+from ..readers.read import Reader
 from ..report.angles import heading_axis, wrap_breaks, wrapped
-from .errors import DataError
-from .layouts import time_column, time_unit
-from .methods import TIME_FACTORS, seconds
-from .tables.read import Reader
-from .tables.write import write_atomically
+from ..timebase import seconds_since_first
+from ..units import TIME
+from .write import write_atomically
 
 COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple",
            "true_heading": "tab:brown"}
@@ -243,8 +244,8 @@ def _time_base(raw: np.ndarray, name: str) -> tuple[np.ndarray, str | None, str 
     rel = np.full(raw.shape, np.nan)
     if not finite.any():
         return rel, unit, source if unit else None, base, None
-    rel[finite] = seconds(raw[finite], unit) if unit else raw[finite] - raw[finite][0]
-    start = float(raw[finite][0]) * TIME_FACTORS[unit] if unit and base == "epoch" else None
+    rel[finite] = seconds_since_first(raw[finite], unit) if unit else raw[finite] - raw[finite][0]
+    start = float(raw[finite][0]) * TIME.factor(unit, "s") if unit and base == "epoch" else None
     return rel, unit, source if unit else None, base, start
 
 
@@ -252,7 +253,7 @@ def load_orientation(path: str | os.PathLike) -> OrientationFile:
     """Read the columns :func:`plot_orientation` draws from an ``orient`` output file.
 
     ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader. The
-    time column is a name of :data:`~sensorframes.cli.layouts.TIME_NAMES` (matched case-insensitively)
+    time column is a name of :data:`~sensorframes.readers.layouts.TIME_NAMES` (matched case-insensitively)
     in any unit and base: seconds, ms, us or ns, since the epoch, since boot or since the start; its
     unit from its name, else from its values (:func:`sensorframes.inspection.infer_time`). Rows whose
     ``valid`` flag is false (or 0) and angles that are not finite or beyond :data:`PLOT_LIMIT` are
