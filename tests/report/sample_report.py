@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 import sensorframes as sf
-from sensorframes.report import Finding, Note, ReportData
+from sensorframes.report import Finding, ReportData
+from sensorframes.settle import info
 
 SAMPLE = files("sensorframes") / "data" / "xio_sample.csv"
 EXCERPT = Path(__file__).resolve().parents[1] / "data" / "xio_sensor_data_excerpt.csv"
@@ -76,4 +77,4 @@ def sample_report_data() -> ReportData:
         mag_raw=mag, mag_calibrated=cal.apply(mag), field_intensity=float(model.total) / 1000.0,
         field_inclination=float(model.inclination), disturbed=fused.mag_disturbance,
         findings=_inspected_findings(t, accel_raw, gyro_raw, mag_raw), summary=summary,
-        notes=[Note("info", "the bundled sample: the first 3000 rows of the x-io recording (MIT licence)")])
+        notes=[info("the bundled sample: the first 3000 rows of the x-io recording (MIT licence)")])

@@ -176,7 +176,7 @@ def test_a_million_rows_fit_in_20_mb_and_say_they_were_decimated(tmp_path):
     d = dataclasses.replace(synthetic(q, t, mag_raw=mag, mag_calibrated=mag - [2.0, 1.0, 0.0], field_intensity=48.0,
                                       field_inclination=66.0, disturbed=rng.random(n) > 0.95,
                                       true_heading=np.zeros(n), findings=[Finding("heading", "magnetic north",
-                                                                                   "default")]), valid=valid)
+                                                                                   "rule")]), valid=valid)
     path = write(d, tmp_path / "big.html")
     size = path.stat().st_size
     assert size < MAX_BYTES, size

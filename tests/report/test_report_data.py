@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import sensorframes as sf
-from sensorframes.report import Finding, Note, ReportData, angles, decimate, replay
+from sensorframes.report import Finding, ReportData, angles, decimate, replay
+from sensorframes.settle import Origin, Settled, warning
 
 
 def orientation(n: int = 10, frame=sf.NED, **extra) -> ReportData:
@@ -55,12 +56,20 @@ def test_findings_and_notes_are_typed_values():
         Finding("accelerometer sign", "gravity-positive", "guess")
     with pytest.raises(ValueError, match=r"confidence must be in \[0, 1\]"):
         Finding("accelerometer sign", "gravity-positive", "data", 1.5)
-    with pytest.raises(ValueError, match="level must be one of"):
-        Note("loud", "x")
     with pytest.raises(TypeError, match="findings must hold Finding"):
         orientation(3, findings=[("accelerometer", "g")])
-    d = orientation(3, findings=[Finding("heading", "magnetic north", "default")], summary=["rows: 3"])
-    assert d.findings[0].confidence is None and d.summary == ("rows: 3",)
+    d = orientation(3, findings=[Finding("heading", "magnetic north", "rule")], summary=["rows: 3"],
+                    notes=[warning("VQF flagged a disturbance", "--mag-cal auto")])
+    assert d.findings[0].source is Origin.RULE and d.findings[0].confidence is None and d.summary == ("rows: 3",)
+    with pytest.raises(TypeError, match="notes must hold Note"):
+        orientation(3, notes=["a sentence"])
+
+
+def test_a_settled_fact_is_a_finding():
+    fact = Settled(Origin.DATA, Origin.DATA, "median cos(a, m) -0.935", 0.6)  # any value; an enum gives its value
+    f = Finding.from_settled("accelerometer sign", fact)
+    assert (f.item, f.value, f.source, f.confidence, f.evidence) == ("accelerometer sign", "data", Origin.DATA, 0.6,
+                                                                      "median cos(a, m) -0.935")
 
 
 def test_from_columns_reads_orient_output_names():

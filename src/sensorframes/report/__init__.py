@@ -5,7 +5,8 @@ the summary) and call :func:`render` or :func:`write`. This package is never imp
 sensorframes``; plotly is imported only when a page is rendered.
 """
 
-from .data import LEVELS, SOURCES, Finding, Note, ReportData
+from ..settle import Note
+from .data import SOURCES, Finding, ReportData
 from .html import render, write
 
-__all__ = ["LEVELS", "SOURCES", "Finding", "Note", "ReportData", "render", "write"]
+__all__ = ["SOURCES", "Finding", "Note", "ReportData", "render", "write"]

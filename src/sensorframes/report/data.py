@@ -1,4 +1,4 @@
-"""What a report shows, as plain values: :class:`ReportData`, its :class:`Finding` and :class:`Note` rows.
+"""What a report shows, as plain values: :class:`ReportData` and its :class:`Finding` rows.
 
 NumPy only. The renderer (:mod:`sensorframes.report.html`) reads nothing else, so whatever builds a
 report (the command line, a recording, a test) fills one :class:`ReportData` and hands it over.
@@ -14,12 +14,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..frames import FRAMES
+from ..settle import Note, Origin, Settled
 
-SOURCES = ("flag", "layout", "metadata", "data", "default")
-"""Where a :class:`Finding` comes from: a command-line flag or argument, the recognised layout, the
-file's own metadata (a header unit, a ULog parameter), the numbers of the log, or a default."""
-LEVELS = ("info", "warning", "error")
-"""Levels of a :class:`Note`."""
+SOURCES = tuple(o.value for o in Origin)
+"""Where a :class:`Finding` comes from (:class:`sensorframes.settle.Origin`): a command-line flag or
+argument, the recognised layout, the file's own metadata, the numbers of the log, or a documented rule."""
 ANGLE_NAMES = ("roll", "pitch", "yaw", "compass", "tilt", "inclination")
 """The orientation columns of ``sensorframes orient``, in degrees, each an (n,) field of ReportData."""
 QUATERNION_NAMES = ("q0", "q1", "q2", "q3")
@@ -34,7 +33,7 @@ class Finding:
     ----------
     item : what the fact is about, e.g. ``"accelerometer sign"``, ``"magnetometer units"``, ``"heading"``.
     value : the fact, e.g. ``"acceleration-positive"``, ``"uT"``, ``"magnetic north"``.
-    source : one of :data:`SOURCES`.
+    source : a :class:`sensorframes.settle.Origin` (its value, one of :data:`SOURCES`, is accepted too).
     confidence : in [0, 1] (inspection's margin score, not a probability), or None where it does not
         apply (a flag, a layout's documented convention).
     evidence : a sentence telling why, e.g. ``"median cos(a, m) -0.935; WMM inclination 66.4 deg"``.
@@ -42,30 +41,27 @@ class Finding:
 
     item: str
     value: str
-    source: str
+    source: Origin
     confidence: float | None = None
     evidence: str = ""
 
     def __post_init__(self) -> None:
-        if self.source not in SOURCES:
-            raise ValueError(f"finding source must be one of {', '.join(SOURCES)}, got {self.source!r}")
+        if not isinstance(self.source, Origin):
+            if self.source not in SOURCES:
+                raise ValueError(f"finding source must be one of {', '.join(SOURCES)}, got {self.source!r}")
+            object.__setattr__(self, "source", Origin(self.source))
         if self.confidence is not None:
             c = float(self.confidence)
             if not 0.0 <= c <= 1.0:
                 raise ValueError(f"finding confidence must be in [0, 1] or None, got {self.confidence!r}")
             object.__setattr__(self, "confidence", c)
 
-
-@dataclasses.dataclass(frozen=True)
-class Note:
-    """A sentence the page shows beside the figures: ``level`` one of :data:`LEVELS`."""
-
-    level: str
-    message: str
-
-    def __post_init__(self) -> None:
-        if self.level not in LEVELS:
-            raise ValueError(f"note level must be one of {', '.join(LEVELS)}, got {self.level!r}")
+    @classmethod
+    def from_settled(cls, item: str, fact: Settled) -> Finding:
+        """The finding of a settled fact (``sensorframes.settle.Settled``): its value (an enum's value),
+        origin, confidence and why."""
+        value = getattr(fact.value, "value", fact.value)
+        return cls(item, str(value), fact.origin, fact.confidence, fact.why)
 
 
 def _column(value, name: str, n: int, dtype, width: int | None = None) -> np.ndarray:
@@ -131,8 +127,8 @@ class ReportData:
         What was read and inferred (accelerometer, magnetometer, heading, time, ...), in page order.
     summary : tuple of str
         The run's summary lines (``orient``'s own), shown as they are.
-    notes : tuple of Note
-        Sentences to show beside the figures (assumptions made, warnings).
+    notes : tuple of sensorframes.settle.Note
+        Sentences to show beside the findings (what a run decided or doubts; info or warning).
     """
 
     log: str

@@ -56,7 +56,7 @@ def findings_table(findings: tuple[Finding, ...]) -> str:
         return "<p class=\"caption\">No findings were given.</p>"
     rows = "".join(
         f"<tr><td>{html.escape(f.item)}</td><td class=\"value\">{html.escape(f.value)}</td>"
-        f"<td><span class=\"source {f.source}\">{f.source}</span></td><td>{_confidence(f.confidence)}</td>"
+        f"<td><span class=\"source {f.source.value}\">{f.source.value}</span></td><td>{_confidence(f.confidence)}</td>"
         f"<td class=\"evidence\">{html.escape(f.evidence)}</td></tr>"
         for f in findings)
     return ("<table class=\"findings\"><thead><tr><th>what</th><th>value</th><th>from</th><th>confidence</th>"
@@ -109,7 +109,8 @@ def _header(data: ReportData) -> str:
 def _notes(data: ReportData) -> str:
     if not data.notes:
         return ""
-    items = "".join(f"<li class=\"{n.level}\">{html.escape(n.message)}</li>" for n in data.notes)
+    items = "".join(f"<li class=\"{n.level.value}\">{html.escape(n.message)}"
+                    + (f" (<code>{html.escape(n.flag)}</code>)" if n.flag else "") + "</li>" for n in data.notes)
     return f"<ul class=\"notes\">{items}</ul>"
 
 
