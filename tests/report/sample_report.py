@@ -53,7 +53,7 @@ def sample_report_data() -> ReportData:
     mag = sf.convert_vector(mag_raw, "NWU", sf.NED, "magnetometer")
     gyro = sf.convert_vector(gyro_raw, "NWU", sf.NED, "gyroscope")
     rate = 1.0 / np.median(np.diff(t))
-    fused = sf.NED.fuse(gyro, accel, mag, rate_hz=rate)
+    fused = sf.NED.fuse(gyro, accel, mag, rate_hz=rate, gyro_units="deg/s", accel_units="g")
     ang = sf.NED.angles_from_quaternion(fused.quaternion)
     _, inclination = sf.NED.ecompass(accel, mag)
     # the sample turns about one axis only: the calibration is fitted on the whole recording's excerpt,
