@@ -13,7 +13,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
-from logtools import run_cli
+from logtools import read_all, run_cli
 
 from sensorframes.errors import DataError
 from sensorframes.readers.read import MAX_LINE_BYTES, Reader
@@ -113,15 +113,36 @@ def test_a_line_longer_than_the_bound_is_bad_data_at_its_line(tmp_path):
     assert exc.value.line == 4 and "longer than" in str(exc.value)
     head = tmp_path / "head.csv"
     head.write_bytes(b"a" * (MAX_LINE_BYTES + 10))
-    with pytest.raises(DataError, match="header line longer"):
+    with pytest.raises(DataError, match="header line longer") as exc:
         Reader(head)
+    assert "no line end (LF, CRLF or CR)" in str(exc.value) and "b'aaaa" in str(exc.value)  # what it saw
+
+
+@pytest.mark.parametrize("end", [b"\n", b"\r\n", b"\r"], ids=["LF", "CRLF", "CR"])
+@pytest.mark.parametrize("gz", [False, True], ids=["csv", "gzip"])
+def test_lf_crlf_and_cr_line_ends_read_alike(tmp_path, end, gz):
+    rows = [b"t,ax,ay,az"] + [b"%d,0.%d,-1.5,%d" % (k, k, 2 * k) for k in range(40)]
+    data = end.join(rows) + end
+    src = tmp_path / ("e.csv.gz" if gz else "e.csv")
+    src.write_bytes(gzip.compress(data) if gz else data)
+    with Reader(src, block_bytes=64) as r:  # small blocks: many cuts, and a second pass rewinds
+        assert r.names == ["t", "ax", "ay", "az"]
+        for _ in range(2):
+            got, _ = read_all(r, ["t", "ax", "az"])
+            np.testing.assert_array_equal(got["t"], np.arange(40.0))
+            np.testing.assert_array_equal(got["ax"], [float(f"0.{k}") for k in range(40)])
+            np.testing.assert_array_equal(got["az"], 2 * np.arange(40.0))
+    bad = tmp_path / "bad.csv"  # a malformed row of a CR-only file is reported at its own line
+    bad.write_bytes(b"t,ax\r0,1\r1,x\r2,3\r")
+    with Reader(bad) as r, pytest.raises(DataError) as exc:
+        list(r.chunks(["t", "ax"]))
+    assert exc.value.line == 3
 
 
 # -- item 13: one clear line, never a traceback --------------------------------------------------
 
 
 @pytest.mark.parametrize("name, content, words", [
-    ("cr.csv", b"ax,ay,az,mx,my,mz\r0,0,1,20,0,40\r0,0,1,20,0,40\r", "carriage return"),
     ("bare.csv", b"ax,ay,az\rmx,my,mz\n0,0,1,20,0,40\n", "carriage return"),
     ("twice.csv.gz", gzip.compress(gzip.compress(b"ax,ay,az,mx,my,mz\n0,0,1,20,0,40\n")), "compressed twice"),
     ("nul.csv", b"ax,a\0y,az,mx,my,mz\n0,0,1,20,0,40\n", "NUL"),

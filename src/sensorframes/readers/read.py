@@ -13,8 +13,9 @@ numbers. Column numbers are 1-based.
 CSV details: the delimiter (``,``, ``;`` or tab) is sniffed from the header unless given; an empty
 numeric cell is a missing value (NaN: the row is kept, and ``orient`` marks it ``valid=false``); a
 line longer than :data:`MAX_LINE_BYTES` is bad data at that line (read in linear time, bounded
-memory). Pass-through columns keep their values exactly: a column whose first block holds only
-integers is int64, only numbers float64, anything else text (e.g. ISO-8601 times), as Arrow arrays.
+memory); LF, CRLF and CR-only line ends are read alike. Pass-through columns keep their values
+exactly: a column whose first block holds only integers is int64, only numbers float64, anything
+else text (e.g. ISO-8601 times), as Arrow arrays.
 Folders and zip files of Sensor Logger exports (:mod:`.merge`) and PX4 ULog files (:mod:`.ulog`)
 are merged in memory into one table and served in batches like Parquet.
 """
@@ -58,6 +59,44 @@ class Chunk:
     columns: dict[str, object]
     first_line: int
     rows: int
+
+
+class _CarriageReturns(io.RawIOBase):
+    """A byte stream whose line ends are lone carriage returns (old Mac, some iOS loggers), read with
+    every CR turned into LF: one byte for one byte, so offsets and ``seek``/``tell`` are unchanged."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        data = self._inner.read(len(buffer))
+        buffer[: len(data)] = data.replace(b"\r", b"\n")
+        return len(data)
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._inner.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._inner.tell()
+
+
+def _line_ends(stream, label: str):
+    """``stream`` as it is for LF and CRLF line ends; read through :class:`_CarriageReturns` when its
+    first :data:`MAX_LINE_BYTES` hold lone CRs and no LF at all (CR-only line ends)."""
+    try:
+        head = stream.read(MAX_LINE_BYTES + 1)
+        stream.seek(0)
+    except (OSError, EOFError, zlib.error) as exc:
+        raise DataError(f"cannot decompress (truncated or damaged gzip?): {exc}", label, 1) from None
+    if b"\n" in head or b"\r" not in head:
+        return stream
+    return io.BufferedReader(_CarriageReturns(stream), buffer_size=1 << 16)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,6 +254,7 @@ class Reader:
         self.size = os.fstat(self._raw.fileno()).st_size
         self._stream = gzip.GzipFile(fileobj=self._raw, mode="rb") if self.format == "csv.gz" else self._raw
         try:
+            self._stream = _line_ends(self._stream, self.label)
             self._parse_header(self._read_header_line())
         except BaseException:
             self.close()
@@ -228,12 +268,13 @@ class Reader:
         if head[:2] == b"\x1f\x8b":
             raise DataError("a gzip file inside the gzip file (compressed twice?); decompress it once", self.label, 1)
         if len(head) > MAX_LINE_BYTES:
-            raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes (no line end)", self.label, 1)
+            raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes: no line end (LF, CRLF or CR) in its "
+                            f"first {MAX_LINE_BYTES} bytes, which begin {head[:40]!r}", self.label, 1)
         line = head[:-1] if head.endswith(b"\n") else head
         line = line[:-1] if line.endswith(b"\r") else line
         if b"\r" in line:
-            raise DataError("carriage return inside the header line: CR-only line ends (old Mac) or a stray \\r; "
-                            "rewrite the file with LF or CRLF line ends", self.label, 1)
+            raise DataError("carriage return inside the header line of a file with LF line ends: a stray \\r; "
+                            "remove it (LF, CRLF and CR-only line ends are all read)", self.label, 1)
         if b"\0" in line:
             raise DataError("NUL byte in the header line: not a text CSV file", self.label, 1)
         try:
