@@ -1,8 +1,14 @@
-"""Magnetic declination and the geomagnetic field from the World Magnetic Model 2025.
+"""Magnetic declination and the geomagnetic field: the World Magnetic Model 2025, and IGRF-14 before it.
 
-The model is evaluated by NOAA/NCEI's own Python package ``wmm-calculator`` (module ``wmm``, built on
-``geomaglib``), which bundles the WMM2025 coefficients and evaluates whole arrays at once. It is an
-optional dependency, imported only when a function here is called: ``pip install "sensorframes[geomag]"``.
+WMM2025 is evaluated by NOAA/NCEI's own Python package ``wmm-calculator`` (module ``wmm``, built on
+``geomaglib``), which bundles the WMM2025 coefficients and evaluates whole arrays at once
+(:func:`field`, :func:`declination`: 2025.0-2030.0). Recordings from 1900.0 on are covered by the
+International Geomagnetic Reference Field, 14th generation (IAGA, December 2024; definitive to 2020,
+then its secular-variation forecast to 2030), evaluated by the ``ppigrf`` package (K. M. Laundal, MIT),
+which ships the IGRF-14 coefficient file (:func:`igrf_field`). :func:`field_at` picks the model for a
+date (WMM2025 where it is valid, else IGRF-14) and names it. Both are optional dependencies, imported
+only when a function here is called: ``pip install "sensorframes[geomag]"`` (WMM2025) and
+``"sensorframes[igrf]"`` (IGRF-14).
 
 Conventions
 -----------
@@ -16,7 +22,8 @@ Conventions
 
 Never a silent number
 ---------------------
-- dates outside WMM2025's validity [2025.0, 2030.0) raise ``ValueError``;
+- dates outside a model's validity (WMM2025 [2025.0, 2030.0), IGRF-14 [1900.0, 2030.0)) raise
+  ``ValueError``: a model is never extrapolated;
 - where the horizontal field H < 2000 nT (the WMM "blackout zone" around the magnetic poles) the declination
   is unreliable: it is returned as NaN and a ``BlackoutZoneWarning`` names how many points were affected;
 - where 2000 <= H < 6000 nT (the "caution zone") the value is returned with a ``CautionZoneWarning``;
@@ -45,10 +52,16 @@ __all__ = [
     "decimal_year",
     "declination",
     "field",
+    "field_at",
+    "igrf_field",
 ]
 
 WMM_VALID_FROM = 2025.0  # WMM2025 epoch
 WMM_VALID_TO = 2030.0  # exclusive: the next model takes over
+IGRF_VALID_FROM = 1900.0  # IGRF-14's first epoch
+IGRF_VALID_TO = 2030.0  # the end of its secular-variation forecast (exclusive here, as for WMM)
+WMM2025, IGRF14 = "WMM2025", "IGRF-14"
+"""The names the models are reported by."""
 BLACKOUT_H_NT = 2000.0  # WMM military specification (MIL-PRF-89500B) blackout threshold
 CAUTION_H_NT = 6000.0  # caution threshold of the same specification
 _ALT_RANGE_KM = (-1.0, 850.0)  # altitude range over which the WMM is specified
@@ -274,14 +287,123 @@ def declination(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> np.n
 
 
 def declination_or_nan(lat: Any, lon: Any, alt_km: Any, date: Any) -> np.ndarray:
-    """:func:`declination` at per-row positions, NaN (without a warning) where a position is missing
-    (non-finite, |lat| > 90) or in the blackout zone: for GPS columns, whose gaps are expected."""
+    """The declination (deg, east positive) at per-row positions on one date, from the model that covers
+    it (:func:`model_for`), NaN (without a warning) where a position is missing (non-finite, |lat| > 90)
+    or in the blackout zone: for GPS columns, whose gaps are expected. IGRF-14 (slower) evaluates
+    each position once after rounding to 1e-4 degrees (about 10 m: the field does not change over that)."""
     lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
     out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
     ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
-    if ok.any():
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", GeomagWarning)
-            out[ok] = declination(np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok],
-                                  alt_km, date)
+    if not ok.any():
+        return out
+    places = np.stack([np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeomagWarning)
+        if model_for(date) == WMM2025:
+            out[ok] = declination(places[0], places[1], alt_km, date)
+        else:
+            unique, back = np.unique(np.round(places, 4), axis=1, return_inverse=True)
+            out[ok] = igrf_field(unique[0], unique[1], alt_km, date).declination[np.ravel(back)]
     return out
+
+
+def _ppigrf() -> Any:
+    try:
+        import ppigrf  # optional dependency, imported lazily
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError('IGRF-14 (dates before 2025) needs ppigrf: pip install "sensorframes[igrf]"') from exc
+    return ppigrf
+
+
+def _datetime_of(year: float) -> _dt.datetime:
+    """A decimal year (the WMM convention, :func:`decimal_year`) as a naive UTC datetime."""
+    start = _dt.datetime(int(year), 1, 1)
+    return start + (_dt.datetime(int(year) + 1, 1, 1) - start) * (year - int(year))
+
+
+def igrf_field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> GeomagField:
+    """IGRF-14 geomagnetic field at geodetic positions on one date (``ppigrf``).
+
+    Parameters
+    ----------
+    lat, lon, alt_km : array_like
+        As for :func:`field` (geodetic latitude in degrees [-90, 90], longitude in degrees east,
+        height above the WGS-84 ellipsoid in km); broadcast together.
+    date : scalar
+        One date (decimal year, ``datetime.date``/``datetime.datetime`` or ``numpy.datetime64``) in
+        [1900.0, 2030.0): the coefficients are interpolated linearly between IGRF-14's 5-year epochs
+        (its definitive models to 2020, then its forecast), as IAGA specifies.
+
+    Returns
+    -------
+    GeomagField
+        As :func:`field` (nT, degrees; declination NaN where H < 2000 nT, with the same warnings).
+
+    Raises
+    ------
+    ValueError
+        A date outside [1900.0, 2030.0) (never extrapolated), more than one date, latitude outside
+        [-90, 90], non-finite input.
+    """
+    years = np.atleast_1d(decimal_year(date))
+    if years.size != 1:
+        raise ValueError("igrf_field takes one date (a recording's); call it once per date")
+    year = float(years[0])
+    if not IGRF_VALID_FROM <= year < IGRF_VALID_TO:
+        raise ValueError(f"date {year:.4f} is outside IGRF-14's validity [{IGRF_VALID_FROM}, {IGRF_VALID_TO}); "
+                         "the model is not extrapolated")
+    lat, lon, alt = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (lat, lon, alt_km)))
+    for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt)):
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} contains non-finite values")
+    if np.any(np.abs(lat) > 90.0):
+        raise ValueError("latitude must be in [-90, 90] degrees (geodetic)")
+    ppigrf = _ppigrf()
+    shape, out = lat.shape, np.empty((3, lat.size))
+    flat = [np.ravel(v) for v in (lat, (lon + 180.0) % 360.0 - 180.0, alt)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pandas deprecations inside the package
+        for i in range(0, lat.size, 2000):  # its design matrices take ~6 kB per point and coefficient set
+            s = slice(i, i + 2000)
+            east, north, up = ppigrf.igrf(flat[1][s], flat[0][s], flat[2][s], _datetime_of(year))
+            out[0, s], out[1, s], out[2, s] = north[0], east[0], -up[0]
+    return _elements(*(np.reshape(v, shape) for v in out), stacklevel=3)
+
+
+def _elements(north: np.ndarray, east: np.ndarray, down: np.ndarray, stacklevel: int) -> GeomagField:
+    horizontal = np.hypot(north, east)
+    decl = np.degrees(np.arctan2(east, north))
+    blackout = horizontal < BLACKOUT_H_NT
+    if np.any(blackout):
+        warnings.warn(f"{int(blackout.sum())} point(s) in the blackout zone (horizontal field < {BLACKOUT_H_NT:.0f} "
+                      "nT, near a magnetic pole): declination unreliable, returned as NaN", BlackoutZoneWarning,
+                      stacklevel=stacklevel)
+        decl = np.where(blackout, np.nan, decl)
+    return GeomagField(decl, np.degrees(np.arctan2(down, horizontal)), np.hypot(horizontal, down), horizontal,
+                       north, east, down)
+
+
+def model_for(date: Any) -> str:
+    """The model :func:`field_at` uses on a date: WMM2025 in [2025.0, 2030.0) when ``wmm-calculator`` is
+    installed, else IGRF-14 in [1900.0, 2030.0). ValueError for a date neither covers, ImportError
+    (naming the extra) when the covering model's package is missing."""
+    year = float(np.atleast_1d(decimal_year(date))[0])
+    if WMM_VALID_FROM <= year < WMM_VALID_TO:
+        try:
+            _wmm_module()
+            return WMM2025
+        except ImportError:
+            pass
+    if IGRF_VALID_FROM <= year < IGRF_VALID_TO:
+        _ppigrf()
+        return IGRF14
+    raise ValueError(f"date {year:.4f} is outside every model here (IGRF-14 {IGRF_VALID_FROM:g}-{IGRF_VALID_TO:g}, "
+                     f"WMM2025 {WMM_VALID_FROM:g}-{WMM_VALID_TO:g}); no model is extrapolated")
+
+
+def field_at(lat: Any, lon: Any, alt_km: Any, date: Any) -> tuple[GeomagField, str]:
+    """(the field, the model's name) at positions on one date, from the model that covers it (:func:`model_for`)."""
+    name = model_for(date)
+    if name == WMM2025:
+        return _evaluate(lat, lon, alt_km, date, stacklevel=3), name
+    return igrf_field(lat, lon, alt_km, date), name

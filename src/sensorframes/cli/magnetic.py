@@ -3,9 +3,9 @@
 
 A calibration is fitted on the raw magnetometer columns, in the log's own axes and units, and
 applied to them before anything else (:meth:`sensorframes.MagCalibration.apply`). The declination
-(east positive, degrees) is given (``--declination``), or comes from WMM2025
-(:func:`sensorframes.declination`) at ``--location`` or at the log's latitude/longitude columns, on
-``--date``; ``true_heading = (compass + declination) mod 360``.
+(east positive, degrees) is given (``--declination``), or comes from the field model covering
+``--date`` (WMM2025, IGRF-14 before 2025: :func:`sensorframes.geomag.field_at`) at ``--location``
+or at the log's latitude/longitude columns; ``true_heading = (compass + declination) mod 360``.
 """
 
 from __future__ import annotations
@@ -121,11 +121,13 @@ def parse_date(text: str) -> datetime.date:
         raise UsageError(f"--date takes YYYY-MM-DD, got {text!r}") from None
 
 
-def wmm(lat, lon, alt_km, date) -> np.ndarray:
-    """WMM2025 declination (deg, east positive); NaN where the position is missing or unreliable."""
+def model_declination(lat, lon, alt_km, date) -> tuple[np.ndarray, str]:
+    """(the declination in deg, east positive, NaN where the position is missing or unreliable; the name
+    of the model: WMM2025 for 2025-2030, IGRF-14 from 1900). A date no model covers, or a model not
+    installed, is refused naming ``--declination``."""
     try:
-        return sf.geomag.declination_or_nan(lat, lon, alt_km, date)
+        return sf.geomag.declination_or_nan(lat, lon, alt_km, date), sf.geomag.model_for(date)
     except ImportError as exc:
-        raise UsageError(str(exc)) from None
+        raise UsageError(f"{exc}; or give --declination DEG") from None
     except ValueError as exc:
-        raise UsageError(f"WMM2025 cannot give the declination: {exc}") from None
+        raise UsageError(f"no field model gives the declination: {exc}; give --declination DEG") from None
