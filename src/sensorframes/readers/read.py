@@ -159,6 +159,12 @@ class Reader:
                 self._open_table(*read_ulog(self.path, self._raw))
             else:
                 self._open_csv()
+                from .sensorlog import aligned  # a SensorLog export with per-sensor clocks: aligned in memory
+
+                merged = aligned(self)
+                if merged is not None:
+                    self.format = "table"
+                    self._open_table(*merged)
         except BaseException:
             self.close()
             raise
