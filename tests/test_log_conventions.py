@@ -19,12 +19,12 @@ from sensorframes.settle import Origin, Unsettled
 from sensorframes.units import STANDARD_GRAVITY
 
 
-def settle(names, default_axes="NED", fused=True, **given):
+def settle(names, fused=True, **given):
     names = list(names)
     cols = {k: tuple(v.split(",")) for k, v in given.items() if k in ("accel", "mag", "gyro")}
     rest = {k: v for k, v in given.items() if k not in cols}
     facts = header_facts(names, named="accel" in cols and "mag" in cols)
-    return settle_conventions(facts, Given(**cols, **rest), None, default_axes=default_axes, fused=fused)
+    return settle_conventions(facts, Given(**cols, **rest), None, fused=fused)
 
 
 def test_xio_layout_recognised():
@@ -41,24 +41,26 @@ def test_xio_layout_recognised():
 
 @pytest.mark.parametrize("axes", ["NED", "ENU"])
 def test_plain_layout_refuses_what_nothing_says_all_at_once(axes):
-    # the axes are a labelling (the output frame's own); the sign, units and magnetometer axes are not
-    # implied by the plain layout: without data to tell them they are refused, naming every flag at once
+    # the plain layout states neither the device's axes nor the sign, units or magnetometer axes:
+    # without data to tell them they are refused, naming every flag at once (the axes are never assumed)
     header = ["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
     with pytest.raises(Unsettled) as exc:
-        settle(header, default_axes=axes)
+        settle(header)
     assert isinstance(exc.value, DataError)
-    assert {m.flag for m in exc.value.missing} == {"--accel-sign", "--accel-units", "--mag-axes", "--gyro-units"}
+    assert {m.flag for m in exc.value.missing} == {"--axes", "--accel-sign", "--accel-units", "--mag-axes",
+                                                   "--gyro-units"}
     assert "--mag-units" not in str(exc.value)  # the orientation reads only the field's direction
-    conv = settle(header, default_axes=axes, accel_sign="gravity", accel_units="g", mag_units="uT",
+    assert "a phone is ENU" in str(exc.value)
+    conv = settle(header, axes=axes, accel_sign="gravity", accel_units="g", mag_units="uT",
                   mag_axes="x,y,z", fused=False)
     assert (conv.layout, conv.axes.value, conv.axes.origin, conv.accel.sign.value, conv.time) == (
-        "plain", axes, Origin.RULE, "gravity", "t")
+        "plain", axes, Origin.FLAG, "gravity", "t")
     assert conv.accel.columns == ("ax", "ay", "az") and conv.gyro.columns == ("gx", "gy", "gz")
 
 
 def test_plain_layout_gyroscope_units_are_never_assumed():
     names = ["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
-    given = dict(accel_sign="gravity", accel_units="g", mag_units="uT", mag_axes="x,y,z")
+    given = dict(axes="NED", accel_sign="gravity", accel_units="g", mag_units="uT", mag_axes="x,y,z")
     with pytest.raises(Unsettled, match="--gyro-units"):
         settle(names, **given)  # fusion needs the units
     assert settle(names, gyro_units="rad/s", **given).gyro.units.value == "rad/s"
@@ -82,7 +84,7 @@ def test_named_columns_and_mixed_header_units():
 
 
 def test_orient_block_units_and_degenerate_rows():
-    conv = settle(["ax", "ay", "az", "mx", "my", "mz"], accel_units="m/s^2", mag_units="nT",
+    conv = settle(["ax", "ay", "az", "mx", "my", "mz"], axes="NED", accel_units="m/s^2", mag_units="nT",
                   accel_sign="gravity", mag_axes="x,y,z")
     g = STANDARD_GRAVITY
     # flat, pointing north (NED gravity-positive: z = +1 g; field north and down), then free fall

@@ -93,6 +93,7 @@ def _matrix_fit(y: np.ndarray, g: np.ndarray, v: np.ndarray) -> np.ndarray | Non
 def _units_from_scale(k: float) -> tuple[str | None, float, dict]:
     ev: dict = {"scale_rad_per_unit": k}
     if not np.isfinite(k) or k == 0:
+        ev["reason"] = "no scale fitted: the gyroscope's rates do not follow how gravity and the field turn"
         return None, 0.0, ev
     dist = {name: abs(np.log10(abs(k) / s)) for name, s in GYRO_SCALES.items()}
     ev["log10_distance"] = dist

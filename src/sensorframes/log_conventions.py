@@ -19,8 +19,8 @@ import numpy as np
 
 from . import inspection
 from .frames import earth_axes
-from .settle import Note, Origin, Settled, Settler, Told, info
-from .units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD
+from .settle import CONTRADICTS, Missing, Note, Origin, Settled, Settler, Told, info, warning
+from .units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 
 SIGNS = ("gravity", "acceleration")
 """Accelerometer sign conventions, as ``Frame.accelerometer``: gravity-positive (a still sensor reads +1 g
@@ -59,7 +59,15 @@ class LayoutFacts:
     orientation) to column names; ``units`` each sensor's unit as stated (canonical names of
     :mod:`sensorframes.units`; absent: not stated); ``axes``, ``accel_sign`` and ``mag_axes`` the
     convention the layout documents (None: not stated); ``position`` the latitude and longitude
-    columns; ``location`` a position the log's metadata give (e.g. Sensor Logger's Location.csv).
+    columns; ``location`` a position the log's metadata give (latitude, longitude in degrees: Sensor
+    Logger's Location.csv, a ULog's GPS topic); ``date`` the day of the recording its metadata give
+    (UTC), ``date_column`` a text column of date-times whose first value gives it.
+
+    ``from_metadata`` names the facts the log's own metadata state rather than its layout, with
+    where it says so (e.g. ``{"accel_sign": "Metadata.csv: platform android"}``: settled with
+    :attr:`~sensorframes.settle.Origin.METADATA`); ``evidence`` what the format's own data tell
+    (e.g. ``{"accel_sign": Told(...)}`` from a device's own orientation column), weighed like the
+    evidence of a sample's inspection.
     """
 
     name: str
@@ -72,6 +80,10 @@ class LayoutFacts:
     time_unit: str | None = None
     position: tuple[str, str] | None = None
     location: tuple[float, float] | None = None
+    date: datetime.date | None = None
+    date_column: str | None = None
+    from_metadata: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    evidence: Mapping[str, Told] = dataclasses.field(default_factory=dict)
     notes: tuple[Note, ...] = ()
 
 
@@ -98,7 +110,7 @@ class LogConventions:
     """
 
     layout: str
-    axes: Settled[str]
+    axes: Settled[str] | None
     accel: SensorConvention
     gyro: SensorConvention | None = None
     mag: SensorConvention | None = None
@@ -118,10 +130,11 @@ class LogConventions:
     def describe(self) -> str:
         """One line: layout, axes, the accelerometer's sign and units, the magnetometer's units."""
         a, m, g = self.accel, self.mag, self.gyro
-        mag = "" if m is None else ", magnetometer in " + ("unknown units" if m.units.value == "unknown"
-                                                           else m.units.value)
+        mag = ", no magnetometer" if m is None else ", magnetometer in " + (
+            "unknown units" if m.units.value == "unknown" else m.units.value)
         gyro = f", gyroscope in {g.units.value}" if g is not None else ""
-        return (f"{self.layout} layout, axes {self.axes.value}, accelerometer {a.sign.value}-positive in "
+        axes = self.axes.value if self.axes is not None else "not stated"
+        return (f"{self.layout} layout, axes {axes}, accelerometer {a.sign.value}-positive in "
                 f"{a.units.value}{mag}{gyro}")
 
 
@@ -220,12 +233,13 @@ def place_of(given: Given, facts: LayoutFacts, sample: Sample | None) -> tuple[S
     if given.location is not None:
         return Settled(tuple(given.location), Origin.FLAG, "--location"), facts.position
     if facts.location is not None:
-        lat, lon = facts.location
-        return Settled((lat, lon, 0.0), Origin.METADATA, "the log's own location"), facts.position
+        lat, lon = facts.location[:2]
+        why = facts.from_metadata.get("location", "the log's own location")
+        return Settled((lat, lon, 0.0), Origin.METADATA, why), facts.position
     if facts.position is not None and sample is not None:
         lat, lon = (np.asarray(sample.columns[c], dtype=float) for c in facts.position)
-        ok = np.isfinite(lat) & np.isfinite(lon)
-        if ok.any():
+        ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & ~((lat == 0) & (lon == 0))
+        if ok.any():  # (0, 0): a logger's placeholder before the first fix
             where = (float(np.median(lat[ok])), float(np.median(lon[ok])), 0.0)
             return Settled(where, Origin.METADATA, "GPS columns " + ",".join(facts.position)), facts.position
     return None, facts.position
@@ -251,9 +265,85 @@ def _columns(facts: LayoutFacts, given: Given, fused: bool) -> dict:
 NOTHING = inspection.Inspection(0, None)
 """The inspection of no data: every fact undetermined."""
 
+AXES_CHOICES = "LETTERS (the device's x, y, z as earth directions when at rest: a phone is ENU, x-io NWU)"
+"""What ``--axes`` takes, as refusals name it."""
+
+
+def _axes(settler: Settler, given: Given, facts: LayoutFacts, needed: bool) -> Settled | None:
+    """The sensor axes: a flag, else a layout that states them; never assumed (missing when needed)."""
+    if given.axes is not None:
+        return Settled(check_axes(given.axes), Origin.FLAG, "--axes")
+    if facts.axes is not None:
+        origin = Origin.METADATA if "axes" in facts.from_metadata else Origin.LAYOUT
+        return Settled(facts.axes, origin, facts.from_metadata.get("axes", f"the {facts.name} layout"))
+    if needed:
+        why = ("the columns are named by flags" if facts.name == "columns"
+               else f"the {facts.name} layout names the columns, not the device's axes")
+        settler.missing.append(Missing("sensor axes", why, "--axes", AXES_CHOICES))
+    return None
+
+
+def _told_sign(settler: Settler, facts: LayoutFacts, dip: Told | None) -> Told | None:
+    """The stronger of the dip's evidence and the format's own (``facts.evidence``), warning when the
+    other one contradicts it."""
+    own = facts.evidence.get("accel_sign")
+    told = [t for t in (own, dip) if t is not None and t.value is not None]
+    if not told:
+        return dip
+    best = max(told, key=lambda t: t.confidence)
+    for other in told:
+        if other.value != best.value and other.confidence >= CONTRADICTS:
+            settler.notes.append(warning(f"accelerometer sign: {best.why} says {best.value}, but {other.why} says "
+                                         f"{other.value} (confidence {other.confidence:.2f})", "--accel-sign"))
+    return best
+
+
+def _with_why(fact: Settled | None, facts: LayoutFacts, key: str) -> Settled | None:
+    """A fact the layout or metadata implied, with where it was said."""
+    if fact is None or fact.origin not in (Origin.LAYOUT, Origin.METADATA) or fact.why:
+        return fact
+    return dataclasses.replace(fact, why=facts.from_metadata.get(key, f"the {facts.name} layout"))
+
+
+def date_of(given: Given, facts: LayoutFacts, sample: Sample | None, time_unit: Settled | None,
+            insp: inspection.Inspection) -> Settled | None:
+    """The day of the recording: ``--date``, else the metadata's, else the first value of a date-time
+    column, else the first stamp of an epoch time base (UTC)."""
+    if given.date is not None:
+        return Settled(given.date, Origin.FLAG, "--date")
+    if facts.date is not None:
+        return Settled(facts.date, Origin.METADATA, facts.from_metadata.get("date", "the log's metadata"))
+    if sample is not None and facts.date_column in sample.columns:
+        found = _first_date(sample.columns[facts.date_column])
+        if found is not None:
+            return Settled(found, Origin.METADATA, f"the first value of {facts.date_column!r}")
+    t = insp.time
+    if sample is None or t is None or t.base != "epoch" or time_unit is None:
+        return None
+    stamps = sample.columns.get(facts.time) if facts.time else None
+    if stamps is None or stamps.dtype.kind not in "iuf" or not len(stamps):
+        return None
+    first = stamps[np.isfinite(stamps)][:1] if stamps.dtype.kind == "f" else stamps[:1]
+    if not len(first):
+        return None
+    ns = int(first[0]) * int(TIME.factor(time_unit.value, "ns")) if stamps.dtype.kind in "iu" else \
+        float(first[0]) * TIME.factor(time_unit.value, "ns")
+    when = datetime.datetime.fromtimestamp(ns / 1e9, tz=datetime.timezone.utc).date()
+    return Settled(when, Origin.METADATA, f"the first time stamp ({time_unit.value} since the Unix epoch, UTC)")
+
+
+def _first_date(values) -> datetime.date | None:
+    for v in np.asarray(values, dtype=object)[:10]:
+        text = str(v).strip()[:10]
+        try:
+            return datetime.date.fromisoformat(text)
+        except ValueError:
+            continue
+    return None
+
 
 def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, *, label: str = "input",
-                       fused: bool = True, mag_units_needed: bool = False, default_axes: str = "NED",
+                       fused: bool = True, mag_units_needed: bool = False, axes_needed: bool = True,
                        what: str = "orient") -> LogConventions:
     """The settled conventions of a log (see the module notes), or :class:`~sensorframes.settle.Unsettled`.
 
@@ -264,8 +354,8 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
     fused : the gyroscope is read (its units are then settled too).
     mag_units_needed : the magnetometer's units matter (a calibration is applied); otherwise units
         nothing tells are ``"unknown"`` (the orientation reads only the field's direction).
-    default_axes : the sensor axes when neither a flag nor the layout states them (the output frame's
-        own: a labelling).
+    axes_needed : the sensor axes matter (they always do for an orientation); they come from a flag
+        or a layout that states them, never from a default.
     """
     for value, known, flag in ((given.accel_units, ACCELERATION.units, "--accel-units"),
                                (given.mag_units, MAGNETIC_FIELD.units, "--mag-units"),
@@ -274,12 +364,7 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
         _choice(value, known, flag)
     cols = _columns(facts, given, fused)
     settler = Settler(facts.notes)
-    if given.axes is not None:
-        axes = Settled(check_axes(given.axes), Origin.FLAG, "--axes")
-    elif facts.axes is not None:
-        axes = Settled(facts.axes, Origin.LAYOUT, f"the {facts.name} layout")
-    else:
-        axes = Settled(default_axes, Origin.RULE, "the output frame's own axes (a labelling; --axes to state them)")
+    axes = _axes(settler, given, facts, axes_needed)
     given_arrangement = check_arrangement(given.mag_axes) if given.mag_axes is not None else None
     implied_arrangement = None if given.accel is not None or given.mag is not None else facts.mag_axes
     arrangement_hint = given_arrangement or implied_arrangement
@@ -292,23 +377,19 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
         raw = sample.stack(cols["mag"]) @ inspection.remap_matrix(arrangement_hint).T
         told_sign = sign_told(inspection.infer_accelerometer(sample.stack(cols["accel"]), raw,
                                                              hemisphere=hemisphere), hemisphere_why)
-    told_m_units, told_arrangement = _told_mag(insp)
+    told_sign = _told_sign(settler, facts, told_sign)
     header = {s: u for s, u in facts.units.items() if getattr(given, s, None) is None}
     a_units = settler.settle("accelerometer units", "--accel-units", "|".join(ACCELERATION.units),
                              given=given.accel_units, implied=header.get("accel"), told=told_a_units)
-    m_units = _mag_units(settler, given, header, told_m_units, mag_units_needed)
-    if given_arrangement is None and implied_arrangement is None and given.axes is not None and not (
-            told_arrangement and told_arrangement.value is not None
-            and told_arrangement.confidence >= inspection.STRONG):
-        arrangement = Settled("x,y,z", Origin.FLAG, "--axes labels every sensor; --mag-axes for one that is not "
-                                                    "aligned")
-        settler.notes.append(info("magnetometer axes: the accelerometer's (--axes labels every sensor; "
-                                  "--mag-axes for one that is not aligned)", "--mag-axes"))
-    else:
-        arrangement = settler.settle("magnetometer axes", "--mag-axes", "x,y,z (aligned) or e.g. y,x,-z",
-                                     given=given_arrangement, implied=implied_arrangement, told=told_arrangement)
+    m_units = arrangement = None
+    if cols["mag"]:
+        told_m_units, told_arrangement = _told_mag(insp)
+        m_units = _mag_units(settler, given, header, told_m_units, mag_units_needed)
+        arrangement = _arrangement(settler, given, given_arrangement, implied_arrangement, told_arrangement)
+    meta_sign = "accel_sign" in facts.from_metadata
     sign = settler.settle("accelerometer sign", "--accel-sign", "|".join(SIGNS), given=given.accel_sign,
-                          implied=facts.accel_sign if given.axes is None else None, told=told_sign)
+                          implied=facts.accel_sign if given.axes is None or meta_sign else None,
+                          implied_origin=Origin.METADATA if meta_sign else Origin.LAYOUT, told=told_sign)
     g_units = None
     if cols["gyro"]:
         g_units = settler.settle("gyroscope units", "--gyro-units", "|".join(ANGULAR_RATE.units),
@@ -320,15 +401,51 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
                             required=False) if cols["time"] else None
     settler.refuse(label, what)
     gyro_cols = cols["gyro"] or cols["all_gyro"]
+    date = date_of(given, facts, sample, t_unit, insp)
+    if place is not None and sample is not None and cols["mag"] and sign is not None and arrangement is not None:
+        settler.notes += field_notes(sample, cols, sign.value, arrangement.value, m_units.value, place, date)
     return LogConventions(
         layout=facts.name if given.accel is None and given.mag is None else "columns", axes=axes,
-        accel=SensorConvention(tuple(cols["accel"]), a_units, sign=sign),
+        accel=SensorConvention(tuple(cols["accel"]), _with_why(a_units, facts, "units"),
+                               sign=_with_why(sign, facts, "accel_sign")),
         gyro=SensorConvention(tuple(gyro_cols), g_units or Settled("as read", Origin.RULE)) if gyro_cols else None,
         mag=SensorConvention(tuple(cols["mag"]), m_units, arrangement=arrangement) if cols["mag"] else None,
         time=cols["time"], time_unit=t_unit, quat=facts.columns.get("quat"), position=place,
-        position_columns=position_columns, date=Settled(given.date, Origin.FLAG, "--date") if given.date else None,
+        position_columns=position_columns, date=date,
         hemisphere=Settled(hemisphere, Origin.METADATA if place else Origin.RULE, hemisphere_why) if hemisphere
         else None, notes=tuple(settler.notes))
+
+
+def field_notes(sample: Sample, cols: dict, sign: str, arrangement: str, units: str, place: Settled,
+                date: Settled | None) -> list[Note]:
+    """The magnetometer against the field model where the log was recorded
+    (:func:`sensorframes.fieldcheck.check`): a warning when they disagree grossly, else an info line."""
+    from . import fieldcheck
+
+    mag = sample.stack(cols["mag"]) @ inspection.remap_matrix(arrangement).T
+    to_ut = MAGNETIC_FIELD.factor(units, "uT") if units in MAGNETIC_FIELD.units else None
+    found = fieldcheck.check(sample.stack(cols["accel"]), mag, sign, to_ut, *place.value[:2],
+                             date.value if date else None)
+    if found is None:
+        return []
+    where = f"at ({place.value[0]:.4g}, {place.value[1]:.4g}; {place.why})"
+    if found.suspect:
+        return [warning(f"magnetometer: {found.describe()} {where}: {found.why}; the heading rests on a disturbed, "
+                        "uncalibrated or misarranged magnetometer (--mag-cal auto, --mag-axes)", "--mag-cal")]
+    return [info(f"magnetometer: {found.describe()} {where}: consistent with the Earth's field")]
+
+
+def _arrangement(settler: Settler, given: Given, given_arrangement, implied_arrangement,
+                 told: Told | None) -> Settled | None:
+    """The magnetometer's axes arrangement: a flag, the layout, strong evidence; with ``--axes`` (which
+    labels every sensor) the accelerometer's own unless the data say otherwise."""
+    if given_arrangement is None and implied_arrangement is None and given.axes is not None and not (
+            told and told.value is not None and told.confidence >= inspection.STRONG):
+        settler.notes.append(info("magnetometer axes: the accelerometer's (--axes labels every sensor; "
+                                  "--mag-axes for one that is not aligned)", "--mag-axes"))
+        return Settled("x,y,z", Origin.FLAG, "--axes labels every sensor; --mag-axes for one that is not aligned")
+    return settler.settle("magnetometer axes", "--mag-axes", "x,y,z (aligned) or e.g. y,x,-z",
+                          given=given_arrangement, implied=implied_arrangement, told=told)
 
 
 def _mag_units(settler: Settler, given: Given, header: dict, told: Told | None, needed: bool) -> Settled:

@@ -110,6 +110,8 @@ def readings(conv: LogConventions, block: Mapping[str, object], frame: Frame, *,
     (calibrated first by ``mag_cal``, in the log's own axes and units), gyroscope in its own units."""
     from .inspection import remap_matrix
 
+    if conv.axes is None:
+        raise ValueError("the sensor axes of this log are not known: give --axes (axes= to read_log)")
     axes = conv.axes.value
     accel = convert(_stack(block, conv.accel.columns), conv.accel.units.value, "g", ACCELERATION)
     a = convert_vector(accel, axes, frame, "accelerometer", src_sign=conv.accel.sign.value)
@@ -139,9 +141,11 @@ class OrientState:
     stream: object | None = None  # the fusion filter (sensorframes.FusionStream)
     lpf_last: np.ndarray | None = None  # last low-pass filtered quaternion
     bias: np.ndarray | None = None  # last gyroscope bias estimate (output frame axes, gyro units)
-    disturbed: int = 0
+    disturbed: int = 0  # samples VQF flagged as magnetically disturbed
     fused: int = 0
     skipped: int = 0  # rows with a non-finite reading, not fed to the filter
+    first_clear: int | None = None  # the first fused sample VQF did not flag: it had accepted a reference field
+    disturbed_after: int = 0  # samples flagged from first_clear on
 
 
 def _ecompass_quaternions(settings: OrientSettings, R: np.ndarray, state: OrientState) -> np.ndarray:
@@ -164,19 +168,21 @@ def _fused_quaternions(settings: OrientSettings, frame: Frame, r: Readings,
     from .fusion import FusionStream
 
     gyro, accel, mag = r.gyro, r.accel, r.mag
-    ok = np.isfinite(gyro).all(axis=1) & np.isfinite(accel).all(axis=1) & np.isfinite(mag).all(axis=1)
+    ok = np.isfinite(gyro).all(axis=1) & np.isfinite(accel).all(axis=1)
+    if mag is not None:
+        ok &= np.isfinite(mag).all(axis=1)
     q = np.full((len(gyro), 4), np.nan)
     if settings.method is Method.VQF_OFFLINE:
         if ok.any():
-            result = frame.fuse(gyro[ok], accel[ok], mag[ok], rate_hz=settings.rate_hz, gyro_units=r.gyro_units,
-                                accel_units=r.accel_units, offline=True)
+            result = frame.fuse(gyro[ok], accel[ok], None if mag is None else mag[ok], rate_hz=settings.rate_hz,
+                                gyro_units=r.gyro_units, accel_units=r.accel_units, offline=True)
             q[ok] = result.quaternion
             _count(state, result)
     else:
         if state.stream is None:
             state.stream = FusionStream(frame, rate_hz=settings.rate_hz, gyro_units=r.gyro_units,
-                                        accel_units=r.accel_units)
-        result = state.stream.update(gyro[ok], accel[ok], mag[ok])
+                                        accel_units=r.accel_units, use_mag=mag is not None)
+        result = state.stream.update(gyro[ok], accel[ok], None if mag is None else mag[ok])
         q[ok] = result.quaternion
         _count(state, result)
     state.skipped += int(np.count_nonzero(~ok))
@@ -186,9 +192,14 @@ def _fused_quaternions(settings: OrientSettings, frame: Frame, r: Readings,
 def _count(state: OrientState, result) -> None:
     n = len(result.quaternion)
     if n:
-        state.fused += n
         if result.mag_disturbance is not None:
-            state.disturbed += int(np.count_nonzero(result.mag_disturbance))
+            flags = np.asarray(result.mag_disturbance, dtype=bool)
+            state.disturbed += int(np.count_nonzero(flags))
+            if state.first_clear is None and not flags.all():
+                state.first_clear = state.fused + int(np.argmin(flags))
+            if state.first_clear is not None:
+                state.disturbed_after += int(np.count_nonzero(flags[max(state.first_clear - state.fused, 0):]))
+        state.fused += n
         if result.gyro_bias is not None:
             state.bias = np.asarray(result.gyro_bias[-1], dtype=float)
 
@@ -224,23 +235,33 @@ def orient_block(conv: LogConventions, settings: OrientSettings, block: Mapping[
     state = state or OrientState()
     out_frame = frame_named(settings.frame)
     r = readings(conv, block, out_frame, mag_cal=settings.mag_cal, gyro=settings.method.fused)
-    R, inclination = out_frame.ecompass(r.accel, r.mag)
+    if r.mag is None:
+        R, inclination = None, np.full(len(r.accel), np.nan)
+    else:
+        R, inclination = out_frame.ecompass(r.accel, r.mag)
     if settings.method.fused:
         q, valid = _fused_quaternions(settings, out_frame, r, state)
         R = matrix_from_quaternion(q)
+    elif R is None:  # the accelerometer alone: the vertical, not the heading
+        R = out_frame.tilt(r.accel)
+        q = np.full((len(r.accel), 4), np.nan)
+        valid = np.isfinite(R[:, 2, 2])
     else:
         q = _ecompass_quaternions(settings, R, state)
         valid = np.isfinite(inclination)  # ecompass makes every output of a degenerate sample NaN
         if settings.lpf:
             R = matrix_from_quaternion(q)
     ang = out_frame.angles(R, continuous=settings.continuous, previous=state.previous)
+    shown = ang
+    if r.mag is None and not settings.method.fused:  # yaw 0 is tilt()'s placeholder, not a heading
+        shown = ang._replace(yaw=np.full(len(q), np.nan), compass=np.full(len(q), np.nan))
     out: dict[str, object] = {name: block[name] for name in passthrough}
-    for name, v in zip(ANGLE_COLUMNS, ang):
+    for name, v in zip(ANGLE_COLUMNS, shown):
         out[name] = v
     out["inclination"] = np.asarray(inclination, dtype=np.float64)
     for k in range(4):
         out[f"q{k}"] = q[:, k]
-    if settings.true_heading:
+    if settings.true_heading and conv.mag is not None:  # a 6-axis heading has no north to add it to
         out["declination"] = declination_of(settings, block, len(q))
         out["true_heading"] = true_heading(ang.compass, out["declination"])
     out["valid"] = valid

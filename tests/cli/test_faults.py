@@ -209,7 +209,7 @@ def test_input_is_only_parsed_as_data(tmp_path, capsys, monkeypatch):
     # a header that looks like code or a formula is just a name
     (tmp_path / "odd.csv").write_text("=cmd|' /C calc'!A0,ax,ay,az,mx,my,mz\n1,0,0,1,20,0,40\n")
     code, _, err = run(["orient", tmp_path / "odd.csv", "-o", tmp_path / "odd_out.csv", "-q", "--accel-sign",
-                        "gravity", "--mag-axes", "x,y,z"], capsys)
+                        "gravity", "--mag-axes", "x,y,z", "--axes", "NED"], capsys)
     assert code == 0, err
 
 

@@ -170,9 +170,10 @@ def test_named_layout_semicolons_integer_ns_and_an_empty_cell(tmp_path, capsys):
     ns = [int(r[0]) for r in rows]
     code, _, err = run(["orient", LAYOUTS / "named.csv", "-o", tmp_path / "o.csv"], capsys)
     assert code == 1 and "--mag-axes" in err and "--accel-sign" in err and "--accel-units" not in err
+    assert "--axes" in err  # one refusal names everything missing, the device's axes too
     for out in ("o.csv", "o.parquet"):
-        code, _, err = run(["orient", LAYOUTS / "named.csv", "--accel-sign", "acceleration", "--mag-axes", "x,y,z",
-                            "-o", tmp_path / out], capsys)
+        code, _, err = run(["orient", LAYOUTS / "named.csv", "--axes", "ENU", "--accel-sign", "acceleration",
+                            "--mag-axes", "x,y,z", "-o", tmp_path / out], capsys)
         assert code == 0, err
         assert "accelerometer units told from the data: m/s^2" in err
         t = pq.read_table(tmp_path / out) if out.endswith("parquet") else pacsv.read_csv(tmp_path / out)

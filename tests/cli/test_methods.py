@@ -91,7 +91,7 @@ def test_fused_orientation_equals_vqf_called_directly(tmp_path, capsys, frame, m
     R, got = output_matrices(out)
     np.testing.assert_allclose(R, expected_matrices(q, frame), atol=1e-9)
     assert got["valid"].all() and f"method:          {method}" in err
-    assert f"{rate:.3f} Hz from 'Time (s)'" in err and "gyro bias:" in err and "magnetic disturbance:" in err
+    assert f"{rate:.3f} Hz from 'Time (s)'" in err and "gyro bias:" in err and "magnetic field:  VQF" in err
     np.testing.assert_array_equal(got["Gyroscope X (deg/s)"], c["Gyroscope X (deg/s)"])  # passed through
 
 

@@ -36,3 +36,17 @@ def test_integer_time_stamps_are_reported_exactly():
     t = np.array([1_700_000_000_000_000_001, 1_700_000_000_010_000_001], dtype=np.int64)
     s.update({"t": t, "compass": np.zeros(2), "valid": np.ones(2, bool)}, "t")
     assert "time:            1700000000000000001 .. 1700000000010000001" in s.lines()
+
+
+def test_statistics_skip_nan_in_valid_rows_and_float_integers_print_exactly():
+    # a fused run's valid rows can lack the eCompass inclination: the mean is over the finite values
+    incl = np.array([np.nan, 60.0, 70.0, np.nan, 80.0])
+    s = Summary()
+    s.update({"t": np.array([112614000.0, 112624000.0, 112634000.0, 112644000.0, 112654000.0]),
+              "compass": np.array([10.0, np.nan, 10.0, 10.0, 10.0]), "inclination": incl,
+              "tilt": np.array([1.0, 2.0, np.nan, 3.0, 4.0]), "valid": np.ones(5, bool)}, "t")
+    lines = "\n".join(s.lines())
+    assert "nan" not in lines.lower()
+    assert "mean 70.00 deg, std 8.16, min 60.00, max 80.00" in lines  # of 60, 70, 80: std sqrt(200/3)
+    assert "time:            112614000 .. 112654000" in lines  # not 1.12614e+08
+    assert "circular mean 10.0 deg" in lines and "tilt:            max 4.0 deg" in lines

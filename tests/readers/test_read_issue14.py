@@ -18,7 +18,7 @@ from logtools import read_all, run_cli
 from sensorframes.errors import DataError
 from sensorframes.readers.read import MAX_LINE_BYTES, Reader
 
-FLAGS = ["--accel-sign", "gravity", "--mag-axes", "x,y,z", "--accel-units", "g", "--mag-units", "uT"]
+FLAGS = ["--axes", "NED", "--accel-sign", "gravity", "--mag-axes", "x,y,z", "--accel-units", "g", "--mag-units", "uT"]
 ROWS = ["0,0,1,20,0,40", "0.1,0,0.99,20,1,40", "0,0.1,0.99,21,0,40"]
 
 

@@ -31,7 +31,7 @@ def run_calibrate(args, path, label: str) -> int:
             raise UsageError(f"{label}: no magnetometer columns recognised; columns found: "
                              f"{', '.join(repr(n) for n in source.names)}; name them with --mag X,Y,Z")
         conv = settle_conventions(facts, given, source.sample(facts, given), label=label, fused=False,
-                                  mag_units_needed=True, what="calibrate")
+                                  mag_units_needed=True, axes_needed=False, what="calibrate")
         out = check_output(args.output, [path, label], args.overwrite) if args.output else None
         mag, rows = magnetic.read_mag(reader, conv.mag.columns, on_error=args.on_error)
     units = conv.mag.units.value

@@ -18,8 +18,9 @@ import numpy as np
 import sensorframes as sf
 
 from ..errors import DataError, UsageError
-from ..log_conventions import Given, hemisphere_of, place_of
+from ..log_conventions import Given, date_of, field_notes, hemisphere_of, place_of
 from ..readers.log import LogSource, sensor_columns
+from ..settle import Origin, Settled
 from .magnetic import parse_location
 from .orient import split_names
 
@@ -97,6 +98,23 @@ def _sign_with_axes(a, accel: np.ndarray, mag: np.ndarray, mag_axes: str, hemisp
     a.confidence = min(known) if known else 0.0
 
 
+def _field_check(insp, cols: LogColumns, facts, sample, place) -> tuple[str, ...]:
+    """The magnetometer against the field model where the log says it was recorded (a warning line
+    when they disagree grossly)."""
+    a, m = insp.accelerometer, insp.magnetometer
+    if place is None or a is None or m is None or not cols.mag:
+        return ()
+    sign = facts.accel_sign or (a.sign if a.sign_confidence >= STRONG else None)
+    arrangement = cols.mag_axes or (m.remap if m.remap and m.remap_confidence >= STRONG else None)
+    units = cols.header_units.get("mag") or m.units or "unknown"
+    if sign is None or arrangement is None:
+        return ()
+    unit = insp.time.unit if insp.time is not None else None
+    date = date_of(Given(), facts, sample, Settled(unit, Origin.DATA) if unit else None, insp)
+    notes = field_notes(sample, {"accel": cols.accel, "mag": cols.mag}, sign, arrangement, units, place, date)
+    return tuple(("warning: " if n.is_warning else "") + n.message for n in notes)
+
+
 def inspect_source(source: LogSource, cols: LogColumns, facts, given: Given, limit: int) -> Findings:
     """Read the sample of an open log once and inspect it."""
     sample = source.sample(dataclasses.replace(facts, columns={**facts.columns, **{
@@ -128,6 +146,7 @@ def inspect_source(source: LogSource, cols: LogColumns, facts, given: Given, lim
         _sign_with_axes(insp.accelerometer, sample.stack(cols.accel), sample.stack(cols.mag), cols.mag_axes,
                         hemisphere)
         notes += (f"magnetometer axes {cols.mag_axes} as the {cols.layout} layout documents them",)
+    notes += _field_check(insp, cols, facts, sample, place)
     if source.skipped:
         notes += (f"{len(source.skipped)} malformed rows left out of the sample, the first: "
                   f"{source.skipped[0].as_error()}",)

@@ -77,6 +77,20 @@ def _num(x, fmt: str = ".4g") -> str:
     return "?" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
 
 
+def reason_of(evidence) -> str:
+    """Why a finding is undetermined: its ``reason``, else the first nested one, else what evidence it has."""
+    if not isinstance(evidence, dict) or not evidence:
+        return "no evidence could be read (too few rows, or nothing finite)"
+    if evidence.get("reason"):
+        return str(evidence["reason"])
+    nested = [reason_of(v) for v in evidence.values() if isinstance(v, dict) and v.get("reason")]
+    if nested:
+        return nested[0]
+    shown = [f"{k} {_num(v) if isinstance(v, (int, float)) else v}" for k, v in evidence.items()
+             if isinstance(v, (int, float, str)) and not isinstance(v, bool)][:3]
+    return "the evidence settles nothing (" + "; ".join(shown) + ")" if shown else "the evidence settles nothing"
+
+
 def _time_line(f: Findings) -> str:
     t, c = f.inspection.time, f.columns
     if c.time is None:
@@ -84,7 +98,7 @@ def _time_line(f: Findings) -> str:
     if t is None:
         return f"{c.time!r}: text, not inspected"
     if t.unit is None:
-        return f"{c.time!r}: unit undetermined ({t.evidence.get('reason', '')}) {_conf(t.confidence)}"
+        return f"{c.time!r}: unit undetermined ({reason_of(t.evidence)}) {_conf(t.confidence)}"
     gaps = t.gaps or {}
     gap_text = f"{gaps['count']} gaps (longest {_num(gaps.get('largest_s'))} s)" if gaps.get("count") else "no gaps"
     return (f"{c.time!r}: {t.unit}, {t.base}; {_num(t.rate_hz)} Hz, jitter {_num((t.jitter or 0) * 100, '.2g')} %, "
@@ -95,14 +109,14 @@ def _accel_line(f: Findings) -> list[str]:
     a = f.inspection.accelerometer
     ev = a.evidence
     units = (f"{a.units} (|a| at rest {_num(ev.get('norm_at_rest'))})" if a.units
-             else f"undetermined ({ev.get('reason', '')})")
+             else f"undetermined ({reason_of(ev)})")
     s_ev = ev.get("sign", {})
     if a.sign:
         sign = (f"{a.sign}-positive (median cos(a, m) {_num(s_ev.get('median_cos_accel_mag'), '.3f')}; "
                 f"hemisphere {f.hemisphere_source}"
                 + ("; magnetometer axes assumed aligned" if s_ev.get("mag_axes_assumed") else "") + ")")
     else:
-        sign = f"undetermined ({s_ev.get('reason', '')})"
+        sign = f"undetermined ({reason_of(s_ev)})"
     return [f"{', '.join(f.columns.accel)}", f"  units {units} {_conf(a.units_confidence)}",
             f"  sign  {sign} {_conf(a.sign_confidence)}"]
 
@@ -113,12 +127,12 @@ def _mag_line(f: Findings) -> list[str]:
         return ["none (the accelerometer sign and the heading cannot be told)"]
     u_ev, r_ev = m.evidence.get("units", {}), m.evidence.get("remap", {})
     units = (f"{m.units} (field {_num(u_ev.get('field_strength'))} in file units)" if m.units
-             else f"undetermined ({u_ev.get('reason', '')})")
+             else f"undetermined ({reason_of(u_ev)})")
     if m.remap:
         axes = f"{m.remap} (dip spread {_num(r_ev.get('best_dip_spread_deg'), '.2f')} deg, next " \
                f"{r_ev.get('second')} {_num(r_ev.get('second_dip_spread_deg'), '.2f')} deg)"
     else:
-        axes = f"undetermined ({r_ev.get('reason', '')})"
+        axes = f"undetermined ({reason_of(r_ev)})"
     return [", ".join(f.columns.mag), f"  units {units} {_conf(m.units_confidence)}",
             f"  axes  {axes} {_conf(m.remap_confidence)}"]
 
@@ -130,7 +144,7 @@ def _other_lines(f: Findings) -> list[str]:
     if g is None:
         out.append("gyroscope:     none")
     else:
-        what = g.units or f"undetermined ({g.evidence.get('reason', '')})"
+        what = g.units or f"undetermined ({reason_of(g.evidence)})"
         out.append(f"gyroscope:     {', '.join(c.gyro)}: {what} {_conf(g.confidence)}")
     o = insp.orientation
     if c.quat is None:
@@ -138,7 +152,7 @@ def _other_lines(f: Findings) -> list[str]:
     elif o is None:
         out.append(f"orientation:   {', '.join(c.quat)}: not inspected (needs the accelerometer)")
     elif o.order is None:
-        out.append(f"orientation:   {', '.join(c.quat)}: undetermined ({o.evidence.get('reason', '')})")
+        out.append(f"orientation:   {', '.join(c.quat)}: undetermined ({reason_of(o.evidence)})")
     else:
         out.append(f"orientation:   {', '.join(c.quat)}: {o.order}, {o.direction}, earth {o.earth or o.vertical} "
                    f"{_conf(o.confidence)}")

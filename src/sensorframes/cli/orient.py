@@ -95,7 +95,8 @@ class OrientSpec:
         c = self.conventions
         fused = c.gyro.columns if c.gyro and self.settings.method.fused else ()
         position = self.settings.position_columns or ()
-        return tuple(dict.fromkeys((*c.accel.columns, *c.mag.columns, *fused, *position)))
+        mag = c.mag.columns if c.mag else ()
+        return tuple(dict.fromkeys((*c.accel.columns, *mag, *fused, *position)))
 
     @property
     def passthrough(self) -> tuple[str, ...]:
@@ -128,20 +129,41 @@ class OrientSpec:
         state = state or OrientState()
         s = self.settings
         if s.method is Method.ECOMPASS:
+            if self.conventions.mag is None:
+                return ["method:          tilt (accelerometer only: no magnetometer, no gyroscope): roll, pitch and "
+                        "tilt; yaw, compass and the quaternion are NaN (the heading is unobservable)"]
             return ["method:          ecompass (accelerometer + magnetometer per sample; no gyroscope)"
                     + (f", low-pass filtered (lpf {s.lpf:g})" if s.lpf else "")]
-        lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 9-axis; yaw from magnetic north)"]
+        if self.conventions.mag is None:
+            lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 6-axis: no magnetometer; tilt from "
+                     "gravity, yaw and compass relative to the heading at the first sample, drifting with the "
+                     "gyroscope's bias)"]
+        else:
+            lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 9-axis; yaw from magnetic north)"]
         if state.bias is not None:
             b = ", ".join(f"{v:.4f}" for v in state.bias)
             lines.append(f"gyro bias:       ({b}) {self.conventions.gyro.units.value}, VQF's estimate at the last "
                          f"sample (frame {s.frame} axes)")
-        if state.fused:
-            share = 100 * state.disturbed / state.fused
-            lines.append(f"magnetic disturbance: VQF's flag set in {share:.1f}% of the samples (until it has a "
-                         "reference field, and where the field departs from it; heading follows the gyroscope there)")
+        lines += disturbance_lines(state, s.rate_hz)
         if state.skipped:
             lines.append(f"not fused:       {state.skipped} rows with a non-finite reading (valid=false)")
         return lines
+
+
+def disturbance_lines(state: OrientState, rate_hz: float | None) -> list[str]:
+    """What VQF's magnetic disturbance flag says: it is set until VQF accepts a reference field (a
+    steady field while the device turns), so only the samples after that first acceptance tell."""
+    if not state.fused or state.first_clear is None and not state.disturbed:
+        return []
+    if state.first_clear is None:
+        return ["magnetic field:  VQF never accepted a reference field in this log (it needs the field steady "
+                "while the device turns): its heading came from the gyroscope and the unconfirmed field "
+                "throughout, and its disturbance flag says nothing here"]
+    after = state.fused - state.first_clear
+    share = 100 * state.disturbed_after / after if after else 0.0
+    when = f" ({state.first_clear / rate_hz:.1f} s in)" if rate_hz else ""
+    return [f"magnetic field:  VQF accepted a reference field at sample {state.first_clear}{when}; disturbance "
+            f"flagged in {share:.1f}% of the {after} samples after it (heading from the gyroscope there)"]
 
 
 def _method(args, gyro: tuple | None) -> Method:
@@ -191,58 +213,90 @@ def _rate(args, conv: LogConventions, sample, method: Method) -> tuple[float | N
 
 def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
     """The declination settings (fixed, or per row from GPS columns with a date) and their summary lines."""
+    if conv.mag is None:
+        if args.declination is not None or (conv.position is not None and conv.position.origin is settle.Origin.FLAG
+                                            and conv.date is not None and conv.date.origin is settle.Origin.FLAG):
+            raise UsageError("true_heading needs a magnetometer (magnetic north); this log has none")
+        return {}, ["compass:         no north (no magnetometer): true_heading is not computed"]
     lines = ["compass:         magnetic north (the horizontal field's direction)"]
     if args.declination is not None:
         lines.append(f"true_heading:    compass + {args.declination:g} deg (--declination): true north")
         return {"declination": float(args.declination)}, lines
     date = conv.date.value if conv.date else None
-    if conv.position is not None and conv.position.origin is settle.Origin.FLAG:
+    flag_place = conv.position is not None and conv.position.origin is settle.Origin.FLAG
+    if flag_place or (conv.position is not None and date is not None and not conv.position_columns):
         if date is None:
             lines.append("true_heading:    not computed: --location without --date (the field changes from year "
                          "to year); give --date YYYY-MM-DD")
             return {}, lines
         lat, lon, alt = conv.position.value
-        d = float(magnetic.wmm(lat, lon, alt, date))
+        asked = settle.Origin.FLAG in (conv.position.origin, conv.date.origin)
+        try:
+            d, model = magnetic.model_declination(lat, lon, alt, date)
+        except UsageError as exc:
+            if asked:
+                raise
+            lines.append(f"true_heading:    not computed: {exc}")
+            return {}, lines
+        d = float(d)
         if not np.isfinite(d):
-            raise UsageError(f"--location {lat:g},{lon:g}: the declination is undefined there (too close to a "
-                             "magnetic pole: WMM2025's blackout zone); give --declination DEG")
-        lines.append(f"true_heading:    compass + {d:.2f} deg (WMM2025 at {lat:g}, {lon:g}, {alt:g} km on "
-                     f"{date}): true north")
+            raise UsageError(f"({lat:g}, {lon:g}): the declination is undefined there (too close to a magnetic "
+                             f"pole: {model}'s blackout zone); give --declination DEG")
+        where = "--location" if conv.position.origin is settle.Origin.FLAG else conv.position.why
+        lines.append(f"true_heading:    compass + {d:.2f} deg ({model} at {lat:.6g}, {lon:.6g}, {alt:g} km from "
+                     f"{where}, on {date} from {_said(conv.date)}): true north")
         return {"declination": d}, lines
     if conv.position_columns and date is not None:
         lat, lon = conv.position_columns
-        lines.append(f"true_heading:    compass + WMM2025 declination at the log's {lat!r}, {lon!r} on {date}: "
-                     "true north")
+        model = magnetic.model_declination(0.0, 0.0, 0.0, date)[1]
+        lines.append(f"true_heading:    compass + {model} declination at the log's {lat!r}, {lon!r} on {date} "
+                     f"(from {_said(conv.date)}): true north")
         return {"position_columns": conv.position_columns, "date": date}, lines
     if conv.position_columns:
         lines.append(f"true_heading:    not computed: the log has {', '.join(conv.position_columns)} but no date; "
                      "give --date YYYY-MM-DD")
+    elif conv.position is not None and date is None:
+        lines.append("true_heading:    not computed: the log says where it was recorded but not when; give "
+                     "--date YYYY-MM-DD (or --declination DEG) for true north")
     return {}, lines
+
+
+def _said(fact) -> str:
+    return "--date" if fact.origin is settle.Origin.FLAG else fact.why
+
+
+def unknown_layout(source: LogSource) -> str:
+    """The refusal for a log whose accelerometer is not recognised: the user's own columns (or, for a
+    merged folder or zip, its files), and the flags that name them."""
+    files = source.reader.meta.get("files")
+    found = (f"files found: {', '.join(files)}" if files else
+             "columns found: " + ", ".join(repr(n) for n in source.names))
+    return (f"{source.label}: no accelerometer columns recognised; {found}.\n"
+            "  Name the columns with --accel X,Y,Z (optionally --mag X,Y,Z, --gyro X,Y,Z, --time NAME) and give\n"
+            "  the device's axes with --axes (a phone is ENU, x-io NWU); what the data cannot tell (units,\n"
+            "  accelerometer sign) is asked for by name.")
 
 
 def orient_spec(args, source: LogSource) -> OrientSpec:
     """Settle ``orient``'s log once and build its :class:`OrientSpec` (see the module notes)."""
     given = given_of(args)
-    facts = source.facts(given)
+    facts = source.facts(given, require=("accel",))
     cols = sensor_columns(facts, given)
-    if "accel" not in cols or "mag" not in cols:
-        names = ", ".join(repr(n) for n in source.names)
-        raise UsageError(
-            f"{source.label}: unknown column layout; columns found: {names}.\n"
-            "  Name the columns with --accel X,Y,Z --mag X,Y,Z (optionally --gyro X,Y,Z, --time NAME) and give\n"
-            "  their convention with --axes (e.g. NWU) --accel-sign gravity|acceleration --accel-units g|m/s^2\n"
-            "  --mag-units uT, or rename them to ax,ay,az,mx,my,mz (plain layout).")
+    if "accel" not in cols:
+        raise UsageError(unknown_layout(source))
     method = _method(args, cols.get("gyro"))
     _check_numbers(args, method)
     if args.date is not None and given.date is None:
         magnetic.parse_date(args.date)
+    if args.mag_cal is not None and "mag" not in cols:
+        raise UsageError(f"{source.label}: --mag-cal calibrates a magnetometer and this log has none")
     mag_cal = magnetic.load(args.mag_cal) if args.mag_cal not in (None, "auto") else None
     try:
         sample = source.sample(facts, given)
     except DataError:  # no row could be read: the flags alone settle it, the pass reports the rows
         sample = None
     conv = settle_conventions(facts, given, sample, label=source.label, fused=method.fused,
-                              mag_units_needed=args.mag_cal is not None, default_axes=_frame_axes(args.frame))
+                              mag_units_needed=args.mag_cal is not None)
     rate, rate_line = _rate(args, conv, sample, method)
     north, north_lines = _north(args, conv)
     lines: list[str] = []
@@ -255,11 +309,3 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
                               lpf=args.lpf, mag_cal=mag_cal, **north)
     notes = conv.notes + tuple(settle.info(line) for line in lines + north_lines)
     return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto")
-
-
-def _frame_axes(name: str) -> str:
-    from ..frames import frame
-
-    return frame(name).axes
-
-

@@ -73,13 +73,13 @@ class Summary:
             body = [np.asarray(v) for k, v in out.items() if k in ("roll", "q0", "qw", "r11")]
             ok = np.isfinite(body[0]) if body else np.ones(n, dtype=bool)
         self.invalid += int(n - np.count_nonzero(ok))
-        if "compass" in out:
-            c = np.radians(np.asarray(out["compass"])[ok])
+        if "compass" in out:  # NaN-aware: a valid row may lack one output (a 6-axis run's inclination)
+            c = np.radians(_finite(out["compass"], ok))
             self.heading_cos += float(np.cos(c).sum())
             self.heading_sin += float(np.sin(c).sum())
             self.heading_n += int(c.size)
         if "inclination" in out:
-            d = np.asarray(out["inclination"])[ok]
+            d = _finite(out["inclination"], ok)
             if d.size:
                 self.incl_n += int(d.size)
                 self.incl_sum += float(d.sum())
@@ -87,7 +87,7 @@ class Summary:
                 self.incl_min = min(self.incl_min, float(d.min()))
                 self.incl_max = max(self.incl_max, float(d.max()))
         if "tilt" in out:
-            t = np.asarray(out["tilt"])[ok]
+            t = _finite(out["tilt"], ok)
             if t.size:
                 self.tilt_max = max(self.tilt_max, float(t.max()))
         if time and time in out and n:
@@ -140,6 +140,12 @@ class Summary:
         return out
 
 
+def _finite(values, ok: np.ndarray) -> np.ndarray:
+    """The finite values of a column on the rows ``ok`` (float64)."""
+    v = np.asarray(values, dtype=np.float64)[ok]
+    return v[np.isfinite(v)]
+
+
 def _number(value) -> float | int:
     """A time stamp as a number: integers (epoch ns, us, ms) stay exact ints, the rest float."""
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
@@ -148,4 +154,9 @@ def _number(value) -> float | int:
 
 
 def _when(t: float | int) -> str:
-    return str(t) if isinstance(t, int) else f"{t:g}"
+    """A time stamp as written: integers exactly (1126140000, not 1.12614e+09), fractions to 12 digits."""
+    if isinstance(t, int):
+        return str(t)
+    if np.isfinite(t) and float(t).is_integer() and abs(t) < 2**53:
+        return str(int(t))
+    return f"{t:.12g}"

@@ -17,7 +17,8 @@ from ..log_conventions import LayoutFacts
 from ..units import QUANTITIES, parse_unit
 
 TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s", "time_ms", "time_us", "time_ns", "timestamp_us",
-              "accelerometerTimestamp_sinceReboot(s)", "seconds_elapsed")
+              "accelerometerTimestamp_sinceReboot(s)", "accelerometerTimestamp_sinceReboot", "seconds_elapsed",
+              "Time since start in ms")
 """Time column names, in order of preference (matched exactly first, then case-insensitively)."""
 LATITUDE_NAMES = ("latitude", "lat", "gps_lat", "locationlatitude(wgs84)", "latitude (°)", "location latitude :")
 LONGITUDE_NAMES = ("longitude", "lon", "lng", "long", "gps_lon", "locationlongitude(wgs84)", "longitude (°)",
@@ -107,12 +108,21 @@ LAYOUTS: tuple[Layout, ...] = (
                        f"(µT)' (capitalisation varies); {_PHONE}; units read from the names; sign told by the data "
                        "or --accel-sign"),
     Layout("sensorlog", r"(?P<sensor>accelerometerAcceleration|gyroRotation|magnetometer)(?P<axis>[XYZ])"
-                        r"\((?P<unit>[^)]*)\)",
+                        r"(?:\((?P<unit>[^)]*)\))?",
            {"accelerometeracceleration": "accel", "gyrorotation": "gyro", "magnetometer": "mag"}, axes="ENU",
-           accel_sign="gravity", units={},
-           description="SensorLog (iOS): 'accelerometerAccelerationX(G)' (g), 'gyroRotationX(rad/s)', "
-                       "'magnetometerX(µT)', 'motionQuaternionW(R)'...; Core Motion axes (" + _PHONE + "); "
+           accel_sign="gravity", units={"accel": "g", "gyro": "rad/s", "mag": "uT"},
+           description="SensorLog (iOS): 'accelerometerAccelerationX(G)' or 'accelerometerAccelerationX' (g), "
+                       "'gyroRotationX(rad/s)' (rad/s), 'magnetometerX(µT)' (µT), 'motionQuaternionW(R)' (the "
+                       "device's orientation), each sensor's own 'accelerometerTimestamp_sinceReboot(s)', "
+                       "'gyroTimestamp_sinceReboot(s)'... clock; Core Motion axes (" + _PHONE + "); "
                        "gravity-positive (flat, screen up, z reads -1 g), like Windows"),
+    Layout("androsensor", r"(?P<sensor>ACCELEROMETER|GYROSCOPE|MAGNETIC FIELD) (?P<axis>[XYZ]) \((?P<unit>[^)]+)\)",
+           {"accelerometer": "accel", "gyroscope": "gyro", "magnetic field": "mag"}, axes="ENU",
+           accel_sign="acceleration", units={},
+           description="AndroSensor (Android, ';'-separated): 'ACCELEROMETER X (m/s²)', 'GYROSCOPE X (rad/s)', "
+                       "'MAGNETIC FIELD X (μT)', 'Time since start in ms', 'LOCATION Latitude :', "
+                       f"'YYYY-MO-DD HH-MI-SS_SSS'; Android sensor axes ({_PHONE}); acceleration-positive (Android's "
+                       "SensorManager: flat, screen up, z reads +9.81 m/s^2)"),
     Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
            {"accelerometer_m_s2": "accel", "gyro_rad": "gyro", "magnetometer_ga": "mag"}, axes="NED",
            accel_sign="acceleration", units={"accel": "m/s^2", "gyro": "rad/s", "mag": "G"},
@@ -153,21 +163,27 @@ def time_column(names: Sequence[str]) -> str | None:
     return next((lower[n.lower()] for n in TIME_NAMES if n.lower() in lower), None)
 
 
-_TIME_UNIT = re.compile(r".*?(?:\((?P<a>s|ms|us|µs|ns)\)|\[(?P<b>s|ms|us|µs|ns)\]|_(?P<c>s|ms|us|ns))", re.IGNORECASE)
+_TIME_UNIT = re.compile(r".*?(?:\((?P<a>s|ms|us|µs|ns)\)|\[(?P<b>s|ms|us|µs|ns)\]|_(?P<c>s|ms|us|ns)"
+                        r"| in (?P<d>s|ms|us|ns))", re.IGNORECASE)
+DOCUMENTED_TIME_UNITS = {"accelerometertimestamp_sincereboot": "s", "seconds_elapsed": "s"}
+"""Time columns whose unit their app documents rather than names (SensorLog, Sensor Logger), in lower case."""
 
 
 def time_unit(name: str | None) -> str | None:
     """The unit a time column's name states ('Time (s)', 'time_ms', 'timestamp[us]'), else None."""
     m = _TIME_UNIT.fullmatch(name or "")
     if not m:
-        return None
-    unit = (m.group("a") or m.group("b") or m.group("c")).lower()
+        return DOCUMENTED_TIME_UNITS.get((name or "").lower())
+    unit = (m.group("a") or m.group("b") or m.group("c") or m.group("d")).lower()
     return "us" if unit == "µs" else unit
 
 
 QUATERNION_NAMES = (("q0", "q1", "q2", "q3"), ("qw", "qx", "qy", "qz"), ("quat_w", "quat_x", "quat_y", "quat_z"),
-                    ("motionQuaternionW(R)", "motionQuaternionX(R)", "motionQuaternionY(R)", "motionQuaternionZ(R)"))
+                    ("motionQuaternionW(R)", "motionQuaternionX(R)", "motionQuaternionY(R)", "motionQuaternionZ(R)"),
+                    ("motionQuaternionW", "motionQuaternionX", "motionQuaternionY", "motionQuaternionZ"))
 """Quaternion column names recognised (case-insensitively), each set in w, x, y, z order."""
+DATE_NAMES = ("loggingtime(txt)", "loggingtime", "yyyy-mo-dd hh-mi-ss_sss")
+"""Text columns of date-times (compared in lower case) whose first value dates a recording."""
 
 
 def quaternion_columns(names: Sequence[str]) -> tuple[str, str, str, str] | None:
@@ -221,7 +237,8 @@ def header_facts(names: Sequence[str], label: str = "input", *, named: bool = Fa
             raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
         hit = None
     time = time_column(names)
-    common = dict(time=time, time_unit=time_unit(time), position=position_columns(names))
+    common = dict(time=time, time_unit=time_unit(time), position=position_columns(names),
+                  date_column=by_name(names, DATE_NAMES))
     quat = quaternion_columns(names)
     if hit is None:
         return LayoutFacts("columns", {"quat": quat} if quat else {}, mag_axes=None, **common)

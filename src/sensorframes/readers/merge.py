@@ -17,6 +17,8 @@ memory: a phone recording is small.
 
 from __future__ import annotations
 
+import csv
+import dataclasses
 import io
 import os
 import zipfile
@@ -26,9 +28,10 @@ import numpy as np
 
 from ..errors import DataError, UsageError
 from ..log_conventions import LayoutFacts
+from ..settle import Told
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
-         "Orientation.csv", "Location.csv")
+         "Orientation.csv", "Location.csv", "Metadata.csv")
 """The Sensor Logger files read."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
@@ -38,15 +41,15 @@ def _members(path: Path, raw=None) -> dict[str, bytes]:
     out: dict[str, bytes] = {}
     if path.is_dir():
         for name in FILES:
-            hits = sorted(path.rglob(name))
+            hits = sorted(path.rglob(name)) or sorted(path.rglob(name.lower()))
             if hits:
                 out[name] = hits[0].read_bytes()
         return out
     try:
         with zipfile.ZipFile(raw if raw is not None else path) as zf:
             for info in zf.infolist():
-                base = os.path.basename(info.filename)
-                if base in FILES and base not in out:
+                base = {f.lower(): f for f in FILES}.get(os.path.basename(info.filename).lower())
+                if base is not None and base not in out:
                     out[base] = zf.read(info)
     except (zipfile.BadZipFile, OSError, EOFError) as exc:
         raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", str(path)) from None
@@ -140,13 +143,82 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
         for c, v in zip(("qx", "qy", "qz", "qw"), _nearest(t, src, ("qx", "qy", "qz", "qw"))):
             cols[c] = v
         notes.append("Orientation.csv: nearest sample")
-    meta: dict[str, object] = {}
+    meta: dict[str, object] = {"files": sorted(files)}
+    said: dict[str, str] = {}
     if "Location.csv" in files:
         loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
-        lat, lon = np.nanmedian(loc["latitude"]), np.nanmedian(loc["longitude"])
-        if np.isfinite(lat) and np.isfinite(lon):
-            meta["location"] = (float(lat), float(lon))
-    return pa.table(cols), notes, meta, _facts(cols, meta)
+        lat, lon = loc["latitude"], loc["longitude"]
+        ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
+        if ok.any():
+            meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
+            said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
+    sign, said_sign = _platform_sign(files.get("Metadata.csv"))
+    if sign is not None:
+        said["accel_sign"] = said_sign
+    evidence = {}
+    if "Orientation.csv" in files:
+        up = _sign_from_orientation(files, acc, label)
+        if up is not None:
+            evidence["accel_sign"] = up
+    facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
+    return pa.table(cols), notes, meta, facts
+
+
+def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
+    """The accelerometer sign Sensor Logger's ``Metadata.csv`` implies, and why.
+
+    Sensor Logger's documentation (awesome-sensor-logger, COORDINATES.md and CROSSPLATFORM.md): its
+    acceleration and gravity follow the applied force on Android (flat, screen up: gravity +z) and the
+    inertial force on iOS (-z), unless "Standardise Units & Frames" (app 1.29 on, off by default)
+    converts iOS to Android's convention. So Android, or iOS standardised, is acceleration-positive;
+    iOS otherwise gravity-positive. None when the file or its platform is missing.
+    """
+    if not metadata:
+        return None, ""
+    try:
+        rows = list(csv.reader(io.StringIO(metadata.decode("utf-8-sig", errors="replace"))))
+    except csv.Error:
+        return None, ""
+    if len(rows) < 2:
+        return None, ""
+    row = {k.strip().lower(): v.strip() for k, v in zip(rows[0], rows[1])}
+    platform = row.get("platform", "").lower()
+    standard = next((v for k, v in row.items() if k.startswith(("standardis", "standardiz"))), None)
+    if platform == "android":
+        return "acceleration", "Metadata.csv: platform android (Sensor Logger reports the applied force)"
+    if platform != "ios":
+        return None, ""
+    if standard is not None and standard.lower() in ("true", "1", "yes", "on"):
+        return "acceleration", "Metadata.csv: platform ios, standardised to Android's convention"
+    state = "not standardised" if standard is not None else "no standardisation column (an app before 1.29)"
+    return "gravity", f"Metadata.csv: platform ios, {state} (Sensor Logger reports the inertial force)"
+
+
+def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], label: str) -> Told | None:
+    """The accelerometer sign told by the export's own orientation.
+
+    Orientation.csv's quaternion (device -> a z-up earth frame) gives the earth's vertical in device
+    axes; an acceleration-positive accelerometer (or Gravity.csv, in the same convention) points along
+    it, a gravity-positive one against it. Only the z component R_zz of the rotation is compared with
+    the reading's z (R_zz is the same whichever way the quaternion rotates), on the rows where both
+    are clearly away from the horizontal.
+    """
+    q = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
+    with_gravity = "Gravity.csv" in files
+    src = _table(files["Gravity.csv"], "Gravity.csv", label, ("time", "x", "y", "z")) if with_gravity else acc
+    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _nearest(src["time"], q, ("qx", "qy", "qz", "qw")))
+    rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / (qx * qx + qy * qy + qz * qz + qw * qw)
+    v = np.stack([src["x"], src["y"], src["z"]], -1)
+    cz = v[:, 2] / np.linalg.norm(v, axis=1)
+    ok = np.isfinite(rzz) & np.isfinite(cz) & (np.abs(rzz) > 0.5) & (np.abs(cz) > 0.5)
+    if ok.sum() < 3:
+        return None
+    agree = np.sign(rzz[ok] * cz[ok])
+    along = float(np.median(agree)) > 0
+    share = float(np.mean(agree == (1.0 if along else -1.0)))
+    which = "Gravity.csv" if with_gravity else "the accelerometer"
+    return Told("acceleration" if along else "gravity", 0.95 * float(np.clip(2 * share - 1, 0, 1)),
+                f"Orientation.csv's vertical against {which} ({100 * share:.0f}% of {int(ok.sum())} samples)")
 
 
 def _facts(cols: dict, meta: dict) -> LayoutFacts:

@@ -1,15 +1,27 @@
-"""PX4 ULog flight logs (``.ulg``) read with ``pyulog`` into one table.
+"""PX4 ULog flight logs (``.ulg``) read with ``pyulog`` into one table, with what the log says of itself.
 
-The topics used are ``sensor_combined`` (``timestamp`` in microseconds since boot,
-``gyro_rad[0..2]`` in rad/s, ``accelerometer_m_s2[0..2]`` specific force in m/s^2, FRD body axes:
-x forward, y right, z down) and ``vehicle_magnetometer`` (``magnetometer_ga[0..2]`` in gauss, same
-body axes), its first instance. The table runs on ``sensor_combined``'s clock; the magnetometer is
-interpolated linearly onto it (NaN outside its time span). ``accelerometer_timestamp_relative``
-(the accelerometer's few-ms offset from the gyroscope's sample) is not applied.
+Topics (the message definitions of PX4's ``msg/``):
+
+- ``sensor_combined``: the table's clock (``timestamp``, microseconds since boot), ``gyro_rad[0..2]``
+  (rad/s), ``accelerometer_m_s2[0..2]`` (specific force, m/s^2), FRD body axes (x forward, y right,
+  z down); older logs also carry ``magnetometer_ga[0..2]`` (gauss) there.
+- ``vehicle_magnetometer`` (``magnetometer_ga[0..2]``, gauss, body FRD): the magnetometer when the log
+  has it, its primary instance (multi-instance 0, the one PX4 publishes first), linearly interpolated
+  onto the clock (NaN outside its span); else ``sensor_combined``'s own magnetometer.
+- ``vehicle_gps_position`` (PX4's selected receiver), else ``sensor_gps`` instance 0: ``lat``/``lon``
+  (1e-7 degrees) or ``latitude_deg``/``longitude_deg``; the median of the fixes (fix type 3D or better
+  where the log says) is the log's location (:attr:`LayoutFacts.location`, metadata); the first
+  non-zero ``time_utc_usec`` its UTC date.
+- ``vehicle_attitude`` (``q[0..3]``, scalar first, rotating body FRD into NED: the autopilot's own
+  estimate): the nearest sample onto the clock, the columns ``q[0]``..``q[3]`` (its quaternion columns).
+
+``accelerometer_timestamp_relative`` (the accelerometer's few-ms offset from the gyroscope's sample)
+is not applied.
 """
 
 from __future__ import annotations
 
+import datetime
 import os
 
 import numpy as np
@@ -17,19 +29,65 @@ import numpy as np
 from ..errors import DataError, UsageError
 from ..log_conventions import LayoutFacts
 
-TOPICS = ("sensor_combined", "vehicle_magnetometer")
+TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
+MAG = tuple(f"magnetometer_ga[{k}]" for k in range(3))
+QUAT = tuple(f"q[{k}]" for k in range(4))
 
 
 def _topic(ulog, name: str):
-    found = [d for d in ulog.data_list if d.name == name]
+    """The primary (lowest) instance of a topic that has data, or None."""
+    found = [d for d in ulog.data_list if d.name == name and len(d.data.get("timestamp", ()))]
     return min(found, key=lambda d: d.multi_id) if found else None
+
+
+def _onto(t: np.ndarray, src, fields, nearest: bool = False) -> list[np.ndarray]:
+    """``src``'s fields at the times ``t`` (us): linear (NaN outside its span) or the nearest sample."""
+    ts = np.asarray(src.data["timestamp"]).astype(np.int64)
+    order = np.argsort(ts, kind="stable")
+    ts = ts[order]
+    out = []
+    for f in fields:
+        v = np.asarray(src.data[f], dtype=np.float64)[order]
+        if nearest:  # quaternion components are not interpolated: q and -q are one orientation
+            k = np.searchsorted(ts, t)
+            lo, hi = np.clip(k - 1, 0, len(ts) - 1), np.clip(k, 0, len(ts) - 1)
+            out.append(v[np.where(np.abs(t - ts[lo]) <= np.abs(ts[hi] - t), lo, hi)])
+        else:
+            inside = (t >= ts[0]) & (t <= ts[-1])
+            out.append(np.where(inside, np.interp((t - t[0]).astype(float), (ts - t[0]).astype(float), v), np.nan))
+    return out
+
+
+def _gps(ulog) -> tuple[tuple[float, float] | None, datetime.date | None, str]:
+    """(median latitude, longitude in degrees, the UTC date, where) from the log's GPS topic."""
+    gps = _topic(ulog, "vehicle_gps_position") or _topic(ulog, "sensor_gps")
+    if gps is None:
+        return None, None, ""
+    d = gps.data
+    if "lat" in d and "lon" in d:
+        lat, lon = np.asarray(d["lat"], dtype=float) * 1e-7, np.asarray(d["lon"], dtype=float) * 1e-7
+    elif "latitude_deg" in d and "longitude_deg" in d:
+        lat, lon = np.asarray(d["latitude_deg"], dtype=float), np.asarray(d["longitude_deg"], dtype=float)
+    else:
+        return None, None, ""
+    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0)) & (np.abs(lat) <= 90)
+    if "fix_type" in d:
+        ok &= np.asarray(d["fix_type"]) >= 3
+    where = (float(np.median(lat[ok])), float(np.median(lon[ok]))) if ok.any() else None
+    date = None
+    utc = np.asarray(d.get("time_utc_usec", ()), dtype=np.uint64)
+    utc = utc[utc > 0]
+    if len(utc):
+        date = datetime.datetime.fromtimestamp(int(utc[0]) // 1_000_000, tz=datetime.timezone.utc).date()
+    return where, date, f"the ULog's {gps.name} ({int(ok.sum())} fixes)"
 
 
 def read_ulog(path: str | os.PathLike, raw=None):
     """A ULog file as ``(pyarrow.Table, notes, meta, facts)``: ``timestamp`` (int64 us),
-    ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]``; parsed once, from
-    ``raw`` (the file already open) when given; ``facts`` its
-    :class:`~sensorframes.log_conventions.LayoutFacts` (FRD body axes, m/s^2, rad/s, gauss, us)."""
+    ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]`` (when the log has a
+    magnetometer), ``q[0..3]`` (when it has ``vehicle_attitude``); parsed once, from ``raw`` (the file
+    already open) when given; ``facts`` its :class:`~sensorframes.log_conventions.LayoutFacts` (FRD
+    body axes, m/s^2, rad/s, gauss, us; location and date from the GPS topic)."""
     try:
         from pyulog import ULog
     except ImportError:
@@ -42,7 +100,7 @@ def read_ulog(path: str | os.PathLike, raw=None):
     except Exception as exc:  # pyulog raises plain exceptions of several kinds on damaged files
         raise DataError(f"not a readable ULog file (truncated or damaged?): {exc}", label) from None
     sc = _topic(ulog, "sensor_combined")
-    if sc is None or len(sc.data.get("timestamp", ())) == 0:
+    if sc is None:
         raise DataError("no sensor_combined data in this ULog file", label)
     t = np.asarray(sc.data["timestamp"]).astype(np.int64)
     cols: dict[str, object] = {"timestamp": pa.array(t, pa.int64())}
@@ -54,21 +112,33 @@ def read_ulog(path: str | os.PathLike, raw=None):
             cols[key] = np.asarray(sc.data[key], dtype=np.float64)
     notes = [f"PX4 ULog: sensor_combined clock ({len(t)} rows, timestamp in us)"]
     mag = _topic(ulog, "vehicle_magnetometer")
-    if mag is not None and len(mag.data.get("timestamp", ())) and "magnetometer_ga[0]" in mag.data:
-        tm = np.asarray(mag.data["timestamp"]).astype(np.int64)
-        inside = (t >= tm[0]) & (t <= tm[-1])
-        for k in range(3):
-            v = np.asarray(mag.data[f"magnetometer_ga[{k}]"], dtype=np.float64)
-            cols[f"magnetometer_ga[{k}]"] = np.where(inside, np.interp(t - t[0], tm - t[0], v), np.nan)
-        notes.append(f"vehicle_magnetometer ({len(tm)} rows) linearly interpolated onto it (NaN outside its span)")
+    if mag is not None and MAG[0] in mag.data:
+        cols.update(zip(MAG, _onto(t, mag, MAG)))
+        n = sum(1 for d in ulog.data_list if d.name == "vehicle_magnetometer")
+        notes.append(f"vehicle_magnetometer instance {mag.multi_id} of {n} ({len(mag.data['timestamp'])} rows) "
+                     "linearly interpolated onto it (NaN outside its span)")
+    elif MAG[0] in sc.data:
+        cols.update((f, np.asarray(sc.data[f], dtype=np.float64)) for f in MAG)
+        notes.append("magnetometer from sensor_combined.magnetometer_ga (no vehicle_magnetometer topic)")
     else:
-        notes.append("no vehicle_magnetometer topic")
+        notes.append("no magnetometer: neither vehicle_magnetometer nor sensor_combined.magnetometer_ga")
+    att = _topic(ulog, "vehicle_attitude")
+    if att is not None and QUAT[0] in att.data:
+        cols.update(zip(QUAT, _onto(t, att, QUAT, nearest=True)))
+        notes.append("vehicle_attitude q[0..3] (the autopilot's estimate, body FRD -> NED): nearest sample")
+    location, date, where = _gps(ulog)
+    return pa.table(cols), notes, {}, _facts(cols, location, date, where)
+
+
+def _facts(cols: dict, location, date, where: str) -> LayoutFacts:
     columns = {"accel": tuple(f"accelerometer_m_s2[{k}]" for k in range(3)),
                "gyro": tuple(f"gyro_rad[{k}]" for k in range(3))}
     units = {"accel": "m/s^2", "gyro": "rad/s"}
-    if "magnetometer_ga[0]" in cols:
-        columns["mag"] = tuple(f"magnetometer_ga[{k}]" for k in range(3))
+    if MAG[0] in cols:
+        columns["mag"] = MAG
         units["mag"] = "G"
-    facts = LayoutFacts("px4", columns, units, axes="NED", accel_sign="acceleration", mag_axes="x,y,z",
-                        time="timestamp", time_unit="us")
-    return pa.table(cols), notes, {}, facts
+    if QUAT[0] in cols:
+        columns["quat"] = QUAT
+    said = {k: where for k, v in (("location", location), ("date", date)) if v is not None}
+    return LayoutFacts("px4", columns, units, axes="NED", accel_sign="acceleration", mag_axes="x,y,z",
+                       time="timestamp", time_unit="us", location=location, date=date, from_metadata=said)
