@@ -95,11 +95,11 @@ class LogSource:
         row is malformed raises the first one."""
         if self._sample is None:
             numeric, time = self.columns_of(facts, given)
-            self._sample = self._read(numeric, time, limit)
+            self._sample = self._read(numeric, time, limit, (facts.date_column,) if facts.date_column else ())
         return self._sample
 
-    def _read(self, numeric: list[str], time: str | None, limit: int | None) -> Sample:
-        passthrough = [time] if time else []
+    def _read(self, numeric: list[str], time: str | None, limit: int | None, texts: tuple[str, ...] = ()) -> Sample:
+        passthrough = list(dict.fromkeys(([time] if time else []) + [t for t in texts if t in self.names]))
         parts: dict[str, list] = {n: [] for n in numeric + passthrough}
         rows, complete = 0, True
         try:
@@ -116,6 +116,10 @@ class LogSource:
                 raise self.skipped[0].as_error() from None
             raise
         columns = {n: np.concatenate(v) for n, v in parts.items() if n in numeric}
+        for name in passthrough:
+            if name != time:  # a text column (a date-time), as Python values
+                columns[name] = np.asarray([x for p in parts[name] for x in (p.to_pylist() if hasattr(p, "to_pylist")
+                                                                             else list(p))], dtype=object)
         if time:
             values = arrow_numbers(parts[time])
             columns[time] = values if values is not None else np.concatenate(
@@ -127,7 +131,7 @@ class LogSource:
         if self._sample is not None and self._sample.complete:
             return self._sample
         numeric, time = self.columns_of(facts, given)
-        return self._read(numeric, time, None)
+        return self._read(numeric, time, None, (facts.date_column,) if facts.date_column else ())
 
 
 def python_names(exc: Unsettled) -> Unsettled:
