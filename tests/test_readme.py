@@ -189,9 +189,11 @@ def test_readme_states_what_a_new_user_needs():
         "`Sensor.TYPE_ORIENTATION`",
         "by 180 degrees when it lies face down",
         "sf.android.get_orientation",
-        "`--accel X,Y,Z` and `--mag",
+        "`--accel X,Y,Z` (and `--mag X,Y,Z`",
         "`--mag-units uT|nT|mG|G`",
-        "Any other header is refused",
+        "A log whose header the table does not know is refused",
+        "The device's axes are never assumed",
+        "### Logs it reads",
         "left-handed",
     ):
         assert fact in " ".join(text.split()) or fact in text, fact

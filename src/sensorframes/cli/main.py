@@ -50,12 +50,15 @@ examples:
   sensorframes orient logs/ --engine dask -o oriented/  # a Parquet dataset on a Dask cluster
 
 Recognised layouts: x-io (NWU, acceleration-positive, units in the names), Sensor Logger folders
-or zips (merged on time), phyphox, SensorLog (iOS, gravity-positive, g), PX4 ULog (.ulg: FRD,
-m/s^2, gauss), accel_x-style names and plain (ax,ay,az,mx,my,mz, optional gx,gy,gz, time/t).
-Flags override what the header implies. What neither says (units, accelerometer sign, magnetometer
-axes) is taken from the data when the evidence is strong (stated in the summary), else refused
-(exit 1) naming the flag that settles it; see `sensorframes inspect LOG`. Without --axes the
-readings are in the output frame's own axes (a labelling).
+or zips (merged on time; Metadata.csv, Orientation.csv, Location.csv read), phyphox, SensorLog
+(iOS, gravity-positive, g, per-sensor clocks aligned), AndroSensor, PX4 ULog (.ulg: FRD, m/s^2,
+gauss, GPS position and date), accel_x-style names and plain (ax,ay,az, optional mx,my,mz,
+gx,gy,gz, time/t). Flags override what the header or the log's metadata say. What none says
+(units, accelerometer sign, magnetometer axes) is taken from the data when the evidence is strong
+(stated in the summary), else refused (exit 1) naming every flag still needed; see `sensorframes
+inspect LOG`. The sensor axes are never assumed: a layout states them or --axes does (a phone is
+ENU). Without a magnetometer: 6-axis fusion (heading relative to the start) or, without a
+gyroscope either, roll, pitch and tilt only.
 Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
@@ -205,7 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("input", nargs="?", metavar="INPUT",
                    help="sensor log (.csv, .csv.gz, .parquet; - for stdin); the bundled x-io sample if absent")
     o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
-    o.add_argument("--axes", help="input sensor axes as three letters, e.g. NWU, NED, ENU")
+    o.add_argument("--axes", help="input sensor axes as three letters: the device's x, y, z as earth directions at "
+                   "rest, e.g. ENU (a phone), NWU (x-io), NED; needed when the layout does not state them")
     o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
                    help="input accelerometer sign: gravity-positive or acceleration-positive (specific force)")
     o.add_argument("--accel-units", choices=ACCELERATION.units, help="accelerometer units")
