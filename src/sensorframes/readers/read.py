@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import DataError, RowError, UsageError
 from .cells import as_passthrough, delimiter_of, passthrough_type
 from .formats import sniff_format
+from .lineends import line_ends
 
 BLOCK_BYTES = 2 << 20
 """Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
@@ -59,44 +60,6 @@ class Chunk:
     columns: dict[str, object]
     first_line: int
     rows: int
-
-
-class _CarriageReturns(io.RawIOBase):
-    """A byte stream whose line ends are lone carriage returns (old Mac, some iOS loggers), read with
-    every CR turned into LF: one byte for one byte, so offsets and ``seek``/``tell`` are unchanged."""
-
-    def __init__(self, inner):
-        self._inner = inner
-
-    def readable(self) -> bool:
-        return True
-
-    def seekable(self) -> bool:
-        return True
-
-    def readinto(self, buffer) -> int:
-        data = self._inner.read(len(buffer))
-        buffer[: len(data)] = data.replace(b"\r", b"\n")
-        return len(data)
-
-    def seek(self, offset: int, whence: int = 0) -> int:
-        return self._inner.seek(offset, whence)
-
-    def tell(self) -> int:
-        return self._inner.tell()
-
-
-def _line_ends(stream, label: str):
-    """``stream`` as it is for LF and CRLF line ends; read through :class:`_CarriageReturns` when its
-    first :data:`MAX_LINE_BYTES` hold lone CRs and no LF at all (CR-only line ends)."""
-    try:
-        head = stream.read(MAX_LINE_BYTES + 1)
-        stream.seek(0)
-    except (OSError, EOFError, zlib.error) as exc:
-        raise DataError(f"cannot decompress (truncated or damaged gzip?): {exc}", label, 1) from None
-    if b"\n" in head or b"\r" not in head:
-        return stream
-    return io.BufferedReader(_CarriageReturns(stream), buffer_size=1 << 16)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -260,7 +223,7 @@ class Reader:
         self.size = os.fstat(self._raw.fileno()).st_size
         self._stream = gzip.GzipFile(fileobj=self._raw, mode="rb") if self.format == "csv.gz" else self._raw
         try:
-            self._stream = _line_ends(self._stream, self.label)
+            self._stream = line_ends(self._stream, self.label, MAX_LINE_BYTES)
             self._parse_header(self._read_header_line())
         except BaseException:
             self.close()
