@@ -166,5 +166,6 @@ def test_what_nothing_settles_is_refused_naming_every_keyword():
     with pytest.raises(Unsettled) as exc:
         sf.read_log(path, time_units="s")
     text = str(exc.value)
-    assert {m.flag for m in exc.value.missing} <= {"accel_sign=", "accel_units=", "gyro_units=", "mag_axes="}
+    flags = {m.flag for m in exc.value.missing}
+    assert "axes=" in flags and flags <= {"axes=", "accel_sign=", "accel_units=", "gyro_units=", "mag_axes="}
     assert "accel_sign=" in text and "--accel-sign" not in text

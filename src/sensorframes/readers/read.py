@@ -13,8 +13,9 @@ numbers. Column numbers are 1-based.
 CSV details: the delimiter (``,``, ``;`` or tab) is sniffed from the header unless given; an empty
 numeric cell is a missing value (NaN: the row is kept, and ``orient`` marks it ``valid=false``); a
 line longer than :data:`MAX_LINE_BYTES` is bad data at that line (read in linear time, bounded
-memory). Pass-through columns keep their values exactly: a column whose first block holds only
-integers is int64, only numbers float64, anything else text (e.g. ISO-8601 times), as Arrow arrays.
+memory); LF, CRLF and CR-only line ends are read alike. Pass-through columns keep their values
+exactly: a column whose first block holds only integers is int64, only numbers float64, anything
+else text (e.g. ISO-8601 times), as Arrow arrays.
 Folders and zip files of Sensor Logger exports (:mod:`.merge`) and PX4 ULog files (:mod:`.ulog`)
 are merged in memory into one table and served in batches like Parquet.
 """
@@ -36,6 +37,7 @@ import numpy as np
 from ..errors import DataError, RowError, UsageError
 from .cells import as_passthrough, delimiter_of, passthrough_type
 from .formats import sniff_format
+from .lineends import line_ends
 
 BLOCK_BYTES = 2 << 20
 """Default CSV block size in bytes (about 20k rows of a typical 10-column log)."""
@@ -120,6 +122,12 @@ class Reader:
                 self._open_table(*read_ulog(self.path, self._raw))
             else:
                 self._open_csv()
+                from .sensorlog import aligned  # a SensorLog export with per-sensor clocks: aligned in memory
+
+                merged = aligned(self)
+                if merged is not None:
+                    self.format = "table"
+                    self._open_table(*merged)
         except BaseException:
             self.close()
             raise
@@ -215,6 +223,7 @@ class Reader:
         self.size = os.fstat(self._raw.fileno()).st_size
         self._stream = gzip.GzipFile(fileobj=self._raw, mode="rb") if self.format == "csv.gz" else self._raw
         try:
+            self._stream = line_ends(self._stream, self.label, MAX_LINE_BYTES)
             self._parse_header(self._read_header_line())
         except BaseException:
             self.close()
@@ -228,12 +237,13 @@ class Reader:
         if head[:2] == b"\x1f\x8b":
             raise DataError("a gzip file inside the gzip file (compressed twice?); decompress it once", self.label, 1)
         if len(head) > MAX_LINE_BYTES:
-            raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes (no line end)", self.label, 1)
+            raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes: no line end (LF, CRLF or CR) in its "
+                            f"first {MAX_LINE_BYTES} bytes, which begin {head[:40]!r}", self.label, 1)
         line = head[:-1] if head.endswith(b"\n") else head
         line = line[:-1] if line.endswith(b"\r") else line
         if b"\r" in line:
-            raise DataError("carriage return inside the header line: CR-only line ends (old Mac) or a stray \\r; "
-                            "rewrite the file with LF or CRLF line ends", self.label, 1)
+            raise DataError("carriage return inside the header line of a file with LF line ends: a stray \\r; "
+                            "remove it (LF, CRLF and CR-only line ends are all read)", self.label, 1)
         if b"\0" in line:
             raise DataError("NUL byte in the header line: not a text CSV file", self.label, 1)
         try:
