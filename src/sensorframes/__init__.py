@@ -7,6 +7,7 @@ every angle is in degrees.
 """
 
 from . import geomag, inspection
+from .acceleration import LinearAcceleration, linear_acceleration
 from .calibration import MagCalibration, calibrate_magnetometer
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
@@ -37,8 +38,10 @@ __all__ = [
     "inspection",
     "FusionResult",
     "FusionStream",
+    "LinearAcceleration",
     "MagCalibration",
     "calibrate_magnetometer",
+    "linear_acceleration",
     "declination",
     "fuse",
     "geomag",
