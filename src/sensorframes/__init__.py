@@ -6,9 +6,10 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import geomag, inspection
+from . import calibration_evidence, geomag, inspection
 from .acceleration import LinearAcceleration, linear_acceleration
-from .calibration import MagCalibration, calibrate_magnetometer
+from .calibration import CalibrationRefused, MagCalibration, calibrate_magnetometer
+from .calibration_evidence import CalibrationEvidence, score_calibration
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
 from .conversion import convert_matrix, convert_quaternion, convert_vector
@@ -38,10 +39,14 @@ __all__ = [
     "inspection",
     "FusionResult",
     "FusionStream",
+    "CalibrationEvidence",
+    "CalibrationRefused",
     "LinearAcceleration",
     "MagCalibration",
     "calibrate_magnetometer",
+    "calibration_evidence",
     "linear_acceleration",
+    "score_calibration",
     "declination",
     "fuse",
     "geomag",

@@ -8,13 +8,28 @@ with Huber weights re-estimated at every iteration (IRLS).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from ._magcheck import MAX_SOFT_IRON_CONDITION
+from ._magunits import MAG_UNITS_UT
+
 __all__ = [
+    "COVERAGE_AZIMUTH_SECTORS",
+    "COVERAGE_TILT_BANDS",
+    "MAX_REFINE",
     "MAX_STANDARD_ERROR",
     "MIN_NORMAL_CONDITION",
+    "MIN_SAMPLES_PER_PARAMETER",
+    "OUTLIER_SIGMAS",
     "RECORD_HINT",
+    "canonical_subset",
     "check_determined",
+    "check_physical",
+    "clean",
+    "field_directions_coverage",
+    "fit",
     "initial_parameters",
     "not_determined",
     "refine",
@@ -33,6 +48,11 @@ _SQRT2 = np.sqrt(2.0)
 # a full sphere gives ~0.4 (model 10), a hemisphere ~3e-3, a 60-degree cap (25% of directions) ~5e-5.
 MIN_NORMAL_CONDITION = 1e-6
 MAX_STANDARD_ERROR = 0.01
+MIN_SAMPLES_PER_PARAMETER = 10  # at least 10 * model finite samples
+COVERAGE_TILT_BANDS = 12  # equal-area bands in cos(tilt) (the z component of the unit field direction)
+COVERAGE_AZIMUTH_SECTORS = 24  # 15-degree azimuth sectors: 288 equal-area cells
+OUTLIER_SIGMAS = 5.0  # |residual| beyond this many robust sigmas: counted as a disturbance
+MAX_REFINE = 100_000  # the fit uses a hash-chosen subset of about this many samples
 
 
 def _design(x: np.ndarray, model: int) -> np.ndarray:
@@ -248,3 +268,122 @@ def initial_parameters(x: np.ndarray, model: int, robust: bool) -> np.ndarray:
             weights = _trim_weights(x, centre, m)
             centre, m = _algebraic_fit(x, stage, weights)
     return _pack(centre, _sym_sqrt(m), model)
+
+
+def canonical_subset(m: np.ndarray, max_rows: int) -> np.ndarray:
+    """At most about ``max_rows`` samples, chosen and ordered independently of the input order.
+
+    Rows are chosen by a hash of their bits (not their position) and sorted lexicographically, so that the
+    fit is the same, bit for bit, for any permutation of the samples.
+    """
+    k = -(-m.shape[0] // max_rows)
+    if k > 1:
+        bits = np.ascontiguousarray(m).view(np.uint64)
+        h = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
+        h ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
+        h ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
+        h ^= h >> np.uint64(31)
+        h *= np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(29)
+        m = m[h % np.uint64(k) == 0]
+    return m[np.lexsort((m[:, 2], m[:, 1], m[:, 0]))]
+
+
+def check_physical(w: np.ndarray, b: float, scale: float, field_range: tuple[float, float], units: str) -> None:
+    """Refuse a fit that is no ellipsoid, an implausible soft iron, or a field outside ``field_range`` (uT)."""
+    evals = np.linalg.eigvalsh(w)
+    if not np.all(evals > 0):
+        raise ValueError(f"the fitted soft iron is not positive definite (not an ellipsoid); {RECORD_HINT}")
+    if evals[-1] / evals[0] > MAX_SOFT_IRON_CONDITION:
+        raise ValueError(
+            f"implausible soft iron: condition number {evals[-1] / evals[0]:.1f} > {MAX_SOFT_IRON_CONDITION:g} "
+            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data, or {RECORD_HINT}"
+        )
+    b_ut = b * scale
+    if not field_range[0] <= b_ut <= field_range[1]:
+        raise ValueError(
+            f"fitted field strength {b:.6g} {units} = {b_ut:.4g} uT is outside the plausible geomagnetic range "
+            f"{field_range[0]:g}..{field_range[1]:g} uT: wrong units (pass units=...) or a disturbed recording"
+        )
+
+
+def field_directions_coverage(vectors: Any) -> float:
+    """Share (0..1) of the 288 equal-area direction cells visited by the directions of ``vectors`` (N, 3).
+
+    Cells: 12 bands of equal width in the unit vector's z component (equal area on the sphere) times
+    24 azimuth sectors of 15 degrees.
+
+    Parameters
+    ----------
+    vectors : array_like, (N, 3)
+        Field vectors in any axes and units (only their directions count); zero rows are skipped.
+
+    Returns
+    -------
+    float
+        Visited cells / 288, in [0, 1].
+    """
+    v = np.asarray(vectors, dtype=np.float64).reshape(-1, 3)
+    n = np.linalg.norm(v, axis=1)
+    v = v[n > 0] / n[n > 0, None]
+    band = np.minimum(((v[:, 2] + 1.0) * 0.5 * COVERAGE_TILT_BANDS).astype(np.int64), COVERAGE_TILT_BANDS - 1)
+    az = np.arctan2(v[:, 1], v[:, 0]) % (2 * np.pi)
+    sector = np.minimum((az / (2 * np.pi) * COVERAGE_AZIMUTH_SECTORS).astype(np.int64), COVERAGE_AZIMUTH_SECTORS - 1)
+    ncells = COVERAGE_TILT_BANDS * COVERAGE_AZIMUTH_SECTORS
+    visited = np.bincount(band * COVERAGE_AZIMUTH_SECTORS + sector, minlength=ncells) > 0
+    return int(visited.sum()) / ncells
+
+
+def clean(mag: Any, model: int) -> tuple[np.ndarray, int]:
+    m = np.asarray(mag, dtype=np.float64)
+    if m.ndim != 2 or m.shape[1] != 3:
+        raise ValueError(f"magnetometer readings must have shape (N, 3), got {m.shape}")
+    finite = np.all(np.isfinite(m), axis=1)
+    m = m[finite]
+    need = MIN_SAMPLES_PER_PARAMETER * model
+    if m.shape[0] < need:
+        raise ValueError(
+            f"too few samples for the {model}-parameter calibration: {m.shape[0]} finite "
+            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}; {RECORD_HINT}"
+        )
+    return m, int((~finite).sum())
+
+
+def fit(m: np.ndarray, model: int, max_iterations: int, robust: bool, units: str,
+        field_range: tuple[float, float], min_coverage: float) -> tuple:
+    """One model fitted on the finite readings ``m`` (see ``calibrate_magnetometer``): (offset, soft iron,
+    field, fit error in percent, coverage, outliers)."""
+    # normalise: centred, unit RMS radius, so the algebraic fit is well conditioned at any units
+    sub = canonical_subset(m, MAX_REFINE)
+    c0 = sub.mean(axis=0)
+    s = float(np.sqrt(np.mean(np.sum((sub - c0) ** 2, axis=1))))
+    if not s > 0:
+        raise ValueError(f"all readings are identical: the sensor was not turned; {RECORD_HINT}")
+    sub = (sub - c0) / s
+    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov(sub.T)), 0.0))
+    if spread[0] < 0.05 * spread[-1]:
+        raise not_determined(
+            model,
+            f"the readings lie close to a plane (thickness {spread[0] / spread[-1]:.1%} "
+            "of their extent): a ring of directions, as from rotation about one axis only",
+        )
+    theta = initial_parameters(sub, model, robust)
+    theta, hess, sigma, weights = refine(sub, theta, model, max_iterations, robust)
+    check_determined(hess, sigma, weights, model)
+    centre, wp = unpack(theta, model)
+    offset = c0 + s * centre
+    w_raw = wp / s  # |w_raw (m - offset)| = 1 on the ellipsoid
+    b = float(np.linalg.det(w_raw)) ** (-1.0 / 3.0) if np.linalg.det(w_raw) > 0 else float("nan")
+    w = np.eye(3) if model == 4 else b * w_raw  # model 4: exactly the identity (no rounding)
+    check_physical(w, b, MAG_UNITS_UT[units], field_range, units)
+    cal = (m - offset) @ w.T
+    n = np.linalg.norm(cal, axis=1)
+    outlier = np.abs(n - b) > OUTLIER_SIGMAS * sigma * s  # sigma is in normalised units
+    inl = n[~outlier]
+    fit_error = 100.0 * np.sqrt(np.mean((inl * inl - b * b) ** 2)) / (2.0 * b * b)
+    coverage = field_directions_coverage(cal[~outlier])
+    if coverage < min_coverage:
+        raise ValueError(
+            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}; {RECORD_HINT}"
+        )
+    return offset, w, b, fit_error, coverage, int(outlier.sum())

@@ -19,6 +19,36 @@ residual ``|W (m - V)| - B`` (det W = 1: a length in calibrated units) with Hube
 every iteration (IRLS), so that magnetic disturbances do not drag it. Readings whose orientations do not
 determine the model are refused (see :func:`calibrate_magnetometer`), never fitted with a guess.
 
+Kept only on evidence
+---------------------
+``calibrate_magnetometer(mag, model="auto", accel=..., gyro=..., rate_hz=..., field_model=...)`` tries the
+10-, 7- and 4-parameter models in turn and keeps the first that is determined, covers at least
+:data:`MIN_COVERAGE` of the directions for its model, and that independent evidence on the same log says
+helps (:func:`sensorframes.calibration_evidence.score_calibration`: the dip's scatter, ``|m|``'s scatter,
+the distance from the field model, the agreement with the gyroscope). The calibration carries that
+evidence (:attr:`MagCalibration.evidence`); when no model is kept, :class:`CalibrationRefused` says why
+for each.
+
+How the coverage was set
+------------------------
+Measured with ``python -m benchmarks.calibration_coverage`` (504 simulated 60 s logs at 100 Hz: tilts within
++-5..90 degrees at every heading or over 90/180 degrees of heading, the x-io pattern of separate roll, pitch
+and heading sweeps, a tumble; sensors good or with 10-40 uT of hard iron and up to 12% of soft iron; half with
+a 6 s disturbance of 8-20 uT; docs/calibration.md). Where the fit is determined, an undisturbed log is
+recovered within 1 degree of heading by model 10 at every coverage from 20% (worst 0.52 degrees) and by model
+4 from 5% (83-100% of the fits; the rest within 1.3); with the disturbance, model 10 is within 1 degree in 48%
+of the fits at 30-40% coverage and 84% at 50-70%. With the evidence, "auto" ended worse than the raw readings
+(by more than 0.15 degrees) in 1 of the 504 logs without a coverage floor, and in none with 20% for models 7
+and 10; higher floors refused useful calibrations (50%: the share within 1 degree fell from 61% to 50%), and
+any floor for model 4 more (10%: 34 more distorted sensors left raw), hence :data:`MIN_COVERAGE`. With the
+magnetometer alone the same rule ended worse than raw in 3 of the 504 logs: pass ``accel`` and ``gyro``.
+
+Units
+-----
+A calibration is in the units of the readings it was fitted on (:attr:`MagCalibration.units`). Readings
+in other units are converted, never applied as they are: ``apply(mag, units="nT")`` or
+``to_units("nT")`` (uT, nT, mG and G are known).
+
 Exports to other libraries' conventions
 ---------------------------------------
 ======================  ==================================  ===========================================
@@ -34,45 +64,53 @@ method                  convention                          returned values
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from ._magcheck import MAX_SOFT_IRON_CONDITION, CalibrationFieldError, checked_fields
 from ._magfit import (
+    COVERAGE_AZIMUTH_SECTORS,
+    COVERAGE_TILT_BANDS,
     MAX_STANDARD_ERROR,
     MIN_NORMAL_CONDITION,
+    MIN_SAMPLES_PER_PARAMETER,
     RECORD_HINT,
-    check_determined,
-    initial_parameters,
-    not_determined,
-    refine,
-    unpack,
+    clean,
+    field_directions_coverage,
+    fit,
 )
+from ._magunits import MAG_UNITS_UT, factor, unit
+from .calibration_evidence import CalibrationEvidence, LogEvidence
 
 __all__ = [
+    "AUTO_MODELS",
     "COVERAGE_AZIMUTH_SECTORS",
     "COVERAGE_TILT_BANDS",
     "MAX_SOFT_IRON_CONDITION",
     "MAX_STANDARD_ERROR",
+    "MIN_COVERAGE",
     "MIN_NORMAL_CONDITION",
     "MIN_SAMPLES_PER_PARAMETER",
     "UNIT_SCALES_UT",
+    "CalibrationFieldError",
+    "CalibrationRefused",
     "MagCalibration",
+    "ModelRefusal",
+    "RefusalCause",
     "calibrate_magnetometer",
     "field_directions_coverage",
 ]
 
-UNIT_SCALES_UT = {"uT": 1.0, "nT": 1e-3, "mG": 0.1, "G": 100.0}  # one input unit in microtesla
-MIN_SAMPLES_PER_PARAMETER = 10  # at least 10 * model finite samples
-MAX_SOFT_IRON_CONDITION = 10.0  # eigenvalue ratio of W beyond which soft iron is implausible
-COVERAGE_TILT_BANDS = 12  # equal-area bands in cos(tilt) (the z component of the unit field direction)
-COVERAGE_AZIMUTH_SECTORS = 24  # 15-degree azimuth sectors: 288 equal-area cells
-OUTLIER_SIGMAS = 5.0  # |residual| beyond this many robust sigmas: counted as a disturbance
-_MAX_REFINE = 100_000  # the fit uses a hash-chosen subset of about this many samples
+UNIT_SCALES_UT = MAG_UNITS_UT  # one input unit in microtesla (its home is _magunits, to be sensorframes.units)
+AUTO_MODELS = (10, 7, 4)  # the order model="auto" tries
+MIN_COVERAGE = {10: 0.2, 7: 0.2, 4: 0.0}  # share of direction cells model="auto" needs (see calibrate_magnetometer)
 
 
-def _readonly(a: Any) -> np.ndarray:
+def _readonly(a: np.ndarray) -> np.ndarray:
     arr = np.array(a, dtype=np.float64)
     arr.setflags(write=False)
     return arr
@@ -82,14 +120,18 @@ def _readonly(a: Any) -> np.ndarray:
 class MagCalibration:
     """A magnetometer calibration: ``calibrated = soft_iron @ (m - offset)``, ``|calibrated| ~= field``.
 
+    Every instance is checked when it is made (by a fit, by :meth:`from_dict` from a hand-edited file, or
+    directly): a field out of its range raises :class:`CalibrationFieldError` naming it.
+
     Attributes
     ----------
     offset : numpy.ndarray, (3,)
-        Hard-iron offset V, input units.
+        Hard-iron offset V, in :attr:`units`; finite.
     soft_iron : numpy.ndarray, (3, 3)
-        Symmetric positive definite correction W, det(W) = 1; identity for model 4, diagonal for model 7.
+        Symmetric positive definite correction W (condition number <= 10), dimensionless; det(W) = 1 for a
+        fit; identity for model 4, diagonal for model 7.
     field : float
-        Fitted field strength B, input units.
+        Fitted field strength B, in :attr:`units`; finite, > 0.
     fit_error : float
         Percent, NXP's definition on the final model: ``100 * sqrt(mean((|c|^2 - B^2)^2)) / (2 B^2)`` over the
         non-outlier samples (for small errors about ``100 * RMS(|c| - B) / B``).
@@ -105,7 +147,10 @@ class MagCalibration:
     outliers : int
         Samples whose residual exceeded 5 robust sigmas (disturbances), down-weighted by the fit.
     units : str
-        Units of the input ("uT", "nT", "mG" or "G").
+        Units of the readings it was fitted on, and of ``offset`` and ``field``: "uT", "nT", "mG" or "G".
+    evidence : CalibrationEvidence or None
+        What independent evidence on the fitted log said of it (see
+        :func:`sensorframes.calibration_evidence.score_calibration`); None when not scored.
     """
 
     offset: np.ndarray
@@ -118,38 +163,73 @@ class MagCalibration:
     dropped: int = 0
     outliers: int = 0
     units: str = "uT"
+    evidence: CalibrationEvidence | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "offset", _readonly(self.offset).reshape(3))
-        object.__setattr__(self, "soft_iron", _readonly(self.soft_iron).reshape(3, 3))
-        object.__setattr__(self, "field", float(self.field))
-        object.__setattr__(self, "fit_error", float(self.fit_error))
-        object.__setattr__(self, "coverage", float(self.coverage))
-        for name in ("model", "samples", "dropped", "outliers"):
-            object.__setattr__(self, name, int(getattr(self, name)))
+        names = [f.name for f in dataclasses.fields(self) if f.name != "evidence"]
+        for name, value in checked_fields(*(getattr(self, n) for n in names)).items():
+            object.__setattr__(self, name, _readonly(value) if isinstance(value, np.ndarray) else value)
+        if self.evidence is not None and not isinstance(self.evidence, CalibrationEvidence):
+            raise CalibrationFieldError("evidence", f"must be a CalibrationEvidence or None, got "
+                                        f"{type(self.evidence).__name__}")
 
-    def apply(self, mag: Any) -> np.ndarray:
-        """Calibrated readings ``W @ (m - V)`` for readings of any shape (..., 3), input units; a new array.
+    def apply(self, mag: Any, units: str | None = None) -> np.ndarray:
+        """Calibrated readings ``W @ (m - V)`` for readings of any shape (..., 3); a new array.
 
         Parameters
         ----------
         mag : array_like, shape (..., 3)
-            Raw readings of the calibrated sensor, in its own axes and in :attr:`units`.
+            Raw readings of the calibrated sensor, in its own axes.
+        units : {"uT", "nT", "mG", "G"}, optional
+            Units of ``mag``, default :attr:`units`. Other units are converted (see :meth:`to_units`), never
+            applied as they are; the result is in ``units``.
 
         Returns
         -------
         numpy.ndarray, shape (..., 3)
-            ``soft_iron @ (m - offset)``, float64, same axes and units; ``|result| ~= field``.
+            ``soft_iron @ (m - offset)``, float64, same axes, in ``units``; ``|result| ~= field``. Each row
+            is computed on its own (no matrix product whose rounding depends on how many rows there are),
+            so splitting the readings into blocks gives the same bits.
 
         Raises
         ------
         ValueError
-            ``mag`` is not of shape (..., 3).
+            ``mag`` is not of shape (..., 3); unknown ``units``.
         """
+        if units is not None and unit(units) != self.units:
+            return self.to_units(units).apply(mag)
         m = np.asarray(mag, dtype=np.float64)
         if m.shape[-1:] != (3,):
             raise ValueError(f"magnetometer readings must have shape (..., 3), got {m.shape}")
-        return (m - self.offset) @ self.soft_iron.T
+        d = m - self.offset
+        w = self.soft_iron
+        out = np.empty(d.shape)
+        for i in range(3):
+            out[..., i] = w[i, 0] * d[..., 0] + w[i, 1] * d[..., 1] + w[i, 2] * d[..., 2]
+        return out
+
+    def to_units(self, units: str) -> MagCalibration:
+        """The same calibration for readings in ``units``: offset and field converted, soft iron unchanged.
+
+        Parameters
+        ----------
+        units : {"uT", "nT", "mG", "G"}
+
+        Returns
+        -------
+        MagCalibration
+            ``self`` when ``units`` are already :attr:`units`; else a copy with ``offset`` and ``field``
+            multiplied by the factor from :attr:`units` to ``units`` (uT -> nT: 1000) and ``units`` set.
+
+        Raises
+        ------
+        ValueError
+            Unknown ``units``.
+        """
+        k = factor(self.units, unit(units))
+        if k == 1.0 and units == self.units:
+            return self
+        return dataclasses.replace(self, offset=self.offset * k, field=self.field * k, units=units)
 
     def as_fusion(self) -> tuple[np.ndarray, np.ndarray]:
         """(S, h) for x-io Fusion's ``calibrated = S @ (uncalibrated - h)``.
@@ -195,7 +275,8 @@ class MagCalibration:
         dict
             One key per attribute: ``offset`` (3 floats, in :attr:`units`), ``soft_iron`` (3 rows of
             3, dimensionless), ``field`` (in :attr:`units`), ``fit_error`` (percent), ``coverage``
-            (0..1), ``model``, ``samples``, ``dropped``, ``outliers``, ``units``.
+            (0..1), ``model``, ``samples``, ``dropped``, ``outliers``, ``units``, and ``evidence``
+            (:meth:`CalibrationEvidence.to_dict`, or None).
         """
         return {
             "offset": self.offset.tolist(),
@@ -208,17 +289,18 @@ class MagCalibration:
             "dropped": self.dropped,
             "outliers": self.outliers,
             "units": self.units,
+            "evidence": None if self.evidence is None else self.evidence.to_dict(),
         }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> MagCalibration:
-        """Inverse of :meth:`to_dict`.
+        """Inverse of :meth:`to_dict`, checking every field (a calibration file may have been edited by hand).
 
         Parameters
         ----------
         d : dict
             As :meth:`to_dict` writes it; keys that are not attributes are ignored, and missing
-            ``dropped``, ``outliers``, ``units`` take their defaults (0, 0, ``"uT"``).
+            ``dropped``, ``outliers``, ``units``, ``evidence`` take their defaults (0, 0, ``"uT"``, None).
 
         Returns
         -------
@@ -226,100 +308,109 @@ class MagCalibration:
 
         Raises
         ------
-        TypeError
-            A required key (``offset``, ``soft_iron``, ``field``, ``fit_error``, ``coverage``,
-            ``model``, ``samples``) is missing.
+        CalibrationFieldError
+            (a ``ValueError``) naming the field: a required key (``offset``, ``soft_iron``, ``field``,
+            ``fit_error``, ``coverage``, ``model``, ``samples``) missing; ``soft_iron`` not 3x3, not
+            symmetric, not positive definite (a reflection, a rotation, a singular matrix) or of condition
+            number > 10; a non-finite ``offset``; a ``field`` that is not a finite number > 0; unknown
+            ``units``; counts that are not whole numbers >= 0; ``coverage`` outside [0, 1]; a malformed
+            ``evidence``. ``d`` not a dict: ValueError.
         """
-        return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
+        if not isinstance(d, dict):
+            raise ValueError(f"a calibration must be a JSON object (a dict), got {type(d).__name__}")
+        required = [f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING]
+        missing = [k for k in required if k not in d]
+        if missing:
+            also = f" (and {', '.join(missing[1:])})" if missing[1:] else ""
+            raise CalibrationFieldError(missing[0], "missing" + also)
+        kwargs = {k: d[k] for k in (f.name for f in dataclasses.fields(cls)) if k in d}
+        if kwargs.get("evidence") is not None:
+            try:
+                kwargs["evidence"] = CalibrationEvidence.from_dict(kwargs["evidence"])
+            except ValueError as exc:
+                raise CalibrationFieldError("evidence", str(exc)) from None
+        return cls(**kwargs)
 
 
-def field_directions_coverage(vectors: Any) -> float:
-    """Share (0..1) of the 288 equal-area direction cells visited by the directions of ``vectors`` (N, 3).
+class RefusalCause(enum.Enum):
+    """Why ``model="auto"`` did not keep a model."""
 
-    Cells: 12 bands of equal width in the unit vector's z component (equal area on the sphere) times
-    24 azimuth sectors of 15 degrees.
+    NOT_DETERMINED = "not_determined"  # the fit refused: too few samples or directions, not an ellipsoid, ...
+    COVERAGE = "coverage"  # determined, but covering less of the directions than the model needs
+    EVIDENCE = "evidence"  # determined and covered, but the independent evidence says it does not help
 
-    Parameters
+
+@dataclass(frozen=True)
+class ModelRefusal:
+    """One model ``model="auto"`` tried and did not keep.
+
+    Attributes
     ----------
-    vectors : array_like, (N, 3)
-        Field vectors in any axes and units (only their directions count); zero rows are skipped.
-
-    Returns
-    -------
-    float
-        Visited cells / 288, in [0, 1].
+    model : int
+        4, 7 or 10.
+    cause : RefusalCause
+    message : str
+        A sentence saying why (the fit's own message, or the coverage or evidence that failed).
+    calibration : MagCalibration or None
+        The fitted calibration (with its evidence) when the fit succeeded, None when it was not determined.
     """
-    v = np.asarray(vectors, dtype=np.float64).reshape(-1, 3)
-    n = np.linalg.norm(v, axis=1)
-    v = v[n > 0] / n[n > 0, None]
-    band = np.minimum(((v[:, 2] + 1.0) * 0.5 * COVERAGE_TILT_BANDS).astype(np.int64), COVERAGE_TILT_BANDS - 1)
-    az = np.arctan2(v[:, 1], v[:, 0]) % (2 * np.pi)
-    sector = np.minimum((az / (2 * np.pi) * COVERAGE_AZIMUTH_SECTORS).astype(np.int64), COVERAGE_AZIMUTH_SECTORS - 1)
-    ncells = COVERAGE_TILT_BANDS * COVERAGE_AZIMUTH_SECTORS
-    visited = np.bincount(band * COVERAGE_AZIMUTH_SECTORS + sector, minlength=ncells) > 0
-    return int(visited.sum()) / ncells
+
+    model: int
+    cause: RefusalCause
+    message: str
+    calibration: MagCalibration | None = None
 
 
-def _clean(mag: Any, model: int) -> tuple[np.ndarray, int]:
-    m = np.asarray(mag, dtype=np.float64)
-    if m.ndim != 2 or m.shape[1] != 3:
-        raise ValueError(f"magnetometer readings must have shape (N, 3), got {m.shape}")
-    finite = np.all(np.isfinite(m), axis=1)
-    m = m[finite]
-    need = MIN_SAMPLES_PER_PARAMETER * model
-    if m.shape[0] < need:
-        raise ValueError(
-            f"too few samples for the {model}-parameter calibration: {m.shape[0]} finite "
-            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}; {RECORD_HINT}"
-        )
-    return m, int((~finite).sum())
+class CalibrationRefused(ValueError):
+    """No calibration kept: :attr:`refusals` holds one :class:`ModelRefusal` per model tried, in order."""
+
+    def __init__(self, refusals: tuple[ModelRefusal, ...]) -> None:
+        self.refusals = tuple(refusals)
+        lines = "\n  ".join(f"model {r.model} ({r.cause.value}): {r.message}" for r in self.refusals)
+        super().__init__(f"no magnetometer calibration kept (use the raw readings as they are):\n  {lines}")
 
 
-def _canonical_subset(m: np.ndarray) -> np.ndarray:
-    """At most about _MAX_REFINE samples, chosen and ordered independently of the input order.
-
-    Rows are chosen by a hash of their bits (not their position) and sorted lexicographically, so that the
-    fit is the same, bit for bit, for any permutation of the samples.
-    """
-    k = -(-m.shape[0] // _MAX_REFINE)
-    if k > 1:
-        bits = np.ascontiguousarray(m).view(np.uint64)
-        h = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
-        h ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
-        h ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
-        h ^= h >> np.uint64(31)
-        h *= np.uint64(0xBF58476D1CE4E5B9)
-        h ^= h >> np.uint64(29)
-        m = m[h % np.uint64(k) == 0]
-    return m[np.lexsort((m[:, 2], m[:, 1], m[:, 0]))]
-
-
-def _check_physical(w: np.ndarray, b: float, scale: float, field_range: tuple[float, float], units: str) -> None:
-    evals = np.linalg.eigvalsh(w)
-    if not np.all(evals > 0):
-        raise ValueError(f"the fitted soft iron is not positive definite (not an ellipsoid); {RECORD_HINT}")
-    if evals[-1] / evals[0] > MAX_SOFT_IRON_CONDITION:
-        raise ValueError(
-            f"implausible soft iron: condition number {evals[-1] / evals[0]:.1f} > {MAX_SOFT_IRON_CONDITION:g} "
-            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data, or {RECORD_HINT}"
-        )
-    b_ut = b * scale
-    if not field_range[0] <= b_ut <= field_range[1]:
-        raise ValueError(
-            f"fitted field strength {b:.6g} {units} = {b_ut:.4g} uT is outside the plausible geomagnetic range "
-            f"{field_range[0]:g}..{field_range[1]:g} uT: wrong units (pass units=...) or a disturbed recording"
-        )
+def _auto(fit_one, score) -> MagCalibration:
+    """``model="auto"``: the first of :data:`AUTO_MODELS` determined, covered and helping, or CalibrationRefused."""
+    refusals = []
+    for model in AUTO_MODELS:
+        try:
+            cal = fit_one(model)
+        except ValueError as exc:
+            refusals.append(ModelRefusal(model, RefusalCause.NOT_DETERMINED, str(exc)))
+            continue
+        cal = dataclasses.replace(cal, evidence=score(cal))
+        if cal.coverage < MIN_COVERAGE[model]:
+            refusals.append(ModelRefusal(model, RefusalCause.COVERAGE, (
+                f"covers {cal.coverage:.0%} of the directions, the {model}-parameter model needs "
+                f"{MIN_COVERAGE[model]:.0%}; {RECORD_HINT}"), cal))
+            continue
+        if not cal.evidence.helps:
+            why = "; ".join(f"{f.kind.value} {f.raw:.4g} -> {f.calibrated:.4g} {f.kind.unit} ({f.verdict.value})"
+                            for f in cal.evidence.reasons)
+            refusals.append(ModelRefusal(model, RefusalCause.EVIDENCE, f"the evidence says it does not help: {why}",
+                                         cal))
+            continue
+        return cal
+    raise CalibrationRefused(tuple(refusals))
 
 
 def calibrate_magnetometer(
     mag: Any,
-    model: int = 10,
+    model: int | Literal["auto"] = "auto",
     *,
+    accel: Any = None,
+    gyro: Any = None,
+    rate_hz: float | None = None,
+    gyro_units: str = "deg/s",
+    accel_units: str = "g",
+    field_model: tuple[float, float] | None = None,
+    units: str = "uT",
     max_iterations: int = 100,
     robust: bool = True,
-    units: str = "uT",
     field_range: tuple[float, float] = (10.0, 100.0),
     min_coverage: float = 0.0,
+    window_s: float = 1.0,
 ) -> MagCalibration:
     """Fit hard iron, soft iron and field strength to magnetometer readings taken in many orientations.
 
@@ -328,73 +419,76 @@ def calibrate_magnetometer(
     mag : array_like, (N, 3)
         Raw magnetometer readings in sensor axes (any axis convention: the calibration is per sensor).
         Non-finite rows are dropped and counted; at least ``10 * model`` finite rows are needed.
-    model : {4, 7, 10}
+    model : {"auto", 4, 7, 10}
         4: hard iron and field (sphere fit); 7: plus diagonal soft iron (axis-aligned ellipsoid);
-        10: plus full symmetric soft iron (general ellipsoid).
+        10: plus full symmetric soft iron (general ellipsoid). ``"auto"`` (default): 10, 7, then 4, keeping
+        the first that is determined, covers at least ``MIN_COVERAGE[model]`` of the directions and that
+        the evidence says helps (see Notes); raises :class:`CalibrationRefused` when none is kept. An
+        explicit model is fitted and scored, never refused on its evidence: read ``result.evidence.helps``.
+    accel, gyro : array_like, (N, 3), optional
+        Accelerometer (``accel_units``, either sign convention) and gyroscope (``gyro_units``, right-hand
+        rule) of the same rows, in the magnetometer's axes: the independent evidence (the dip; the field's
+        direction in the gyro-propagated frame). Rows must be consecutive samples for ``gyro``.
+    rate_hz : float, optional
+        Sample rate in Hz (> 0), needed with ``gyro``.
+    gyro_units : {"deg/s", "rad/s"}
+    accel_units : {"g", "m/s^2"}
+    field_model : (float, float), optional
+        The field model at the log's place and date: inclination (degrees, positive down) and total
+        intensity (microtesla), e.g. from WMM; the mean dip and ``|m|`` are then compared with them.
+    units : {"uT", "nT", "mG", "G"}
+        Units of ``mag``; results are in the same units. Used for the field-strength check and the model.
     max_iterations : int
         Levenberg-Marquardt/IRLS iterations before giving up (ValueError).
     robust : bool
         Huber-weighted refinement (True) so that disturbed samples are down-weighted; False: plain least squares.
-    units : {"uT", "nT", "mG", "G"}
-        Units of ``mag``; results are in the same units. Used only for the field-strength check.
     field_range : (float, float)
         Plausible field strength in uT (default 10..100: the geomagnetic field is 22..67 uT at the surface).
     min_coverage : float
         Refuse if the share of direction cells visited (see :func:`field_directions_coverage`) is lower.
+    window_s : float
+        Length in seconds of the gyroscope evidence's windows.
 
     Returns
     -------
     MagCalibration
+        With :attr:`~MagCalibration.evidence`: the figures raw vs calibrated on this log and the verdict.
 
     Raises
     ------
+    CalibrationRefused
+        ``"auto"`` kept no model; ``.refusals`` says why for each (a ``ValueError``).
     ValueError
-        Too few finite samples; orientations that do not determine the model (a ring or a small patch of
-        directions); a fit that is not an ellipsoid; soft iron with condition number > 10; a field outside
-        ``field_range``; coverage below ``min_coverage``; no convergence.
+        An explicit model that the readings do not determine: too few finite samples; orientations that do not
+        determine it (a ring or a small patch of directions); a fit that is not an ellipsoid; soft iron with
+        condition number > 10; a field outside ``field_range``; coverage below ``min_coverage``; no
+        convergence. Bad arguments (shapes, units, model) for any model.
 
     Notes
     -----
+    The coverage each model needs (:data:`MIN_COVERAGE`) and the rule were set by measurement: see the
+    module's docstring, "How the coverage was set".
+
     With more than 100,000 samples the fit uses a subset of about 100,000 of them, chosen by a hash of each
     row's values (so independent of sample order) and sorted; fit error, outliers and coverage use every
     sample. The fit itself is independent of the order of the samples, bit for bit.
     """
-    if model not in (4, 7, 10):
-        raise ValueError(f"model must be 4, 7 or 10, got {model!r}")
-    if units not in UNIT_SCALES_UT:
-        raise ValueError(f"units must be one of {sorted(UNIT_SCALES_UT)}, got {units!r}")
-    m, dropped = _clean(mag, model)
-    # normalise: centred, unit RMS radius, so the algebraic fit is well conditioned at any units
-    sub = _canonical_subset(m)
-    c0 = sub.mean(axis=0)
-    s = float(np.sqrt(np.mean(np.sum((sub - c0) ** 2, axis=1))))
-    if not s > 0:
-        raise ValueError(f"all readings are identical: the sensor was not turned; {RECORD_HINT}")
-    sub = (sub - c0) / s
-    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov(sub.T)), 0.0))
-    if spread[0] < 0.05 * spread[-1]:
-        raise not_determined(
-            model,
-            f"the readings lie close to a plane (thickness {spread[0] / spread[-1]:.1%} "
-            "of their extent): a ring of directions, as from rotation about one axis only",
-        )
-    theta = initial_parameters(sub, model, robust)
-    theta, hess, sigma, weights = refine(sub, theta, model, max_iterations, robust)
-    check_determined(hess, sigma, weights, model)
-    centre, wp = unpack(theta, model)
-    offset = c0 + s * centre
-    w_raw = wp / s  # |w_raw (m - offset)| = 1 on the ellipsoid
-    b = float(np.linalg.det(w_raw)) ** (-1.0 / 3.0) if np.linalg.det(w_raw) > 0 else float("nan")
-    w = np.eye(3) if model == 4 else b * w_raw  # model 4: exactly the identity (no rounding)
-    _check_physical(w, b, UNIT_SCALES_UT[units], field_range, units)
-    cal = (m - offset) @ w.T
-    n = np.linalg.norm(cal, axis=1)
-    outlier = np.abs(n - b) > OUTLIER_SIGMAS * sigma * s  # sigma is in normalised units
-    inl = n[~outlier]
-    fit_error = 100.0 * np.sqrt(np.mean((inl * inl - b * b) ** 2)) / (2.0 * b * b)
-    coverage = field_directions_coverage(cal[~outlier])
-    if coverage < min_coverage:
-        raise ValueError(
-            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}; {RECORD_HINT}"
-        )
-    return MagCalibration(offset, w, b, fit_error, coverage, model, m.shape[0], dropped, int(outlier.sum()), units)
+    if model != "auto" and (isinstance(model, bool) or model not in (4, 7, 10)):
+        raise ValueError(f"model must be 4, 7 or 10 (or 'auto'), got {model!r}")
+    units = unit(units)
+    raw = np.asarray(mag, dtype=np.float64)
+    if raw.ndim != 2 or raw.shape[1] != 3:
+        raise ValueError(f"magnetometer readings must have shape (N, 3), got {raw.shape}")
+
+    def fit_one(k: int) -> MagCalibration:
+        m, dropped = clean(raw, k)
+        offset, w, b, fit_error, coverage, outliers = fit(m, k, max_iterations, robust, units, field_range,
+                                                          min_coverage)
+        return MagCalibration(offset, w, b, fit_error, coverage, k, m.shape[0], dropped, outliers, units)
+
+    log = LogEvidence(raw, accel=accel, gyro=gyro, rate_hz=rate_hz, gyro_units=gyro_units, accel_units=accel_units,
+                      field_model=field_model, units=units, window_s=window_s)  # inputs checked before any fit
+    if model == "auto":
+        return _auto(fit_one, log.score)
+    cal = fit_one(model)
+    return dataclasses.replace(cal, evidence=log.score(cal))
