@@ -122,8 +122,9 @@ def gyro_windows(gyro_rad: np.ndarray, rate_hz: float, window_s: float) -> tuple
     return start[ok], end[ok], np.swapaxes(matrix_from_quaternion(delta[ok]), -1, -2)
 
 
-def window_angles(directions: np.ndarray, start: np.ndarray, end: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """Degrees between the unit field at each window's start and the one at its end carried back into the
-    start's sensor axes by the gyroscope's rotation (zero for a field fixed in the world)."""
-    back = np.einsum("nij,nj->ni", active, directions[end])
-    return np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", directions[start], back), -1.0, 1.0)))
+def window_angles(first: np.ndarray, last: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """Degrees between the unit field at each window's start (``first``, (n, 3)) and the one at its end
+    (``last``) carried back into the start's sensor axes by the gyroscope's rotation ``active`` (n, 3, 3):
+    zero for a field fixed in the world."""
+    back = np.einsum("nij,nj->ni", active, last)
+    return np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", first, back), -1.0, 1.0)))

@@ -96,7 +96,6 @@ _GYRO_RAD = {"deg/s": math.pi / 180.0, "rad/s": 1.0}  # TEMPORARY: to be read fr
 _ACCEL_G = {"g": 1.0, "m/s^2": STANDARD_GRAVITY}  # one g in the accelerometer's units (same)
 
 
-
 class EvidenceKind(enum.Enum):
     """The evidence figures, in the order :attr:`CalibrationEvidence.figures` holds them."""
 
@@ -404,7 +403,10 @@ class LogEvidence:
         cal = np.asarray(calibration.apply(raw, units=self.units), dtype=np.float64)
         ok = finite_rows(raw) & finite_rows(cal)  # the rows every figure uses
         lengths = (norms(raw), norms(cal))
-        directions = [unit_rows(m, n) for m, n in zip((raw, cal), lengths)]
+
+        def directions(rows: np.ndarray) -> list[np.ndarray]:  # unit raw and calibrated fields at rows
+            return [unit_rows(m[rows], n[rows]) for m, n in zip((raw, cal), lengths)]
+
         support = int(ok.sum())
         means = [float(n[ok].mean()) if support else float("nan") for n in lengths]
         scatter = [robust_std(n[ok]) / float(np.median(n[ok])) if support else float("nan") for n in lengths]
@@ -417,8 +419,7 @@ class LogEvidence:
             keep = ok[self.rest]  # of the rest rows, those with a finite field
             n_rest = int(keep.sum())
             rows = np.flatnonzero(self.rest)[keep]
-            angles = dips(self.accel[keep], directions[0][rows], directions[1][rows]) if n_rest else \
-                (np.empty(0), np.empty(0))
+            angles = dips(self.accel[keep], *directions(rows)) if n_rest else (np.empty(0), np.empty(0))
             if n_rest:
                 dip_mean = (float(angles[0].mean()), float(angles[1].mean()))
             figures.append(_figure(EvidenceKind.DIP_SCATTER, *(robust_std(d) for d in angles), n_rest))
@@ -428,7 +429,8 @@ class LogEvidence:
         if self.windows is not None:
             start, end, active = self.windows
             good = ok[start] & ok[end]
-            rms = [robust_rms(window_angles(d, start[good], end[good], active[good])) for d in directions]
+            pairs = zip(directions(start[good]), directions(end[good]))
+            rms = [robust_rms(window_angles(first, last, active[good])) for first, last in pairs]
             figures.append(_figure(EvidenceKind.GYRO_AGREEMENT, *rms, int(good.sum())))
         have = {f.kind: f for f in figures}
         ordered = tuple(have.get(k) or EvidenceFigure(k, float("nan"), float("nan"), TOLERANCE[k][0], 0)
