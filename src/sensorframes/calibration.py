@@ -149,7 +149,12 @@ class MagCalibration:
         m = np.asarray(mag, dtype=np.float64)
         if m.shape[-1:] != (3,):
             raise ValueError(f"magnetometer readings must have shape (..., 3), got {m.shape}")
-        return (m - self.offset) @ self.soft_iron.T
+        d = m - self.offset
+        w = self.soft_iron
+        out = np.empty(d.shape, dtype=np.float64)
+        for i in range(3):  # elementwise, in a fixed order: a BLAS product's rounding depends on the block
+            out[..., i] = (w[i, 0] * d[..., 0] + w[i, 1] * d[..., 1]) + w[i, 2] * d[..., 2]
+        return out
 
     def as_fusion(self) -> tuple[np.ndarray, np.ndarray]:
         """(S, h) for x-io Fusion's ``calibrated = S @ (uncalibrated - h)``.
