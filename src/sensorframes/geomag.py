@@ -51,7 +51,8 @@ WMM_VALID_FROM = 2025.0  # WMM2025 epoch
 WMM_VALID_TO = 2030.0  # exclusive: the next model takes over
 BLACKOUT_H_NT = 2000.0  # WMM military specification (MIL-PRF-89500B) blackout threshold
 CAUTION_H_NT = 6000.0  # caution threshold of the same specification
-_ALT_RANGE_KM = (-1.0, 850.0)  # altitude range over which the WMM is specified
+ALT_RANGE_KM = (-1.0, 850.0)  # altitude range over which the WMM is specified
+_ALT_RANGE_KM = ALT_RANGE_KM
 _CHUNK = 50_000  # points per model evaluation: keeps the per-degree temporaries in cache-friendly sizes
 
 
