@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import csv
 
+import numpy as np
+
 from ..errors import UsageError
 
 DELIMITERS = {",": ",", ";": ";", "\t": "\t", "tab": "\t", "\\t": "\t", "|": "|"}
@@ -18,13 +20,13 @@ DELIMITERS = {",": ",", ";": ";", "\t": "\t", "tab": "\t", "\\t": "\t", "|": "|"
 
 def delimiter_of(text: str, given: str | None = None) -> str:
     """The field delimiter: ``given`` (a :data:`DELIMITERS` spelling), else the one of ``,``, ``;``,
-    tab that splits the header line ``text`` into the most fields (``,`` on a tie)."""
+    tab, ``|`` that splits the header line ``text`` into the most fields (``,`` on a tie)."""
     if given is not None:
         if given not in DELIMITERS:
             raise UsageError(f"--delimiter must be one of , ; tab |, got {given!r}")
         return DELIMITERS[given]
     counts = {}
-    for d in (",", ";", "\t"):
+    for d in (",", ";", "\t", "|"):
         try:
             counts[d] = len(next(csv.reader([text], delimiter=d)))
         except csv.Error:
@@ -57,7 +59,10 @@ def passthrough_type(arr):
     filled = pc.not_equal(cells, "")
     if not pc.any(filled).as_py():
         return pa.float64()  # nothing to go by yet: the commonest kind
-    if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, r"^[+-]?\d+$"))).as_py():
+    integer = pc.match_substring_regex(cells, r"^[+-]?\d+$")
+    # an integer of 16 digits or more (2**53 has 16) may be rounded by float64 (epoch ns or us stamps)
+    large = pc.any(pc.and_(integer, pc.greater_equal(pc.utf8_length(pc.utf8_ltrim(cells, "+-0")), 16))).as_py()
+    if pc.all(pc.or_(pc.invert(filled), integer)).as_py():
         try:
             ints = as_passthrough(arr, pa.int64())
         except (pa.ArrowInvalid, OverflowError):  # beyond int64: kept as the text it is
@@ -65,6 +70,8 @@ def passthrough_type(arr):
         low, high = pc.min(ints).as_py(), pc.max(ints).as_py()
         if high >= INT64_FROM or low <= -INT64_FROM:
             return pa.int64()
+    elif large:  # large integers among decimals: neither int64 nor float64 keeps them exactly
+        return pa.string()
     grammar = r"^[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|(?i:nan|inf|infinity))$"
     if pc.all(pc.or_(pc.invert(filled), pc.match_substring_regex(cells, grammar))).as_py():
         return pa.float64()
@@ -81,3 +88,20 @@ def as_passthrough(arr, typ):
     cells = _trimmed_strings(arr)
     cells = pc.if_else(pc.equal(cells, ""), pa.scalar(None, pa.string()), cells)
     return pc.cast(cells, typ)
+
+
+def joined_columns(parts: list[dict[str, object]], wanted) -> dict[str, object]:
+    """Columns of consecutive pieces of a block as one (NumPy arrays, or Arrow arrays for pass-through)."""
+    import pyarrow as pa
+
+    if len(parts) == 1:
+        return parts[0]
+    out: dict[str, object] = {}
+    for n in wanted:
+        pieces = [p[n] for p in parts]
+        if isinstance(pieces[0], np.ndarray):
+            out[n] = np.concatenate(pieces)
+        else:
+            arrays = [c for p in pieces for c in (p.chunks if isinstance(p, pa.ChunkedArray) else [p])]
+            out[n] = pa.chunked_array(arrays, type=pieces[0].type)
+    return out

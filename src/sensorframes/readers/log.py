@@ -53,14 +53,26 @@ def sensor_columns(facts: LayoutFacts, given: Given) -> dict[str, tuple[str, ...
     return out
 
 
+KEPT_ERRORS = 20
+"""Malformed rows a :class:`LogSource` keeps as examples (all of them are counted)."""
+
+
+class _SampleFull(Exception):
+    """The sample has read as many rows, good or malformed, as it may."""
+
+
 class LogSource:
-    """A log opened once (a :class:`~.read.Reader`): its facts, a memoised sample, its passes."""
+    """A log opened once (a :class:`~.read.Reader`): its facts, a memoised sample, its passes.
+
+    ``skipped``: the first :data:`KEPT_ERRORS` malformed rows met (``skipped_count``: all of them).
+    """
 
     def __init__(self, reader: Reader, label: str | None = None):
         self.reader = reader
         self.label = label or reader.label
         self._sample: Sample | None = None
         self.skipped: list = []
+        self.skipped_count = 0
 
     @property
     def names(self) -> list[str]:
@@ -99,18 +111,32 @@ class LogSource:
         return self._sample
 
     def _read(self, numeric: list[str], time: str | None, limit: int | None) -> Sample:
+        """Rows up to ``limit``, malformed ones counted in: a log of malformed rows is not read to its end."""
         passthrough = [time] if time else []
         parts: dict[str, list] = {n: [] for n in numeric + passthrough}
         rows, complete = 0, True
+        self.skipped, self.skipped_count = [], 0
+
+        def skip(err) -> None:
+            self.skipped_count += 1
+            if len(self.skipped) < KEPT_ERRORS:
+                self.skipped.append(err)
+            if limit is not None and rows + self.skipped_count >= limit:
+                raise _SampleFull
+
         try:
-            for chunk in self.reader.chunks(numeric, passthrough, on_error="skip", on_skip=self.skipped.append):
-                take = chunk.rows if limit is None else min(chunk.rows, limit - rows)
+            for chunk in self.reader.chunks(numeric, passthrough, on_error="skip", on_skip=skip):
+                take = chunk.rows if limit is None else max(0, min(chunk.rows, limit - rows - self.skipped_count))
                 for n in parts:
                     parts[n].append(chunk.columns[n][:take])
                 rows += take
-                if limit is not None and rows >= limit:
+                if limit is not None and rows + self.skipped_count >= limit:
                     complete = False
                     break
+        except _SampleFull:
+            complete = False
+            if rows == 0:
+                raise self.skipped[0].as_error() from None
         except DataError:
             if self.skipped:  # every row was malformed: the first one is the news, not "no data rows"
                 raise self.skipped[0].as_error() from None
@@ -192,5 +218,5 @@ def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: 
         data = source.read_all(facts, given)
     notes: tuple[Note, ...] = ()
     if source.skipped:
-        notes = (info(f"{len(source.skipped)} malformed rows left out, the first: {source.skipped[0].as_error()}"),)
+        notes = (info(f"{source.skipped_count} malformed rows left out, the first: {source.skipped[0].as_error()}"),)
     return Recording(conv, dict(data.columns), str(path), notes)

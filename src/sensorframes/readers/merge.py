@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import os
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -30,16 +31,27 @@ from ..log_conventions import LayoutFacts
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv")
 """The Sensor Logger files read."""
+MAX_MEMBER_BYTES = 1 << 30
+"""The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
+def _too_large(name: str, size: int, label: str) -> DataError:
+    return DataError(f"{name} holds {size:,} bytes; a Sensor Logger file is read into memory whole and may hold at "
+                     f"most {MAX_MEMBER_BYTES:,} (split the recording, or convert it to Parquet)", label)
+
+
 def _members(path: Path, raw=None) -> dict[str, bytes]:
-    """The Sensor Logger files of a folder or a zip (found at any depth), by file name."""
+    """The Sensor Logger files of a folder or a zip (found at any depth), by file name, each of at
+    most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
     out: dict[str, bytes] = {}
+    label = str(path)
     if path.is_dir():
         for name in FILES:
             hits = sorted(path.rglob(name))
             if hits:
+                if hits[0].stat().st_size > MAX_MEMBER_BYTES:
+                    raise _too_large(name, hits[0].stat().st_size, label)
                 out[name] = hits[0].read_bytes()
         return out
     try:
@@ -47,9 +59,13 @@ def _members(path: Path, raw=None) -> dict[str, bytes]:
             for info in zf.infolist():
                 base = os.path.basename(info.filename)
                 if base in FILES and base not in out:
+                    if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
+                        raise _too_large(info.filename, info.file_size, label)
                     out[base] = zf.read(info)
-    except (zipfile.BadZipFile, OSError, EOFError) as exc:
-        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", str(path)) from None
+    # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
+    except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
+            ValueError) as exc:
+        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", label) from None
     return out
 
 
@@ -143,7 +159,8 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     meta: dict[str, object] = {}
     if "Location.csv" in files:
         loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
-        lat, lon = np.nanmedian(loc["latitude"]), np.nanmedian(loc["longitude"])
+        lat, lon = (np.median(v[np.isfinite(v)]) if np.isfinite(v).any() else np.nan
+                    for v in (loc["latitude"], loc["longitude"]))
         if np.isfinite(lat) and np.isfinite(lon):
             meta["location"] = (float(lat), float(lon))
     return pa.table(cols), notes, meta, _facts(cols, meta)

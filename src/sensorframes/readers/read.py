@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, RowError, UsageError
-from .cells import as_passthrough, delimiter_of, passthrough_type
+from .cells import as_passthrough, delimiter_of, joined_columns, passthrough_type
 from .formats import sniff_format
 
 BLOCK_BYTES = 2 << 20
@@ -43,6 +43,9 @@ BATCH_ROWS = 32_768
 """Default Parquet batch size in rows."""
 MAX_LINE_BYTES = 1 << 20
 """The longest CSV line read (1 MiB); a longer one is bad data at its line."""
+SCAN_LINES = 256
+"""A rejected block is cut in halves until its pieces holding bad rows have at most this many lines,
+which are then scanned row by row in Python (the rest is parsed by Arrow)."""
 
 _FLAG = re.compile(r"[ \t]*(?:true|false|1|0)[ \t]*", re.IGNORECASE)
 _NUMBER = re.compile(
@@ -312,7 +315,7 @@ class Reader:
             except pa.ArrowInvalid:
                 if not block.strip(b"\r\n"):
                     continue
-                cols, errors = self._scan_block(block, first, wanted, index, text_cols)
+                cols, errors = self._split_block(block, first, wanted, index, text_cols, options)
                 if errors and on_error != "skip":
                     raise errors[0].as_error() from None
                 for err in errors:
@@ -325,6 +328,34 @@ class Reader:
             self.rows_read += n
             if n:
                 yield Chunk(cols, first, n)
+
+    def _split_block(self, block: bytes, first: int, wanted, index, text_cols, options):
+        """A block Arrow rejected, halved at line ends until the pieces with bad rows have at most
+        :data:`SCAN_LINES` lines, scanned row by row (:meth:`_scan_block`); Arrow parses the rest."""
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        lines = block.count(b"\n") + (not block.endswith(b"\n"))
+        if lines <= SCAN_LINES:
+            return self._scan_block(block, first, wanted, index, text_cols)
+        cut = block.find(b"\n", len(block) // 2)
+        if cut < 0 or cut == len(block) - 1:
+            cut = block.rfind(b"\n", 0, len(block) - 1)
+        if cut < 0:
+            return self._scan_block(block, first, wanted, index, text_cols)
+        parts, errors = [], []
+        for piece, start in ((block[: cut + 1], first), (block[cut + 1 :], first + block.count(b"\n", 0, cut + 1))):
+            try:
+                table = pacsv.read_csv(io.BytesIO(piece), read_options=options[0], parse_options=options[1],
+                                       convert_options=options[2])
+                cols = self._table_columns(table, wanted, text_cols)
+            except pa.ArrowInvalid:
+                if not piece.strip(b"\r\n"):
+                    continue
+                cols, bad = self._split_block(piece, start, wanted, index, text_cols, options)
+                errors += bad
+            parts.append(cols)
+        return joined_columns(parts, wanted), errors
 
     def _table_columns(self, table, wanted, text_cols) -> dict[str, object]:
         import pyarrow.compute as pc
@@ -361,6 +392,8 @@ class Reader:
             typ = self._pass_types.get(name, pa.string())
             if typ == pa.int64() and cell.strip() and not _INTEGER.fullmatch(cell):
                 return f"not an integer like the rows before: {cell[:40]!r}"
+            if typ == pa.int64() and cell.strip() and not -(2**63) <= int(cell) < 2**63:
+                return f"integer beyond the 64-bit range of the rows before: {cell[:40]!r}"
             if typ == pa.float64() and not _NUMBER.fullmatch(cell):
                 return f"not a number like the rows before: {cell[:40]!r}"
             return None

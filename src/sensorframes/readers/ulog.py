@@ -10,6 +10,8 @@ interpolated linearly onto it (NaN outside its time span). ``accelerometer_times
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 
 import numpy as np
@@ -18,6 +20,24 @@ from ..errors import DataError, UsageError
 from ..log_conventions import LayoutFacts
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer")
+
+
+class _Watched:
+    """A binary file that notes a read cut short by the end of the file (a truncated ULog: pyulog stops
+    there without a word)."""
+
+    def __init__(self, fh):
+        self._fh = fh
+        self.cut = False
+
+    def read(self, n: int = -1) -> bytes:
+        data = self._fh.read(n)
+        if n is not None and 0 < len(data) < n:
+            self.cut = True
+        return data
+
+    def __getattr__(self, name: str):
+        return getattr(self._fh, name)
 
 
 def _topic(ulog, name: str):
@@ -37,8 +57,12 @@ def read_ulog(path: str | os.PathLike, raw=None):
     import pyarrow as pa
 
     label = str(path)
+    said = io.StringIO()
     try:
-        ulog = ULog(raw if raw is not None else str(path), list(TOPICS))
+        with open(path, "rb") if raw is None else contextlib.nullcontext(raw) as fh:
+            watched = _Watched(fh)
+            with contextlib.redirect_stdout(said):  # pyulog prints its warnings: never onto our stdout
+                ulog = ULog(watched, list(TOPICS))
     except Exception as exc:  # pyulog raises plain exceptions of several kinds on damaged files
         raise DataError(f"not a readable ULog file (truncated or damaged?): {exc}", label) from None
     sc = _topic(ulog, "sensor_combined")
@@ -53,6 +77,10 @@ def read_ulog(path: str | os.PathLike, raw=None):
                 raise DataError(f"sensor_combined has no field {key}", label)
             cols[key] = np.asarray(sc.data[key], dtype=np.float64)
     notes = [f"PX4 ULog: sensor_combined clock ({len(t)} rows, timestamp in us)"]
+    if watched.cut or ulog.file_corruption:
+        what = "cut short (its last message is incomplete)" if watched.cut else "damaged (pyulog skipped data)"
+        notes.append(f"the ULog file is {what}: read up to there")
+    notes += [f"pyulog: {line.strip()}" for line in said.getvalue().splitlines()[:3] if line.strip()]
     mag = _topic(ulog, "vehicle_magnetometer")
     if mag is not None and len(mag.data.get("timestamp", ())) and "magnetometer_ga[0]" in mag.data:
         tm = np.asarray(mag.data["timestamp"]).astype(np.int64)
