@@ -76,6 +76,10 @@ class ConvertSpec:
     def summary_lines(self, state) -> list[str]:
         return []
 
+    def time_watch(self, label: str) -> None:
+        """No time check: a conversion is row by row."""
+        return None
+
     def describe(self) -> str:
         src = self.src_repr + (f" ({self.src_order})" if self.src_repr == "quaternion" else "")
         dst = self.dst_repr + (f" ({self.dst_order})" if self.dst_repr == "quaternion" else "")

@@ -26,10 +26,14 @@ from ..orientation import (
 )
 from ..readers.log import LogSource, sensor_columns
 from ..recording import fixed_rate
+from ..units import TIME
 from . import magnetic
+from .timecheck import TimeWatch
 
 METHODS = tuple(m.value for m in Method)
 """``--method`` choices."""
+MAX_RATE_HZ = 1e6
+"""The highest ``--rate`` accepted (an IMU samples at a few kHz at most)."""
 
 
 def split_names(cols: str | None, n: int, flag: str) -> tuple[str, ...] | None:
@@ -69,12 +73,21 @@ class OrientSpec:
     """``orient`` as a table command: the log's settled conventions, how it is oriented, what was decided.
 
     ``mag_cal_auto``: the calibration is fitted by :meth:`prepare` on a pass over the log.
+    ``time_step``: the median step (the time column's unit) the sample rate was read from; the pass
+    then checks every step of the log against it (:meth:`time_watch`).
     """
 
     conventions: LogConventions
     settings: OrientSettings
     notes: tuple[settle.Note, ...] = ()
     mag_cal_auto: bool = False
+    time_step: float | None = None
+
+    def time_watch(self, label: str) -> TimeWatch | None:
+        """What checks the whole log's time steps during the pass, when the rate was read from them."""
+        if self.time_step is None or self.time_column is None:
+            return None
+        return TimeWatch(self.time_column, self.time_step, self.settings.rate_hz, label)
 
     @property
     def time_column(self) -> str | None:
@@ -160,33 +173,42 @@ def _check_numbers(args, method: Method) -> None:
             raise UsageError("--lpf smooths the eCompass output; it does not apply to --method vqf*")
         if not 0.0 < args.lpf <= 1.0:
             raise UsageError(f"--lpf takes a coefficient in (0, 1], got {args.lpf:g}")
-    if args.rate is not None and not (np.isfinite(args.rate) and args.rate > 0):
-        raise UsageError(f"--rate takes a sample rate in Hz > 0, got {args.rate:g}")
+    if args.rate is not None and not (np.isfinite(args.rate) and 0 < args.rate <= MAX_RATE_HZ):
+        raise UsageError(f"--rate takes a sample rate in Hz, above 0 and at most {MAX_RATE_HZ:g}, got {args.rate:g}")
+    if args.declination is not None and not (np.isfinite(args.declination) and -180 <= args.declination <= 180):
+        raise UsageError(f"--declination takes degrees east of true north in [-180, 180], got {args.declination:g}")
 
 
-def _rate(args, conv: LogConventions, sample, method: Method) -> tuple[float | None, str | None]:
-    """The sample rate the filters need: ``--rate``, else from the sample's time stamps."""
+def _rate(args, conv: LogConventions, sample, method: Method, label: str) -> tuple[float | None, str | None,
+                                                                              float | None]:
+    """(the sample rate the filters need, its summary line, the median time step it was read from):
+    ``--rate``, else from the sample's time stamps (in the time column's unit, never assumed)."""
     if not (method.fused or args.lpf):
-        return None, None
+        return None, None, None
     if args.rate is not None:
-        return float(args.rate), f"{args.rate:g} Hz (--rate)"
+        return float(args.rate), f"{args.rate:g} Hz (--rate)", None
     what = f"--method {method.value}{' --lpf' if args.lpf else ''}"
     if conv.time is None:
         raise UsageError(f"{what} needs the sample rate and the log has no time column; give --rate HZ "
                          "(or --time NAME)")
     if sample is None:
         raise DataError(f"no row of the time column {conv.time!r} could be read to tell the sample rate; give "
-                        "--rate HZ")
+                        "--rate HZ", label)
     t = sample.columns[conv.time]
     if t.dtype == object:
-        raise DataError(f"the time column {conv.time!r} holds text, not numbers; give --rate HZ")
-    unit = conv.time_unit.value if conv.time_unit else "s"
+        raise DataError(f"the time column {conv.time!r} holds text, not numbers; give --rate HZ", label)
+    if conv.time_unit is None:  # never assumed: a column of sample counts read as seconds is 1 Hz
+        raise DataError(f"{what} needs the sample rate, and the unit of the time column {conv.time!r} is not known "
+                        "(neither its name nor its steps tell it: see `sensorframes inspect`); give --time-units "
+                        f"{'|'.join(TIME.units)} or --rate HZ", label)
+    unit = conv.time_unit.value
     try:
         rate, stats = fixed_rate(t, unit, conv.time)
     except ValueError as exc:
-        raise DataError(f"{exc}: give --rate HZ (or resample the log)") from None
+        raise DataError(f"{exc}: give --rate HZ (or resample the log)", label) from None
     return rate, (f"{rate:.3f} Hz from {conv.time!r} (median step {stats.median:g} {unit}, jitter "
-                  f"{100 * stats.jitter:.1f}%, {stats.irregular} irregular steps in the first {stats.steps})")
+                  f"{100 * stats.jitter:.1f}%, {stats.irregular} irregular steps in the first {stats.steps})"), \
+        stats.median
 
 
 def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
@@ -243,7 +265,7 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
         sample = None
     conv = settle_conventions(facts, given, sample, label=source.label, fused=method.fused,
                               mag_units_needed=args.mag_cal is not None, default_axes=_frame_axes(args.frame))
-    rate, rate_line = _rate(args, conv, sample, method)
+    rate, rate_line, step = _rate(args, conv, sample, method, source.label)
     north, north_lines = _north(args, conv)
     lines: list[str] = []
     if mag_cal is not None:
@@ -254,7 +276,7 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     settings = OrientSettings(frame=args.frame, method=method, continuous=args.continuous, rate_hz=rate,
                               lpf=args.lpf, mag_cal=mag_cal, **north)
     notes = conv.notes + tuple(settle.info(line) for line in lines + north_lines)
-    return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto")
+    return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto", time_step=step)
 
 
 def _frame_axes(name: str) -> str:

@@ -41,6 +41,7 @@ class TableCommand(Protocol):
     def prepare(self, source: LogSource) -> tuple[TableCommand, list[str]]: ...
     def chunk(self, columns: dict, state): ...
     def summary_lines(self, state) -> list[str]: ...
+    def time_watch(self, label: str): ...  # checks the time steps during the pass (None: not needed)
 
 
 
@@ -119,7 +120,10 @@ def process_file(spec: TableCommand, source: LogSource, sink: AtomicOutput, *, o
     if spec.whole_file:
         chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, "--method vqf-offline")])  # the one whole-file method
     box: dict = {}
-    for _chunk, out, table, encoded in computed(spec, chunks, threads, sink.encoder(), box):
+    watch = spec.time_watch(source.label)
+    for chunk, out, table, encoded in computed(spec, chunks, threads, sink.encoder(), box):
+        if watch is not None:
+            watch.feed(chunk)
         summary.update(out, spec.time_column)
         if limit_rows is None:
             sink.write(table, encoded)
@@ -133,7 +137,7 @@ def process_file(spec: TableCommand, source: LogSource, sink: AtomicOutput, *, o
         if check is not None:
             check()
     summary.skipped = report.count
-    summary.notes += spec.summary_lines(box.get("state"))
+    summary.notes += spec.summary_lines(box.get("state")) + (watch.finish() if watch is not None else [])
     return summary
 
 
