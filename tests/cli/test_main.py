@@ -11,6 +11,7 @@ import gzip
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pyarrow.csv as pacsv
@@ -309,13 +310,15 @@ def test_plot_and_figures_are_wired_to_plots(tmp_path, capsys, monkeypatch):
     assert (tmp_path / "o.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     calls = []
 
-    def fake(out_dir, continuous=True):
-        calls.append((out_dir, continuous))
-        return [tmp_path / "a.png"], "TABLE"
+    def fake(out_dir, continuous=True):  # drawn in a staging folder inside DIR, then moved into DIR
+        calls.append((Path(out_dir).parent, continuous))
+        (Path(out_dir) / "a.png").write_bytes(b"png")
+        return [Path(out_dir) / "a.png"], "TABLE"
 
     monkeypatch.setattr(plots, "draw_figures", fake)
     code, out, _ = run(["figures", "-o", tmp_path / "figs"], capsys)
-    assert code == 0 and calls == [(str(tmp_path / "figs"), True)] and "TABLE" in out
+    assert code == 0 and calls == [(tmp_path / "figs", True)] and "TABLE" in out
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["a.png"]
 
 
 def test_progress_bar_only_on_a_terminal(tmp_path, monkeypatch):

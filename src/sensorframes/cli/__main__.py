@@ -1,7 +1,5 @@
-"""``python -m sensorframes.cli``: the ``sensorframes`` command."""
+"""``python -m sensorframes.cli``: the ``sensorframes`` command (ended by :func:`.main.exit_now`)."""
 
-import sys
+from .main import exit_now, main
 
-from .main import main
-
-sys.exit(main())
+exit_now(main())

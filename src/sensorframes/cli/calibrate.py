@@ -15,7 +15,7 @@ from ..errors import UsageError
 from ..log_conventions import settle_conventions
 from ..readers.log import LogSource, sensor_columns
 from ..readers.read import Reader
-from . import magnetic
+from . import interrupts, magnetic
 from .orient import given_of
 from .write import check_output, write_atomically
 
@@ -38,6 +38,7 @@ def run_calibrate(args, path, label: str) -> int:
     models = (args.model,) if args.model else magnetic.MODELS
     cal, refused = magnetic.fit(mag, units, models)
     text = json.dumps(cal.to_dict(), indent=2) + "\n"
+    interrupts.check()  # a signal that landed where it could not be raised: nothing is written
     if out is not None:
         write_atomically(out, lambda fh: fh.write(text.encode()))
     else:

@@ -16,18 +16,19 @@ from pathlib import Path
 from ..errors import DataError, UsageError
 from ..orientation import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
-from ..readers.read import Reader
+from ..readers.read import MAX_LINE_BYTES, Reader
 from . import interrupts
 from .convert import convert_layout
 from .orient import orient_spec
 from .run import process_file
+from .streams import copy_to_stream, is_stream_target, open_stream
 from .summary import Summary
 from .write import (
     AtomicOutput,
     ErrorReport,
     check_output,
     file_format,
-    is_stream_target,
+    publish,
     remove_quietly,
     remove_stale,
     temp_prefix,
@@ -128,13 +129,40 @@ def input_file(name: str) -> Iterator[tuple[Path, str]]:
             if name == STDIN:
                 if sys.stdin is None:
                     raise UsageError("stdin is closed; give INPUT as a file name")
-                shutil.copyfileobj(sys.stdin.buffer, dst, 1 << 20)
+                _spool(sys.stdin.buffer, dst, label)
             else:
                 with open(name, "rb") as src:
-                    shutil.copyfileobj(src, dst, 1 << 20)
+                    _spool(src, dst, label)
         yield Path(tmp), label
     finally:
         remove_quietly(tmp)
+
+
+BINARY_MAGIC = (b"\x1f\x8b", b"PAR1", b"PK\x03\x04", b"ULog")
+"""The first bytes of the binary formats read (gzip, Parquet, zip, ULog): anything else must be CSV text."""
+
+
+def _spool(src, dst, label: str) -> None:
+    """Copy a stream to its spool, its header looked at first: a text log whose first line holds a NUL
+    byte or no line end within :data:`~sensorframes.readers.read.MAX_LINE_BYTES` is refused before
+    anything more is read (an endless stream of zeros is not spooled to the disk)."""
+    head = b""
+    while len(head) <= MAX_LINE_BYTES and b"\n" not in head:
+        data = src.read(1 << 16)
+        if not data:
+            break
+        head += data
+        if head.startswith(BINARY_MAGIC):
+            break
+    if not head.startswith(BINARY_MAGIC):
+        line = head.split(b"\n", 1)[0]
+        if b"\0" in line:
+            raise DataError("NUL byte in the header line: not a text CSV file (nothing more was read)", label, 1)
+        if b"\n" not in head and len(head) > MAX_LINE_BYTES:
+            raise DataError(f"no line end in the first {MAX_LINE_BYTES:,} bytes: not a CSV log (nothing more was "
+                            "read)", label, 1)
+    dst.write(head)
+    shutil.copyfileobj(src, dst, 1 << 20)
 
 
 def open_reader(path: Path, label: str, **kw) -> Reader:
@@ -168,8 +196,7 @@ def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
         fmt = file_format(out)
     except UsageError:
         fmt = "csv"
-    # append mode: /dev/stdout behind ">>" keeps what the file held (a device or FIFO does not care)
-    return AtomicOutput(None, stream=open(out, "ab"), fmt=fmt, stream_name=str(out), close_stream=True)  # noqa: SIM115
+    return AtomicOutput(None, stream=open_stream(out), fmt=fmt, stream_name=str(out), close_stream=True)
 
 
 def _report(args, inputs: Sequence[Path]) -> ErrorReport:
@@ -206,6 +233,7 @@ def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo
                 # finish both (where a full disk shows) before either appears
                 sink.finish()
                 report.finish()
+                check_stop()  # a signal that landed in a finalizer since the last chunk: nothing appears
                 report.publish()
                 sink.publish()
             finally:
@@ -319,17 +347,43 @@ def run_inspect(args) -> int:
 
 
 def run_figures(args) -> int:
+    """Draw the figures in a staging folder inside DIR, then publish them: all or none appear (a full disk
+    leaves nothing), none replaces a file without ``--overwrite``, none is written through a link."""
     from . import plots  # imports matplotlib only when asked for
+    from .folders import staged
 
-    paths, table = plots.draw_figures(args.output, continuous=True)
-    for p in paths:
-        print(p)
+    out = Path(args.output)
+    if os.path.lexists(out) and not out.is_dir():
+        raise UsageError(f"{out}: exists and is not a folder")
+    made = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        with staged(out) as staging:
+            drawn, table = plots.draw_figures(staging, continuous=True)
+            targets = [out / p.name for p in drawn]
+            taken = [t.name for t in targets if os.path.lexists(t)]
+            if taken and not args.overwrite:
+                raise UsageError(f"{out}: holds {', '.join(taken[:3])}{' ...' if len(taken) > 3 else ''} already; "
+                                 "pass --overwrite to replace them, or give another folder")
+            with interrupts.deferred():  # all of them appear, or the run stops before the first
+                for p, t in zip(drawn, targets):
+                    publish(p, t, args.overwrite)
+    except BaseException:
+        if made:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only when empty: nothing of anyone else's
+        raise
+    for t in targets:
+        print(t)
     print(table)
     return 0
 
 
 def run_plot(args) -> int:
+    """``plot``: drawn whole in a staging folder beside OUTPUT, then renamed into place (a link at
+    OUTPUT is replaced, never written through), or copied to a device or FIFO."""
     from . import plots  # imports matplotlib only when asked for
+    from .folders import staged
 
     src = Path(args.file)
     if not src.is_file():
@@ -339,8 +393,14 @@ def run_plot(args) -> int:
         raise UsageError(f"{out}: the plot is a PNG image; give an output name ending in .png")
     check_output(out, [src], args.overwrite)
     try:
-        written = plots.plot_orientation(src, out, overwrite=args.overwrite)
+        with staged(Path(tempfile.gettempdir()) if is_stream_target(out) else out.parent) as staging:
+            drawn = plots.plot_orientation(src, staging / "plot.png")
+            if is_stream_target(out):
+                with open(drawn, "rb") as image, open_stream(out) as stream:
+                    copy_to_stream(image, stream, str(out))
+            else:
+                publish(drawn, out, args.overwrite)
     except csv.Error as exc:  # a header the csv module cannot split (e.g. a bare carriage return)
         raise DataError(f"malformed CSV header: {exc}", str(src), 1) from None
-    print(written)
+    print(out)
     return 0

@@ -27,9 +27,10 @@ from ..errors import DataError, UsageError
 from ..readers.log import LogSource
 from ..readers.read import BATCH_ROWS, Reader
 from . import interrupts
+from .folders import only_parquet_files, staging_folder
 from .run import process_file
 from .summary import Summary
-from .write import AtomicOutput, only_parquet_files, staging_folder
+from .write import AtomicOutput
 
 
 def dataset_files(dataset: str | os.PathLike) -> list[Path]:
@@ -111,7 +112,7 @@ def run(spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bo
             # would print its traceback): the signal is raised once both exist, and closes them
             with interrupts.deferred():
                 if scheduler:
-                    client = Client(scheduler)
+                    client = _connect(Client, scheduler)
                 else:
                     with warnings.catch_warnings():  # e.g. "Port 8787 is already in use": not the user's concern
                         warnings.simplefilter("ignore")
@@ -129,6 +130,17 @@ def run(spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bo
     for r in results:
         summary.merge(r)
     return summary
+
+
+def _connect(client_class, scheduler: str):
+    """A client of the scheduler at ``scheduler``; a malformed address is bad usage, an unreachable one an error."""
+    try:
+        return client_class(scheduler)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"--scheduler {scheduler!r}: not a scheduler address ({exc}); give e.g. "
+                         "tcp://HOST:8786") from None
+    except OSError as exc:
+        raise DataError(f"--scheduler {scheduler!r}: cannot connect: {exc}") from None
 
 
 @contextlib.contextmanager

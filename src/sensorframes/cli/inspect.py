@@ -129,7 +129,7 @@ def inspect_source(source: LogSource, cols: LogColumns, facts, given: Given, lim
                         hemisphere)
         notes += (f"magnetometer axes {cols.mag_axes} as the {cols.layout} layout documents them",)
     if source.skipped:
-        notes += (f"{len(source.skipped)} malformed rows left out of the sample, the first: "
+        notes += (f"{source.skipped_count} malformed rows left out of the sample, the first: "
                   f"{source.skipped[0].as_error()}",)
     reader = source.reader
     total = sample.rows if sample.complete else reader.size if reader.format in ("parquet", "table") else None

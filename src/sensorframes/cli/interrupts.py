@@ -16,8 +16,10 @@ import os
 import signal
 from collections.abc import Iterator
 
-STATE: dict[str, object] = {"signal": None, "count": 0, "armed": False, "defer": 0, "pending": False}
-"""The signal received (if any), how many, whether raising is armed, deferral depth, a signal not raised yet."""
+STATE: dict[str, object] = {"signal": None, "count": 0, "armed": False, "defer": 0, "pending": False,
+                            "partial": None}
+"""The signal received (if any), how many, whether raising is armed, deferral depth, a signal not raised yet,
+and what part of an output reached a stream before the run was stopped (None: nothing)."""
 
 
 class Terminated(BaseException):
@@ -25,7 +27,29 @@ class Terminated(BaseException):
 
 
 def reset() -> None:
-    STATE.update(signal=None, count=0, armed=False, defer=0, pending=False)
+    STATE.update(signal=None, count=0, armed=False, defer=0, pending=False, partial=None)
+
+
+def partial_output(what: str) -> None:
+    """Record that part of an output reached a stream (stdout, a device) before the run stopped."""
+    STATE["partial"] = what
+
+
+def unraisable(hook):
+    """A :data:`sys.unraisablehook` that keeps our own signal quiet when it lands in a finalizer.
+
+    Python cannot raise an exception out of a ``__del__`` or a weakref callback: it prints it as
+    "Exception ignored in" with a traceback and goes on. The signal is recorded all the same
+    (:data:`STATE`), and :func:`check` raises it again at the next check, so nothing is printed
+    here; any other unraisable exception goes to ``hook``.
+    """
+    def quiet(info) -> None:
+        if isinstance(info.exc_value, (KeyboardInterrupt, Terminated)) and STATE["signal"] is not None:
+            STATE["pending"] = True
+            return
+        hook(info)
+
+    return quiet
 
 
 def _exception(signum) -> BaseException:

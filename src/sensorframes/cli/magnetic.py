@@ -56,7 +56,7 @@ def fit(mag: np.ndarray, units: str, models=MODELS) -> tuple[sf.MagCalibration, 
             return sf.calibrate_magnetometer(mag, model=model, units=units), refused
         except ValueError as exc:
             refused.append(f"model {model}: {exc}")
-    raise DataError("the magnetometer cannot be calibrated from this log:\n  " + "\n  ".join(refused))
+    raise DataError("the magnetometer cannot be calibrated from this log: " + "; ".join(refused))
 
 
 def spread(mag: np.ndarray) -> float:
@@ -111,6 +111,10 @@ def parse_location(text: str) -> tuple[float, float, float]:
         raise UsageError(f"--location takes LAT,LON[,ALT_KM] in degrees (and km), got {text!r}")
     if not (-90 <= parts[0] <= 90 and -180 <= parts[1] <= 360):
         raise UsageError(f"--location {text!r}: latitude must be in [-90, 90], longitude in [-180, 360]")
+    low, high = sf.geomag.ALT_RANGE_KM
+    if len(parts) == 3 and not low <= parts[2] <= high:
+        raise UsageError(f"--location {text!r}: the altitude must be in [{low:g}, {high:g}] km above the WGS-84 "
+                         "ellipsoid (the range WMM2025 is specified for)")
     return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0
 
 

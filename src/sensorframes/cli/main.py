@@ -18,6 +18,7 @@ import contextlib
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
 import sensorframes as sf
@@ -262,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example:\n  sensorframes figures -o figures/",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     f.add_argument("-o", "--output", default="figures", metavar="DIR", help="output folder (default ./figures)")
+    f.add_argument("--overwrite", action="store_true", help="replace figures already in DIR")
 
     p = sub.add_parser("plot", help="time series of an orient output",
                        description="Plot roll, pitch, yaw/compass and inclination of an orient output.",
@@ -367,9 +369,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once stdout and stderr are flushed, without the interpreter's teardown.
+
+    The run has closed and published everything by then; what is left is the interpreter's own
+    teardown, where Arrow's thread pool can race the exit under load ("terminate called without
+    an active exception", exit 134). Nothing of ours needs it.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except BrokenPipeError:
+            code = code or 141
+        except (OSError, ValueError):
+            code = code or 1
+    os._exit(code)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning as one line of ours (never the ``file.py:NN: UserWarning`` form)."""
+    _say(f"{PROG}: warning: {message}")
+
+
 def _main(argv: Sequence[str] | None) -> int:
     _guard_standard_streams()
     previous = _install_signal_handlers()  # recording only, until the imports are done
+    hook = sys.unraisablehook
+    sys.unraisablehook = interrupts.unraisable(hook)  # a signal inside a finalizer: recorded, raised later
     try:
         parser = build_parser()
         try:
@@ -385,9 +412,13 @@ def _main(argv: Sequence[str] | None) -> int:
         except ImportError:
             pass  # the command itself names the extra to install
         _STOP["armed"] = True
-        return _dispatch(args, prog)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")  # each warning once, as one line
+            warnings.showwarning = _show_warning
+            return _dispatch(args, prog)
     finally:
         _STOP["armed"] = False
+        sys.unraisablehook = hook
         for signum, handler in previous.items():
             signal.signal(signum, handler)
 
@@ -397,16 +428,18 @@ def _dispatch(args, prog: str) -> int:
     try:
         _check_stop()  # a signal that came while importing
         if args.command in ("orient", "convert"):
-            return commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
-        if args.command == "calibrate":
-            return commands.run_calibrate(args)
-        if args.command == "figures":
-            return commands.run_figures(args)
-        if args.command == "inspect":
-            return commands.run_inspect(args)
-        return commands.run_plot(args)
+            code = commands.run_dask(args) if args.engine == "dask" else commands.run_local(args, _check_stop)
+        else:
+            code = {"calibrate": commands.run_calibrate, "figures": commands.run_figures,
+                    "inspect": commands.run_inspect, "plot": commands.run_plot}[args.command](args)
     except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
         return _report_failure(exc, prog)
+    stopped = _STOP["signal"]
+    if stopped is not None:  # it landed where it could not be raised (a finalizer) after the last check
+        what = "interrupted" if stopped == signal.SIGINT else "terminated"
+        _say(f"{prog}: {what} as the run ended; its output was complete")
+        return 130 if stopped == signal.SIGINT else 143
+    return code
 
 
 def _report_failure(exc: BaseException, prog: str) -> int:
@@ -414,11 +447,12 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     if isinstance(exc, (SystemExit, GeneratorExit)):
         raise exc
     stopped = _STOP["signal"]
+    written = _STOP["partial"] or "no output written"
     if isinstance(exc, KeyboardInterrupt) or (stopped == signal.SIGINT and not isinstance(exc, Terminated)):
-        _say(f"{prog}: interrupted; no output written")
+        _say(f"{prog}: interrupted; {written}")
         return 130
     if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
-        _say(f"{prog}: terminated; no output written")
+        _say(f"{prog}: terminated; {written}")
         return 143
     for kind, code in ((UsageError, 2), (DataError, 1), (ImportError, 2)):  # the message says it all
         if isinstance(exc, kind):
@@ -442,9 +476,29 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     return 1
 
 
+MESSAGE_CHARS = 2000
+"""The longest message line printed; a longer one keeps its start and its end (where the advice is)."""
+_CONTROL = {c: f"\\x{c:02x}" for c in range(32) if c != 9} | {10: "\\n", 13: "\\r", 127: "\\x7f"}
+
+
+def one_line(text: str, limit: int = MESSAGE_CHARS) -> str:
+    """``text`` as one line of at most about ``limit`` characters.
+
+    A message's own line breaks (an indented continuation) become spaces; any other control
+    character (a newline in a file name) is shown escaped (``\\n``); a longer line keeps its first
+    and last characters around the count of those left out.
+    """
+    lines = [ln.strip() for ln in text.split("\n  ")]
+    flat = " ".join(ln for ln in lines if ln).translate(_CONTROL)
+    if len(flat) <= limit:
+        return flat
+    head, tail = flat[: limit * 3 // 4], flat[-(limit // 4):]
+    return f"{head} [... {len(flat) - len(head) - len(tail):,} characters left out ...] {tail}"
+
+
 def _say(line: str) -> None:
     with contextlib.suppress(Exception):
-        print(line, file=sys.stderr)
+        print(one_line(line), file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -18,28 +18,27 @@ from __future__ import annotations
 
 import contextlib
 import csv
-import errno
 import gzip
+import hashlib
 import io
 import os
 import shutil
-import stat
 import tempfile
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..errors import UsageError
 from ..readers.formats import file_format
 from . import interrupts
+from .streams import copy_to_stream, is_special, is_stream_target, new_spool, open_stream, write_to_stream
 
 TEMP_TAG = "sensorframes"
 """Part of every temporary name, so that a later run can tell its own leftovers from other files."""
 GZIP_LEVEL = 1
 """gzip compression level of ``.csv.gz`` outputs."""
-SPOOL_MEMORY = 8 << 20
-"""Bytes of a stream output kept in memory before its spool moves to a temporary file."""
-COPY_BYTES = 1 << 20
-"""Bytes per write when a spool is copied to its stream."""
+NAME_KEPT = 120
+"""Characters of a long output name kept in its temporary's name (the rest is a hash), so that the
+temporary of a valid name is a valid name too (a file name has at most 255 bytes)."""
 
 
 def remove_quietly(path: str | os.PathLike | None) -> None:
@@ -49,9 +48,18 @@ def remove_quietly(path: str | os.PathLike | None) -> None:
             os.unlink(path)
 
 
+def _stem(path: Path) -> str:
+    """``path``'s name as its temporaries show it: a long name cut to :data:`NAME_KEPT` characters and a hash."""
+    name = path.name
+    if len(name.encode("utf-8", "surrogateescape")) <= NAME_KEPT:
+        return name
+    digest = hashlib.sha256(name.encode("utf-8", "surrogateescape")).hexdigest()[:16]
+    return f"{name[:NAME_KEPT // 2]}~{digest}"
+
+
 def temp_prefix(path: Path) -> str:
     """The start of every temporary name of ``path`` written by this process."""
-    return f".{path.name}.{TEMP_TAG}-{os.getpid()}-"
+    return f".{_stem(path)}.{TEMP_TAG}-{os.getpid()}-"
 
 
 def pid_alive(pid: int) -> bool:
@@ -74,7 +82,7 @@ def remove_stale(path: str | os.PathLike) -> list[Path]:
     no process PID exists; returns what was removed.
     """
     path = Path(path)
-    start = f".{path.name}.{TEMP_TAG}-"
+    start = f".{_stem(path)}.{TEMP_TAG}-"
     removed = []
     try:
         entries = list(os.scandir(path.parent))
@@ -95,22 +103,27 @@ def remove_stale(path: str | os.PathLike) -> list[Path]:
     return removed
 
 
-def _created_meanwhile(path: Path) -> UsageError:
+def created_meanwhile(path: Path) -> UsageError:
     return UsageError(f"{path}: appeared while the run was writing; left as it is (pass --overwrite to replace it)")
 
 
 def publish(tmp: str | os.PathLike, path: Path, overwrite: bool) -> None:
-    """Rename ``tmp`` to ``path``; without ``overwrite`` never replace a file that exists by then."""
+    """Rename ``tmp`` to ``path``; without ``overwrite`` never replace a file that exists by then.
+
+    A device, FIFO or socket at ``path`` is never renamed over (it is written to: :mod:`.streams`).
+    """
+    if is_special(path):
+        raise UsageError(f"{path}: is a device or FIFO now; it is written to, never replaced: left as it is")
     if overwrite:
         os.replace(tmp, path)
         return
     try:
         os.link(tmp, path)  # fails if path exists: no window between a check and the rename
     except FileExistsError:
-        raise _created_meanwhile(path) from None
+        raise created_meanwhile(path) from None
     except OSError:  # a file system without hard links
         if os.path.lexists(path):
-            raise _created_meanwhile(path) from None
+            raise created_meanwhile(path) from None
         os.replace(tmp, path)
         return
     os.unlink(tmp)
@@ -151,7 +164,12 @@ class AtomicFile:
 
 
 def write_atomically(path: str | os.PathLike, write: Callable[[object], None], overwrite: bool = True) -> Path:
-    """Call ``write(binary file)`` on a temporary file beside ``path``, then rename it over ``path``."""
+    """Call ``write(binary file)`` on a temporary file beside ``path``, then rename it over ``path``.
+
+    A device or FIFO at ``path`` (:func:`~.streams.is_stream_target`) is written to instead, once
+    the whole content is spooled."""
+    if is_stream_target(path):
+        return write_to_stream(path, write)
     target = AtomicFile(path, overwrite)
     try:
         with open(target.tmp, "wb") as fh:
@@ -163,99 +181,22 @@ def write_atomically(path: str | os.PathLike, write: Callable[[object], None], o
     return Path(path)
 
 
-def only_parquet_files(folder: Path) -> bool:
-    """Whether ``folder`` holds nothing but Parquet files (what ``--engine dask`` writes)."""
-    return all(p.is_file() and p.suffix.lower() in (".parquet", ".pq") for p in folder.iterdir())
-
-
-@contextlib.contextmanager
-def staging_folder(out: Path, overwrite: bool = True) -> Iterator[Path]:
-    """A temporary folder beside ``out`` to fill; renamed to ``out`` on success.
-
-    An existing ``out`` (with ``overwrite``) is first renamed to a temporary name, then deleted,
-    so that ``out`` is always either the old folder or the new one. Without ``overwrite`` a folder
-    that appeared at ``out`` during the run is left alone (:class:`UsageError`).
-    """
-    remove_stale(out)
-    try:
-        staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=temp_prefix(out), suffix=".part"))
-    except OSError as exc:
-        raise UsageError(f"{out}: cannot write in folder {str(out.parent)!r}: {exc.strerror}") from None
-    try:
-        yield staging
-        old = None
-        if os.path.lexists(out):
-            if not overwrite:
-                raise _created_meanwhile(out)
-            if not (out.is_dir() and not out.is_symlink() and only_parquet_files(out)):
-                raise UsageError(f"{out}: is not a folder of Parquet files any more; left as it is")
-            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=temp_prefix(out), suffix=".part"))
-            os.replace(out, old)  # an empty folder is replaced by a folder: atomic
-        os.rename(staging, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    finally:
-        if staging.exists():
-            shutil.rmtree(staging, ignore_errors=True)
-
-
-# ---------------------------------------------------------------------------------------------
-# streams
-
-
-def is_stream_target(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is written to as it is: a device such as /dev/null, a FIFO, or an open descriptor
-    (``/dev/stdout``, ``/dev/fd/N``), whatever it points at: never renamed over."""
-    name = str(path)
-    if name in ("/dev/stdout", "/dev/stderr") or name.startswith(("/dev/fd/", "/proc/self/fd/")):
-        return True
-    try:
-        mode = os.stat(path).st_mode
-    except OSError:
-        return False
-    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
-
-
-def write_fully(stream, data, name: str) -> None:
-    """Write all of ``data`` to ``stream``, or raise ``OSError`` naming ``name`` (never a silent short write)."""
-    view = memoryview(data).cast("B")
-    while len(view):
-        try:
-            n = stream.write(view)
-        except OSError as exc:
-            raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
-        if n is None:  # a buffered stream that took everything
-            n = len(view)
-        if n <= 0:
-            raise OSError(errno.EIO, "short write (0 bytes accepted); the output is incomplete", name)
-        view = view[n:]
-
-
-def copy_to_stream(spool, stream, name: str) -> None:
-    """Copy a spool (from its start) to ``stream`` with checked writes, then flush it."""
-    spool.seek(0)
-    while True:
-        block = spool.read(COPY_BYTES)
-        if not block:
-            break
-        write_fully(stream, block, name)
-    try:
-        stream.flush()
-    except OSError as exc:
-        raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
-
-
 def check_output(output: str | os.PathLike, inputs: Sequence[str | os.PathLike], overwrite: bool) -> Path:
-    """Refuse OUTPUT equal to an INPUT, or existing without ``overwrite``; check its folder exists.
+    """Refuse OUTPUT equal to an INPUT or inside an INPUT folder, or existing without ``overwrite``;
+    check its folder exists.
 
-    A device or FIFO (e.g. ``/dev/null``, :func:`is_stream_target`) is accepted as it is: it is
-    written to, never renamed over.
+    A device or FIFO (e.g. ``/dev/null``, :func:`~.streams.is_stream_target`) is accepted as it is:
+    it is written to, never renamed over. An input folder (a Sensor Logger export) holds every file
+    under it: an output there would be one of its inputs, now or on the next run.
     """
     out = Path(output)
     for inp in inputs:
         same = out.exists() and Path(inp).exists() and os.path.samefile(out, inp)
         if same or out.resolve() == Path(inp).resolve():
             raise UsageError(f"{output}: output is the input file; choose another name")
+        if Path(inp).is_dir() and Path(inp).resolve() in out.resolve().parents:
+            raise UsageError(f"{output}: output is inside the input folder {str(inp)!r}, whose files are the "
+                             "input; choose a name outside it")
     if is_stream_target(out):
         return out
     if out.is_dir():
@@ -264,6 +205,9 @@ def check_output(output: str | os.PathLike, inputs: Sequence[str | os.PathLike],
         raise UsageError(f"{output}: exists; pass --overwrite to replace it")
     parent = Path(os.path.realpath(out)).parent
     if not parent.is_dir():
+        if out.is_symlink():
+            raise UsageError(f"{output}: is a symbolic link to {os.readlink(out)!r}, whose folder "
+                             f"{str(parent)!r} does not exist")
         raise UsageError(f"{output}: folder {str(out.parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise UsageError(f"{output}: folder {str(out.parent)!r} is not writable")
@@ -319,7 +263,7 @@ class AtomicOutput:
             if self.format != "parquet":
                 self._sink = pa.OSFile(self._file.tmp, "wb")
         else:
-            self._spool = tempfile.SpooledTemporaryFile(max_size=SPOOL_MEMORY, mode="w+b")
+            self._spool = new_spool()
             where = pa.PythonFile(self._spool, mode="w")
             self._sink = self._spool
         if self.format == "parquet":
@@ -413,7 +357,8 @@ class ErrorReport:
     """Skipped rows, written as CSV (file, line, column, column_name, message, text) to an :class:`AtomicFile`.
 
     :meth:`commit` moves it to ``path`` (only when rows were skipped); the first few are kept in
-    ``examples`` for the summary.
+    ``examples`` for the summary. A device or FIFO as ``path`` is written to (through a spool, when
+    complete), never replaced.
     """
 
     def __init__(self, path: str | os.PathLike | None, overwrite: bool = True):
@@ -423,6 +368,7 @@ class ErrorReport:
         self.examples: list = []
         self._fh = None
         self._file: AtomicFile | None = None
+        self._spool = None
 
     def add(self, err) -> None:
         """Record one :class:`~sensorframes.errors.RowError`."""
@@ -432,8 +378,12 @@ class ErrorReport:
         if self.path is None:
             return
         if self._fh is None:
-            self._file = AtomicFile(self.path, self.overwrite)
-            self._fh = open(self._file.tmp, "w", newline="", encoding="utf-8")
+            if is_stream_target(self.path):
+                self._spool = new_spool()
+                self._fh = io.TextIOWrapper(self._spool, encoding="utf-8", newline="")
+            else:
+                self._file = AtomicFile(self.path, self.overwrite)
+                self._fh = open(self._file.tmp, "w", newline="", encoding="utf-8")
             self._csv = csv.writer(self._fh, lineterminator="\n")
             self._csv.writerow(["file", "line", "column", "column_name", "message", "text"])
         self._csv.writerow([err.path, err.line, err.column or "", err.column_name or "", err.message, err.text])
@@ -442,11 +392,22 @@ class ErrorReport:
         """Close the report file (where a full disk shows)."""
         if self._fh is not None:
             fh, self._fh = self._fh, None
-            fh.close()
+            if self._spool is not None:
+                fh.flush()
+                fh.detach()  # the spool stays open until it is copied
+            else:
+                fh.close()
 
     def publish(self) -> None:
         if self._file is not None:
             self._file.commit()
+        elif self._spool is not None:
+            spool, self._spool = self._spool, None
+            try:
+                with open_stream(self.path) as stream:
+                    copy_to_stream(spool, stream, str(self.path))
+            finally:
+                spool.close()
 
     def commit(self) -> None:
         self.finish()
@@ -462,3 +423,7 @@ class ErrorReport:
         finally:
             if self._file is not None:
                 self._file.abort()
+            if self._spool is not None:
+                with contextlib.suppress(Exception):
+                    self._spool.close()
+                self._spool = None
