@@ -121,7 +121,7 @@ class LogSource:
             self.skipped_count += 1
             if len(self.skipped) < KEPT_ERRORS:
                 self.skipped.append(err)
-            if limit is not None and rows + self.skipped_count >= limit:
+            if limit is not None and self.skipped_count >= limit:  # the good rows of its block come after
                 raise _SampleFull
 
         try:

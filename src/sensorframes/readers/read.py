@@ -308,6 +308,7 @@ class Reader:
         index = {name: self.names.index(name) for name in wanted}
         options = self._csv_options(wanted, text_cols)
         for block, first in self._blocks():
+            errors = []
             try:
                 table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
                                        convert_options=options[2])
@@ -318,16 +319,16 @@ class Reader:
                 cols, errors = self._split_block(block, first, wanted, index, text_cols, options)
                 if errors and on_error != "skip":
                     raise errors[0].as_error() from None
-                for err in errors:
-                    on_skip(err)
             untyped = [p for p in text_cols if p not in self._pass_types]
             cols = self._type_passthrough(cols, text_cols)
             if untyped:  # the first block fixed the pass-through types: parse them directly from now on
                 options = self._csv_options(wanted, text_cols)
             n = len(cols[wanted[0]]) if wanted else 0
             self.rows_read += n
-            if n:
+            if n:  # the good rows first: a consumer with enough of them need not hear of the bad ones after
                 yield Chunk(cols, first, n)
+            for err in errors:
+                on_skip(err)
 
     def _split_block(self, block: bytes, first: int, wanted, index, text_cols, options):
         """A block Arrow rejected, halved at line ends until the pieces with bad rows have at most
