@@ -387,9 +387,12 @@ def exit_now(code: int) -> None:
     os._exit(code)
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """A Python warning as one line of ours (never the ``file.py:NN: UserWarning`` form)."""
-    _say(f"{PROG}: warning: {message}")
+def _warning_printer(prog: str):
+    """A :func:`warnings.showwarning`: a Python warning as one line of ours (never ``file.py:NN: UserWarning``)."""
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        _say(f"{prog}: warning: {message}")
+
+    return show
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -414,7 +417,7 @@ def _main(argv: Sequence[str] | None) -> int:
         _STOP["armed"] = True
         with warnings.catch_warnings():
             warnings.simplefilter("default")  # each warning once, as one line
-            warnings.showwarning = _show_warning
+            warnings.showwarning = _warning_printer(prog)
             return _dispatch(args, prog)
     finally:
         _STOP["armed"] = False
