@@ -15,9 +15,11 @@ import contextlib
 import gzip
 import hashlib
 import io
+import stat
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -137,3 +139,141 @@ def test_any_file_exits_cleanly_and_touches_only_output(case, flags):
         if code != 0:
             assert out.name not in after, (args, err)
         assert not [n for n in after if n.endswith(".part")]
+
+
+# -- issue 22: special outputs, folder and zip inputs, hand-edited calibrations, endless stdin ----------------
+
+LAYOUTS = Path(__file__).resolve().parents[1] / "data" / "layouts"
+CAL = {"model": 10, "offset": [1.0, -2.0, 0.5], "soft_iron": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+       "field": 48.0, "fit_error": 1.0, "coverage": 0.9, "samples": 1000, "units": "uT"}
+CAL_EDITS = [("soft_iron", [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]), ("soft_iron", [[0, 0, 0], [0, 0, 0], [0, 0, 0]]),
+             ("soft_iron", [[1, 2, 0], [0, 1, 0], [0, 0, 1]]), ("soft_iron", [[1, 0], [0, 1]]),
+             ("offset", ["nan", 0, 0]), ("offset", None), ("field", -5.0), ("field", 1e308), ("units", "furlongs"),
+             ("model", 11), ("samples", "x")]
+
+
+class _Endless(io.RawIOBase):
+    def __init__(self, unit: bytes):
+        self.unit = unit
+
+    def readable(self):
+        return True
+
+    def readinto(self, buf):
+        buf[:] = (self.unit * (len(buf) // len(self.unit) + 1))[: len(buf)]
+        return len(buf)
+
+
+def _input(folder: Path, kind: str) -> Path:
+    import shutil
+    import zipfile
+
+    export = folder / "phone"
+    shutil.copytree(LAYOUTS / "sensor_logger", export)
+    if kind == "folder":
+        return export
+    if kind == "zip":
+        archive = folder / "phone.zip"
+        with zipfile.ZipFile(archive, "w") as zf:
+            for p in export.iterdir():
+                zf.write(p, p.name)
+        return archive
+    return Path(shutil.copy(Path(__file__).resolve().parents[1] / "data" / "xio_sensor_data_excerpt.csv",
+                            folder / "log.csv"))
+
+
+def _output(folder: Path, kind: str, inp: Path, box: dict):
+    import os
+    import threading
+
+    if kind == "fifo":
+        out = folder / "out.fifo"
+        os.mkfifo(out)
+
+        def drain():
+            with open(out, "rb") as fh:
+                box["data"] = fh.read()
+
+        box["reader"] = threading.Thread(target=drain, daemon=True)
+        box["reader"].start()
+        return out
+    if kind == "device":
+        out = folder / "null"
+        os.mknod(out, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        return out
+    if kind == "link":
+        (folder / "target.csv").write_text("")
+        (folder / "out.csv").symlink_to(folder / "target.csv")
+        return folder / "out.csv"
+    if kind == "dangling":
+        (folder / "out.csv").symlink_to(folder / "gone" / "out.csv")
+        return folder / "out.csv"
+    if kind == "inside":
+        return (inp / "TotalAcceleration.csv") if inp.is_dir() else inp.parent / "out.csv"
+    return inp  # the input itself
+
+
+def _release(box: dict, out: Path) -> None:
+    """A FIFO nobody wrote to: open it once for writing so that its reader ends."""
+    import os
+
+    reader = box.get("reader")
+    if reader is not None and reader.is_alive():
+        fd = os.open(out, os.O_WRONLY | os.O_NONBLOCK)
+        os.close(fd)
+        reader.join(10)
+
+
+def tree(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file() and not p.is_symlink() and p.name != "target.csv"}
+
+
+@settings(max_examples=min(EXAMPLES, 40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(command=st.sampled_from(["orient", "orient", "calibrate", "inspect"]),
+       inp=st.sampled_from(["csv", "folder", "zip"]),
+       out=st.sampled_from(["fifo", "device", "link", "dangling", "inside", "input"]),
+       overwrite=st.booleans(), cal=st.sampled_from([None, *range(len(CAL_EDITS))]))
+def test_special_shapes_exit_cleanly(command, inp, out, overwrite, cal):
+    import json
+    import os
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        source = _input(folder, inp)
+        box: dict = {}
+        target = _output(folder, out, source, box) if command != "inspect" else None
+        special = {p: os.lstat(p).st_mode for p in folder.iterdir() if not stat.S_ISREG(os.lstat(p).st_mode)}
+        args = [command, str(source)] + (["-o", str(target)] if target is not None else [])
+        args += ["--overwrite"] if overwrite and command != "inspect" else []
+        if command == "orient":
+            args += ["--method", "ecompass", "--accel-sign", "acceleration"]
+            if cal is not None:
+                key, value = CAL_EDITS[cal]
+                (folder / "cal.json").write_text(json.dumps({**CAL, key: value}))
+                args += ["--mag-cal", str(folder / "cal.json")]
+        before = tree(source.parent if source.is_file() else source)
+        code, err = run_cli(args)
+        if target is not None:
+            _release(box, target)
+        event(f"{command} {out} exit {code}")
+        assert code in (0, 1, 2), (args, err)
+        assert "Traceback" not in err and "internal error" not in err and "Exception ignored" not in err, (args, err)
+        for p, mode in special.items():  # a FIFO, a device or a link is still what it was
+            assert os.lstat(p).st_mode == mode, (args, p)
+        after = tree(source.parent if source.is_file() else source)
+        changed = {n for n in set(before) | set(after) if before.get(n) != after.get(n)}
+        replaces_input = out == "input" or (out == "inside" and source.is_dir())
+        allowed = {target.name, target.name + ".errors.csv"} if target is not None and not replaces_input else set()
+        assert changed <= allowed, (args, changed, err)
+        assert not [n for n in after if n.endswith(".part")]
+
+
+@pytest.mark.parametrize("unit", [b"\0", b"\0\0\0x", b"no line end "])
+@pytest.mark.parametrize("command", ["orient", "inspect", "calibrate", "convert"])
+def test_endless_stdin_ends(monkeypatch, command, unit):
+    import sys
+
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BufferedReader(_Endless(unit))))
+    code, err = run_cli([command, "-"])
+    assert code == 1 and "<stdin>:1" in err and "Traceback" not in err, err
