@@ -34,6 +34,13 @@ def delimiter_of(text: str, given: str | None = None) -> str:
     return max(counts, key=lambda d: (counts[d], d == ","))
 
 
+def delimiter_hint(names) -> str:
+    """Advice for a header read as one column: its fields may be separated by another character."""
+    if len(names) != 1:
+        return ""
+    return " (one column only: if its fields are separated by another character than , ; tab |, give --delimiter)"
+
+
 def _trimmed_strings(arr):
     import pyarrow.compute as pc
 
