@@ -24,6 +24,7 @@ from ..orientation import (
     OrientState,
     orient_block,
 )
+from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from ..recording import fixed_rate
 from ..units import TIME
@@ -250,7 +251,7 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     if "accel" not in cols or "mag" not in cols:
         names = ", ".join(repr(n) for n in source.names)
         raise UsageError(
-            f"{source.label}: unknown column layout; columns found: {names}.\n"
+            f"{source.label}: unknown column layout; columns found: {names}{delimiter_hint(source.names)}.\n"
             "  Name the columns with --accel X,Y,Z --mag X,Y,Z (optionally --gyro X,Y,Z, --time NAME) and give\n"
             "  their convention with --axes (e.g. NWU) --accel-sign gravity|acceleration --accel-units g|m/s^2\n"
             "  --mag-units uT, or rename them to ax,ay,az,mx,my,mz (plain layout).")
