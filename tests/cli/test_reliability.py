@@ -605,7 +605,9 @@ def test_interrupt_while_the_dask_cluster_starts_is_one_line(tmp_path):
             proc.kill()
             proc.wait()
     assert started or proc.returncode == 0, err
-    if proc.returncode != 0:
+    if proc.returncode != 0 and b"its output was complete" in err:  # the signal came after the output
+        assert proc.returncode == 130 and out.is_dir()
+    elif proc.returncode != 0:
         assert proc.returncode == 130
         assert "no output written" in one_clean_line(err)
         assert not out.exists()

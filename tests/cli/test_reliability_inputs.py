@@ -71,7 +71,7 @@ def _chunks(t, per=4):
 def test_time_watch_names_the_line_where_time_goes_backwards():
     t = np.arange(20, dtype=np.int64) * 10
     t[13] = t[12]  # line 15: the 14th data row stands still
-    watch = TimeWatch("t", 10.0, 100.0, "log.csv")
+    watch = TimeWatch("t", 10.0, 100.0, "log.csv", checked=0)
     with pytest.raises(DataError) as caught:
         for chunk in _chunks(t):
             watch.feed(chunk)
@@ -81,13 +81,13 @@ def test_time_watch_names_the_line_where_time_goes_backwards():
 def test_time_watch_counts_irregular_steps_and_refuses_beyond_the_share():
     t = np.arange(1000, dtype=np.float64) * 0.01
     t[600:] += 0.5  # one gap at line 602
-    watch = TimeWatch("t", 0.01, 100.0, "log.csv")
+    watch = TimeWatch("t", 0.01, 100.0, "log.csv", checked=100)
     for chunk in _chunks(t, 64):
         watch.feed(chunk)
     lines = watch.finish()
     assert watch.irregular == 1 and "line 602" in lines[0]
     t = np.cumsum(np.where(np.arange(1000) % 50 == 0, 0.03, 0.01))  # 2% of the steps three times as long
-    watch = TimeWatch("t", 0.01, 100.0, "log.csv")
+    watch = TimeWatch("t", 0.01, 100.0, "log.csv", checked=100)
     for chunk in _chunks(t, 64):
         watch.feed(chunk)
     with pytest.raises(DataError, match="fixed rate"):
@@ -234,6 +234,11 @@ def test_a_pipe_separated_log_is_read(tmp_path, capsys):
     assert code == 0, err
     assert run_cli(["orient", log, "-q", "-o", tmp_path / "b.csv", *ORIENT_FLAGS], capsys)[0] == 0
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    colons = tmp_path / "colons.csv"
+    colons.write_text(log.read_text().replace(",", ":"))
+    for command in ("orient", "inspect"):
+        code, _, err = run_cli([command, colons, *(["-o", tmp_path / "c.csv"] if command == "orient" else [])], capsys)
+        assert code == 2 and "give --delimiter" in one_line(err), err
 
 
 # -- 12: output bytes independent of the block size ----------------------------------------------------------

@@ -19,6 +19,7 @@ import sensorframes as sf
 
 from ..errors import DataError, UsageError
 from ..log_conventions import Given, hemisphere_of, place_of
+from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from .magnetic import parse_location
 from .orient import split_names
@@ -68,7 +69,8 @@ def find_columns(source: LogSource, given: Given, quat: str | None = None):
     cols = sensor_columns(facts, given)
     if "accel" not in cols:
         raise UsageError(f"{source.label}: no accelerometer columns recognised; columns found: "
-                         f"{', '.join(repr(n) for n in source.names)}; name them with --accel X,Y,Z "
+                         f"{', '.join(repr(n) for n in source.names)}{delimiter_hint(source.names)}; name them "
+                         "with --accel X,Y,Z "
                          "(and --gyro, --mag)")
     named = given.accel is not None
     q = split_names(quat, 4, "--quat") or cols.get("quat")

@@ -2,13 +2,14 @@
 
 The sample rate a filter runs at (``--method vqf``, ``--lpf``) is read from the first
 :data:`~sensorframes.recording.SAMPLE_ROWS` time stamps (:func:`sensorframes.recording.fixed_rate`);
-the rest of the log is checked as it is read, chunk by chunk in input order: time that goes
-backwards or stands still is bad data at its line (exit 1), and steps further than
-:data:`~sensorframes.timebase.IRREGULAR_TOLERANCE` from the median step are counted, the first one
-named; more than :data:`~sensorframes.timebase.IRREGULAR_SHARE` of them over the whole log and the
-run is refused at its end (no output: the filter's fixed rate does not hold), fewer and the summary
-says how many. Line numbers are the file's (1-based, the header is line 1; rows for Parquet),
-counted from each chunk's first line.
+the whole log is checked as it is read, chunk by chunk in input order: time that goes backwards
+or stands still is bad data at its line (exit 1), and the steps after those first rows further
+than :data:`~sensorframes.timebase.IRREGULAR_TOLERANCE` from the median step are counted (the
+first rows' are in the rate's own summary line), the first one named; more than
+:data:`~sensorframes.timebase.IRREGULAR_SHARE` of them and the run is refused at its end (no
+output: the filter's fixed rate does not hold), fewer and the summary says how many. Line numbers
+are the file's (1-based, the header is line 1; rows for Parquet), counted from each chunk's first
+line.
 """
 
 from __future__ import annotations
@@ -16,15 +17,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DataError
+from ..recording import SAMPLE_ROWS
 from ..timebase import IRREGULAR_SHARE, IRREGULAR_TOLERANCE, as_numbers
 
 
 class TimeWatch:
     """Checks a time column chunk by chunk (in input order) against the median step ``step`` (its unit)."""
 
-    def __init__(self, column: str, step: float, rate_hz: float | None, label: str):
+    def __init__(self, column: str, step: float, rate_hz: float | None, label: str, checked: int = SAMPLE_ROWS):
         self.column, self.step, self.rate_hz, self.label = column, float(step), rate_hz, label
+        self.checked = checked  # the first rows, whose steps the rate was read from (and checked) already
         self.last = None
+        self.rows = 0
         self.steps = 0
         self.irregular = 0
         self.first_irregular: int | None = None
@@ -41,20 +45,21 @@ class TimeWatch:
             if t.size == 0:
                 return
         if self.last is None:  # step k ends at stamp k + 1
-            steps, where = np.diff(t), lines[1:]
+            steps, where, ends = np.diff(t), lines[1:], np.arange(1, t.size)
         else:  # step k ends at stamp k (the first one starts at the chunk before's last)
-            steps, where = np.diff(np.concatenate([np.asarray([self.last], dtype=t.dtype), t])), lines
+            steps = np.diff(np.concatenate([np.asarray([self.last], dtype=t.dtype), t]))
+            where, ends = lines, self.rows + np.arange(t.size)
+        self.rows += t.size
         self.last = t[-1]
-        if steps.size == 0:
-            return
         back = np.flatnonzero(steps <= 0)
         if back.size:
             line = int(where[back[0]])
             raise DataError(f"time column {self.column!r} goes backwards or stands still here (step "
                             f"{steps[back[0]]:g}); the filter runs at the rate read from the first rows and needs "
                             "increasing time stamps (sort or split the log, or give --rate HZ)", self.label, line)
-        off = np.flatnonzero(np.abs(steps.astype(np.float64) / self.step - 1.0) > IRREGULAR_TOLERANCE)
-        self.steps += steps.size
+        later = ends >= self.checked  # the steps the first rows' check did not see
+        off = np.flatnonzero(later & (np.abs(steps.astype(np.float64) / self.step - 1.0) > IRREGULAR_TOLERANCE))
+        self.steps += int(np.count_nonzero(later))
         self.irregular += off.size
         if off.size and self.first_irregular is None:
             self.first_irregular = int(where[off[0]])
@@ -64,9 +69,9 @@ class TimeWatch:
         if not self.irregular:
             return []
         share = self.irregular / self.steps
-        said = (f"time column {self.column!r}: {self.irregular} of {self.steps} steps differ from the median step "
-                f"{self.step:g} by more than {100 * IRREGULAR_TOLERANCE:.0f}% (the first at line "
-                f"{self.first_irregular})")
+        said = (f"time column {self.column!r}: {self.irregular} of the {self.steps} steps after the first "
+                f"{self.checked:,} rows differ from the median step {self.step:g} by more than "
+                f"{100 * IRREGULAR_TOLERANCE:.0f}% (the first at line {self.first_irregular})")
         if share > IRREGULAR_SHARE:
             raise DataError(f"{said}: {100 * share:.1f}% of the log, more than {100 * IRREGULAR_SHARE:g}%; the filter "
                             "needs a fixed rate (give --rate HZ to run it anyway, or resample the log)", self.label,
