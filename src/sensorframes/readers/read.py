@@ -300,25 +300,18 @@ class Reader:
                                      strings_can_be_null=False, quoted_strings_can_be_null=False))
 
     def _csv_chunks(self, numeric, passthrough, on_error, on_skip):
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
 
         wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
         text_cols = [p for p in dict.fromkeys(passthrough) if p not in numeric]
         index = {name: self.names.index(name) for name in wanted}
         options = self._csv_options(wanted, text_cols)
         for block, first in self._blocks():
-            errors = []
-            try:
-                table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
-                                       convert_options=options[2])
-                cols = self._table_columns(table, wanted, text_cols)
-            except pa.ArrowInvalid:
-                if not block.strip(b"\r\n"):
-                    continue
-                cols, errors = self._split_block(block, first, wanted, index, text_cols, options)
-                if errors and on_error != "skip":
-                    raise errors[0].as_error() from None
+            parsed = self._parse(block, first, wanted, index, text_cols, options)
+            if parsed is None:
+                continue
+            cols, errors = parsed
+            if errors and on_error != "skip":
+                raise errors[0].as_error() from None
             untyped = [p for p in text_cols if p not in self._pass_types]
             cols = self._type_passthrough(cols, text_cols)
             if untyped:  # the first block fixed the pass-through types: parse them directly from now on
@@ -330,12 +323,24 @@ class Reader:
             for err in errors:
                 on_skip(err)
 
-    def _split_block(self, block: bytes, first: int, wanted, index, text_cols, options):
-        """A block Arrow rejected, halved at line ends until the pieces with bad rows have at most
-        :data:`SCAN_LINES` lines, scanned row by row (:meth:`_scan_block`); Arrow parses the rest."""
+    def _parse(self, block: bytes, first: int, wanted, index, text_cols, options):
+        """(columns, bad rows) of a block: parsed by Arrow, else cut and scanned (:meth:`_split_block`);
+        None for a block of blank lines."""
         import pyarrow as pa
         import pyarrow.csv as pacsv
 
+        try:
+            table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
+                                   convert_options=options[2])
+            return self._table_columns(table, wanted, text_cols), []
+        except pa.ArrowInvalid:
+            if not block.strip(b"\r\n"):
+                return None
+            return self._split_block(block, first, wanted, index, text_cols, options)
+
+    def _split_block(self, block: bytes, first: int, wanted, index, text_cols, options):
+        """A block Arrow rejected, halved at line ends until the pieces with bad rows have at most
+        :data:`SCAN_LINES` lines, scanned row by row (:meth:`_scan_block`); Arrow parses the rest."""
         lines = block.count(b"\n") + (not block.endswith(b"\n"))
         if lines <= SCAN_LINES:
             return self._scan_block(block, first, wanted, index, text_cols)
@@ -346,16 +351,10 @@ class Reader:
             return self._scan_block(block, first, wanted, index, text_cols)
         parts, errors = [], []
         for piece, start in ((block[: cut + 1], first), (block[cut + 1 :], first + block.count(b"\n", 0, cut + 1))):
-            try:
-                table = pacsv.read_csv(io.BytesIO(piece), read_options=options[0], parse_options=options[1],
-                                       convert_options=options[2])
-                cols = self._table_columns(table, wanted, text_cols)
-            except pa.ArrowInvalid:
-                if not piece.strip(b"\r\n"):
-                    continue
-                cols, bad = self._split_block(piece, start, wanted, index, text_cols, options)
-                errors += bad
-            parts.append(cols)
+            parsed = self._parse(piece, start, wanted, index, text_cols, options)
+            if parsed is not None:
+                parts.append(parsed[0])
+                errors += parsed[1]
         return joined_columns(parts, wanted), errors
 
     def _table_columns(self, table, wanted, text_cols) -> dict[str, object]:
