@@ -369,3 +369,21 @@ def test_a_malformed_scheduler_address_is_bad_usage(tmp_path, capsys):
     code, _, err = run_cli(["orient", tmp_path / "a.parquet", "--engine", "dask", "--scheduler", "garbage", "-o",
                             tmp_path / "out", *ORIENT_FLAGS], capsys)
     assert code == 2 and "--scheduler" in one_line(err)
+
+
+def test_a_dask_task_whose_time_goes_backwards_names_its_file(tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    n = 300
+    for name, back in (("a.parquet", None), ("b.parquet", 250)):
+        t = np.arange(n) * 0.01
+        if back is not None:
+            t[back] = 0.0
+        pq.write_table(pa.table({"time": t, "ax": np.zeros(n), "ay": np.zeros(n), "az": np.ones(n),
+                                 "mx": np.full(n, 20.0), "my": np.zeros(n), "mz": np.full(n, -40.0)}), logs / name)
+    code, _, err = run_cli(["orient", logs, "--engine", "dask", "--workers", "1", "-o", tmp_path / "out", "--lpf",
+                            "0.5", "--time-units", "s", "--accel-units", "g", *ORIENT_FLAGS], capsys)
+    assert code == 1, err
+    assert "b.parquet:251" in one_line(err) and "backwards" in err
+    assert not (tmp_path / "out").exists()
