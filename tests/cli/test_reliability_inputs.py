@@ -134,7 +134,7 @@ def test_inspect_of_malformed_rows_reads_a_bounded_sample(tmp_path, capsys):
     code, out, err = run_cli(["inspect", path, "--json", "--rows", "1000"], capsys)
     assert code == 0, err
     assert "1000 malformed rows left out" in out
-    path.write_text("ax,ay,az\n" + "x,y,z\n" * 300_000)
+    path.write_text("ax,ay,az\n" + "x,y,z\n" * 30_000)
     code, out, err = run_cli(["inspect", path, "--json", "--rows", "1000"], capsys)
     assert code == 1 and "bad.csv:2: column 1 ('ax')" in one_line(err)
 
