@@ -15,7 +15,7 @@ from ..errors import UsageError
 from ..log_conventions import settle_conventions
 from ..readers.log import LogSource, sensor_columns
 from ..readers.read import Reader
-from . import magnetic
+from . import interrupts, magnetic
 from .orient import given_of
 from .write import check_output, write_atomically
 
@@ -23,7 +23,10 @@ from .write import check_output, write_atomically
 def run_calibrate(args, path, label: str) -> int:
     """Fit, print the report on stderr, write the JSON to ``-o`` (or stdout)."""
     # only the magnetometer's columns and units matter: the calibration is in its own raw axes
-    given = dataclasses.replace(given_of(args), accel_units="g", accel_sign="acceleration", mag_axes="x,y,z")
+    flags = given_of(args)
+    # the calibration is in the magnetometer's raw axes: any labelling of the axes will do
+    given = dataclasses.replace(flags, accel_units="g", accel_sign="acceleration", mag_axes="x,y,z",
+                                axes=flags.axes or "NED")
     with Reader(path, block_bytes=args.block_size, batch_rows=args.batch_rows) as reader:
         source = LogSource(reader, label)
         facts = source.facts(given)
@@ -38,6 +41,7 @@ def run_calibrate(args, path, label: str) -> int:
     models = (args.model,) if args.model else magnetic.MODELS
     cal, refused = magnetic.fit(mag, units, models)
     text = json.dumps(cal.to_dict(), indent=2) + "\n"
+    interrupts.check()  # a signal that landed where it could not be raised: nothing is written
     if out is not None:
         write_atomically(out, lambda fh: fh.write(text.encode()))
     else:

@@ -19,6 +19,7 @@ import sensorframes as sf
 
 from ..errors import DataError, UsageError
 from ..log_conventions import Given, date_of, field_notes, hemisphere_of, place_of
+from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from ..settle import Origin, Settled
 from .magnetic import parse_location
@@ -69,7 +70,8 @@ def find_columns(source: LogSource, given: Given, quat: str | None = None):
     cols = sensor_columns(facts, given)
     if "accel" not in cols:
         raise UsageError(f"{source.label}: no accelerometer columns recognised; columns found: "
-                         f"{', '.join(repr(n) for n in source.names)}; name them with --accel X,Y,Z "
+                         f"{', '.join(repr(n) for n in source.names)}{delimiter_hint(source.names)}; name them "
+                         "with --accel X,Y,Z "
                          "(and --gyro, --mag)")
     named = given.accel is not None
     q = split_names(quat, 4, "--quat") or cols.get("quat")
@@ -148,7 +150,7 @@ def inspect_source(source: LogSource, cols: LogColumns, facts, given: Given, lim
         notes += (f"magnetometer axes {cols.mag_axes} as the {cols.layout} layout documents them",)
     notes += _field_check(insp, cols, facts, sample, place)
     if source.skipped:
-        notes += (f"{len(source.skipped)} malformed rows left out of the sample, the first: "
+        notes += (f"{source.skipped_count} malformed rows left out of the sample, the first: "
                   f"{source.skipped[0].as_error()}",)
     reader = source.reader
     total = sample.rows if sample.complete else reader.size if reader.format in ("parquet", "table") else None

@@ -18,6 +18,7 @@ import contextlib
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
 import sensorframes as sf
@@ -28,6 +29,7 @@ from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 from . import commands, interrupts
 from .convert import REPRESENTATIONS, convention_names
+from .messages import one_line
 from .orient import METHODS
 from .run import default_threads
 
@@ -266,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example:\n  sensorframes figures -o figures/",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     f.add_argument("-o", "--output", default="figures", metavar="DIR", help="output folder (default ./figures)")
+    f.add_argument("--overwrite", action="store_true", help="replace figures already in DIR")
 
     p = sub.add_parser("plot", help="time series of an orient output",
                        description="Plot roll, pitch, yaw/compass and inclination of an orient output.",
@@ -371,9 +374,37 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once stdout and stderr are flushed, without the interpreter's teardown.
+
+    The run has closed and published everything by then; what is left is the interpreter's own
+    teardown, where Arrow's thread pool can race the exit under load ("terminate called without
+    an active exception", exit 134). Nothing of ours needs it.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except BrokenPipeError:
+            code = code or 141
+        except (OSError, ValueError):
+            code = code or 1
+    os._exit(code)
+
+
+def _warning_printer(prog: str):
+    """A :func:`warnings.showwarning`: a Python warning as one line of ours (never ``file.py:NN: UserWarning``)."""
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        _say(f"{prog}: warning: {message}")
+
+    return show
+
+
 def _main(argv: Sequence[str] | None) -> int:
     _guard_standard_streams()
     previous = _install_signal_handlers()  # recording only, until the imports are done
+    hook = sys.unraisablehook
+    sys.unraisablehook = interrupts.unraisable(hook)  # a signal inside a finalizer: recorded, raised later
     try:
         parser = build_parser()
         try:
@@ -389,9 +420,13 @@ def _main(argv: Sequence[str] | None) -> int:
         except ImportError:
             pass  # the command itself names the extra to install
         _STOP["armed"] = True
-        return _dispatch(args, prog)
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")  # each warning once, as one line
+            warnings.showwarning = _warning_printer(prog)
+            return _dispatch(args, prog)
     finally:
         _STOP["armed"] = False
+        sys.unraisablehook = hook
         for signum, handler in previous.items():
             signal.signal(signum, handler)
 
@@ -409,9 +444,15 @@ def _dispatch(args, prog: str) -> int:
     """Run the command; every failure is one line on stderr and an exit code."""
     try:
         _check_stop()  # a signal that came while importing
-        return RUNNERS[args.command](args)
+        code = RUNNERS[args.command](args)
     except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
         return _report_failure(exc, prog)
+    stopped = _STOP["signal"]
+    if stopped is not None:  # it landed where it could not be raised (a finalizer) after the last check
+        what = "interrupted" if stopped == signal.SIGINT else "terminated"
+        _say(f"{prog}: {what} as the run ended; its output was complete")
+        return 130 if stopped == signal.SIGINT else 143
+    return code
 
 
 def _report_failure(exc: BaseException, prog: str) -> int:
@@ -419,11 +460,12 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     if isinstance(exc, (SystemExit, GeneratorExit)):
         raise exc
     stopped = _STOP["signal"]
+    written = _STOP["partial"] or "no output written"
     if isinstance(exc, KeyboardInterrupt) or (stopped == signal.SIGINT and not isinstance(exc, Terminated)):
-        _say(f"{prog}: interrupted; no output written")
+        _say(f"{prog}: interrupted; {written}")
         return 130
     if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
-        _say(f"{prog}: terminated; no output written")
+        _say(f"{prog}: terminated; {written}")
         return 143
     for kind, code in ((UsageError, 2), (DataError, 1), (ImportError, 2)):  # the message says it all
         if isinstance(exc, kind):
@@ -449,7 +491,7 @@ def _report_failure(exc: BaseException, prog: str) -> int:
 
 def _say(line: str) -> None:
     with contextlib.suppress(Exception):
-        print(line, file=sys.stderr)
+        print(one_line(line), file=sys.stderr)
 
 
 if __name__ == "__main__":

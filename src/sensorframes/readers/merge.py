@@ -22,6 +22,7 @@ import dataclasses
 import io
 import os
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +34,27 @@ from ..settle import Told
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
 """The Sensor Logger files read."""
+MAX_MEMBER_BYTES = 1 << 30
+"""The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
+def _too_large(name: str, size: int, label: str) -> DataError:
+    return DataError(f"{name} holds {size:,} bytes; a Sensor Logger file is read into memory whole and may hold at "
+                     f"most {MAX_MEMBER_BYTES:,} (split the recording, or convert it to Parquet)", label)
+
+
 def _members(path: Path, raw=None) -> dict[str, bytes]:
-    """The Sensor Logger files of a folder or a zip (found at any depth), by file name."""
+    """The Sensor Logger files of a folder or a zip (found at any depth), by file name, each of at
+    most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
     out: dict[str, bytes] = {}
+    label = str(path)
     if path.is_dir():
         for name in FILES:
             hits = sorted(path.rglob(name)) or sorted(path.rglob(name.lower()))
             if hits:
+                if hits[0].stat().st_size > MAX_MEMBER_BYTES:
+                    raise _too_large(name, hits[0].stat().st_size, label)
                 out[name] = hits[0].read_bytes()
         return out
     try:
@@ -50,9 +62,13 @@ def _members(path: Path, raw=None) -> dict[str, bytes]:
             for info in zf.infolist():
                 base = {f.lower(): f for f in FILES}.get(os.path.basename(info.filename).lower())
                 if base is not None and base not in out:
+                    if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
+                        raise _too_large(info.filename, info.file_size, label)
                     out[base] = zf.read(info)
-    except (zipfile.BadZipFile, OSError, EOFError) as exc:
-        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", str(path)) from None
+    # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
+    except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
+            ValueError) as exc:
+        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", label) from None
     return out
 
 

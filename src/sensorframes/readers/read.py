@@ -1,25 +1,16 @@
 """One reader for every table the command line reads: CSV, CSV.gz and Parquet, in chunks.
 
-Memory stays bounded whatever the file length: a CSV file (plain or gzip) is read in large byte
-blocks cut at line ends and each block is parsed by ``pyarrow.csv`` with explicit column types; a
-Parquet file is read batch by batch. Numeric columns are parsed as numbers and nothing else (no
-evaluation, no pickle). When ``pyarrow`` rejects a block, only that block is scanned again with the
-standard library ``csv`` module to find the exact line and column of each bad row (reported as a
-:class:`~sensorframes.errors.DataError`, or skipped and recorded with ``on_error="skip"``).
-
-Line numbers are 1-based file lines (the header is line 1); for Parquet they are 1-based row
-numbers. Column numbers are 1-based.
-
-CSV details: the delimiter (``,``, ``;`` or tab) is sniffed from the header unless given; an empty
-numeric cell is a missing value (NaN: the row is kept, and ``orient`` marks it ``valid=false``); a
-line longer than :data:`MAX_LINE_BYTES` is bad data at that line (read in linear time, bounded
-memory); LF, CRLF and CR-only line ends are read alike. Pass-through columns keep their values
-exactly: a column whose first block holds only integers is int64, only numbers float64, anything
-else text (e.g. ISO-8601 times), as Arrow arrays.
-Folders and zip files of Sensor Logger exports (:mod:`.merge`) and PX4 ULog files (:mod:`.ulog`)
-are merged in memory into one table and served in batches like Parquet.
+Memory stays bounded: a CSV file (plain or gzip) is read in byte blocks cut at line ends, each parsed
+by ``pyarrow.csv`` with explicit column types (numbers and nothing else: no evaluation, no pickle); a
+Parquet file batch by batch. A block ``pyarrow`` rejects is scanned with the ``csv`` module for the
+exact line and column of each bad row (a :class:`~sensorframes.errors.DataError`, or skipped with
+``on_error="skip"``). Lines are 1-based file lines (the header is line 1; Parquet: rows); columns
+1-based. CSV: the delimiter is sniffed unless given; an empty numeric cell is NaN (the row is kept,
+``valid=false``); a line longer than :data:`MAX_LINE_BYTES` is bad data at its line; LF, CRLF and
+CR-only line ends alike. Pass-through columns keep their values exactly (int64, float64 or text, as
+the first block holds them). Sensor Logger folders and zips (:mod:`.merge`) and PX4 ULogs
+(:mod:`.ulog`) are merged in memory and served in batches like Parquet.
 """
-
 from __future__ import annotations
 
 import csv
@@ -35,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, RowError, UsageError
-from .cells import as_passthrough, delimiter_of, passthrough_type
+from .cells import as_passthrough, delimiter_of, joined_columns, passthrough_type
 from .formats import sniff_format
 from .lineends import line_ends
 
@@ -45,6 +36,9 @@ BATCH_ROWS = 32_768
 """Default Parquet batch size in rows."""
 MAX_LINE_BYTES = 1 << 20
 """The longest CSV line read (1 MiB); a longer one is bad data at its line."""
+SCAN_LINES = 256
+"""A rejected block is cut in halves until its pieces holding bad rows have at most this many lines,
+which are then scanned row by row in Python (the rest is parsed by Arrow)."""
 
 _FLAG = re.compile(r"[ \t]*(?:true|false|1|0)[ \t]*", re.IGNORECASE)
 _NUMBER = re.compile(
@@ -307,34 +301,62 @@ class Reader:
                                      strings_can_be_null=False, quoted_strings_can_be_null=False))
 
     def _csv_chunks(self, numeric, passthrough, on_error, on_skip):
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
 
         wanted = list(dict.fromkeys(list(numeric) + list(passthrough)))
         text_cols = [p for p in dict.fromkeys(passthrough) if p not in numeric]
         index = {name: self.names.index(name) for name in wanted}
         options = self._csv_options(wanted, text_cols)
         for block, first in self._blocks():
-            try:
-                table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
-                                       convert_options=options[2])
-                cols = self._table_columns(table, wanted, text_cols)
-            except pa.ArrowInvalid:
-                if not block.strip(b"\r\n"):
-                    continue
-                cols, errors = self._scan_block(block, first, wanted, index, text_cols)
-                if errors and on_error != "skip":
-                    raise errors[0].as_error() from None
-                for err in errors:
-                    on_skip(err)
+            parsed = self._parse(block, first, wanted, index, text_cols, options)
+            if parsed is None:
+                continue
+            cols, errors = parsed
+            if errors and on_error != "skip":
+                raise errors[0].as_error() from None
             untyped = [p for p in text_cols if p not in self._pass_types]
             cols = self._type_passthrough(cols, text_cols)
             if untyped:  # the first block fixed the pass-through types: parse them directly from now on
                 options = self._csv_options(wanted, text_cols)
             n = len(cols[wanted[0]]) if wanted else 0
             self.rows_read += n
-            if n:
+            if n:  # the good rows first: a consumer with enough of them need not hear of the bad ones after
                 yield Chunk(cols, first, n)
+            for err in errors:
+                on_skip(err)
+
+    def _parse(self, block: bytes, first: int, wanted, index, text_cols, options):
+        """(columns, bad rows) of a block: parsed by Arrow, else cut and scanned (:meth:`_split_block`);
+        None for a block of blank lines."""
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        try:
+            table = pacsv.read_csv(io.BytesIO(block), read_options=options[0], parse_options=options[1],
+                                   convert_options=options[2])
+            return self._table_columns(table, wanted, text_cols), []
+        except pa.ArrowInvalid:
+            if not block.strip(b"\r\n"):
+                return None
+            return self._split_block(block, first, wanted, index, text_cols, options)
+
+    def _split_block(self, block: bytes, first: int, wanted, index, text_cols, options):
+        """A block Arrow rejected, halved at line ends until the pieces with bad rows have at most
+        :data:`SCAN_LINES` lines, scanned row by row (:meth:`_scan_block`); Arrow parses the rest."""
+        lines = block.count(b"\n") + (not block.endswith(b"\n"))
+        if lines <= SCAN_LINES:
+            return self._scan_block(block, first, wanted, index, text_cols)
+        cut = block.find(b"\n", len(block) // 2)
+        if cut < 0 or cut == len(block) - 1:
+            cut = block.rfind(b"\n", 0, len(block) - 1)
+        if cut < 0:
+            return self._scan_block(block, first, wanted, index, text_cols)
+        parts, errors = [], []
+        for piece, start in ((block[: cut + 1], first), (block[cut + 1 :], first + block.count(b"\n", 0, cut + 1))):
+            parsed = self._parse(piece, start, wanted, index, text_cols, options)
+            if parsed is not None:
+                parts.append(parsed[0])
+                errors += parsed[1]
+        return joined_columns(parts, wanted), errors
 
     def _table_columns(self, table, wanted, text_cols) -> dict[str, object]:
         import pyarrow.compute as pc
@@ -371,6 +393,8 @@ class Reader:
             typ = self._pass_types.get(name, pa.string())
             if typ == pa.int64() and cell.strip() and not _INTEGER.fullmatch(cell):
                 return f"not an integer like the rows before: {cell[:40]!r}"
+            if typ == pa.int64() and cell.strip() and not -(2**63) <= int(cell) < 2**63:
+                return f"integer beyond the 64-bit range of the rows before: {cell[:40]!r}"
             if typ == pa.float64() and not _NUMBER.fullmatch(cell):
                 return f"not a number like the rows before: {cell[:40]!r}"
             return None
