@@ -58,7 +58,7 @@ def _convert(args, source: LogSource):
                           continuous=args.continuous, label=source.label)
 
 
-TABLE_COMMANDS = {"orient": _orient, "convert": _convert}
+TABLE_COMMANDS = {"orient": _orient, "convert": _convert, "report": _orient}
 """How each table command is built from its arguments and its log (:class:`~.run.TableCommand`)."""
 
 
@@ -330,6 +330,24 @@ def _print_warnings(args, spec) -> None:
     for note in spec.notes:
         if note.is_warning:
             print(f"{PROG} {args.command}: warning: {note.message}", file=sys.stderr)
+
+
+def run_report(args) -> int:
+    from .report import run_report as report  # imports plotly only when asked for
+
+    demo = args.input is None
+    name = str(sample_path()) if demo else str(args.input)
+    out = check_output(args.output, [Path(name)], args.overwrite)
+    with input_file(name) as (inp, label), open_reader(inp, label, block_bytes=args.block_size,
+                                                       batch_rows=args.batch_rows,
+                                                       delimiter=getattr(args, "delimiter", None)) as reader:
+        source = LogSource(reader, "bundled sample" if demo else label)
+        spec = table_spec(args, source)
+        _print_warnings(args, spec)
+        written = report(spec, source, source.label, out)
+    if not args.quiet:
+        print(written)
+    return 0
 
 
 def run_inspect(args) -> int:

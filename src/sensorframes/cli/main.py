@@ -193,20 +193,8 @@ def _calibrate_parser(sub) -> None:
     k.add_argument("--batch-rows", type=int, default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
-        epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
-               "  sensorframes figures -o figures/\n  sensorframes <command> --help")
-    parser.add_argument("--version", action="version", version=f"{PROG} {sf.__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
-
-    o = sub.add_parser("orient", help="eCompass orientation of accelerometer + magnetometer logs",
-                       description="Orientation (roll, pitch, yaw, compass, tilt, inclination, quaternion) "
-                       "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
+def _orient_options(o: argparse.ArgumentParser) -> None:
+    """The input and convention flags of ``orient`` (and ``report``, which reads a log the same way)."""
     o.add_argument("input", nargs="?", metavar="INPUT",
                    help="sensor log (.csv, .csv.gz, .parquet; - for stdin); the bundled x-io sample if absent")
     o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
@@ -238,6 +226,41 @@ def build_parser() -> argparse.ArgumentParser:
                    help="where the log was recorded: the WMM2025 declination there on --date gives true_heading")
     o.add_argument("--date", metavar="YYYY-MM-DD", help="when the log was recorded (with --location or "
                    "latitude/longitude columns)")
+
+
+def _report_parser(sub) -> None:
+    r = sub.add_parser("report", help="an interactive HTML page of a log's orientation",
+                       description="Orient a log exactly as `orient` does (the same flags) and write one "
+                       "self-contained HTML page: what was read and inferred, heading, tilt, roll and pitch "
+                       "over time, and a 3D replay of the device. Opens offline.",
+                       epilog="examples:\n  sensorframes report -o report.html --overwrite\n"
+                              "  sensorframes report phone/ --axes ENU -o phone.html",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    _orient_options(r)
+    _log_flags(r)
+    r.add_argument("-o", "--output", default="report.html", help="the HTML file (default report.html)")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    r.add_argument("--continuous", action="store_true", help="continuous angle traces")
+    r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    r.add_argument("--block-size", type=_bounded(64, 1 << 30), default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    r.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
+        epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
+               "  sensorframes figures -o figures/\n  sensorframes <command> --help")
+    parser.add_argument("--version", action="version", version=f"{PROG} {sf.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
+
+    o = sub.add_parser("orient", help="eCompass orientation of accelerometer + magnetometer logs",
+                       description="Orientation (roll, pitch, yaw, compass, tilt, inclination, quaternion) "
+                       "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    _orient_options(o)
     _common(o)
     _log_flags(o)  # issue 12: log conventions, and the inspect command
     _inspect_parser(sub)
@@ -261,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(c)
 
     _calibrate_parser(sub)
+    _report_parser(sub)
 
     f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
                        description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "
@@ -436,6 +460,7 @@ def _run_table(args) -> int:
 
 
 RUNNERS = {"orient": _run_table, "convert": _run_table, "calibrate": commands.run_calibrate,
+           "report": commands.run_report,
            "figures": commands.run_figures, "inspect": commands.run_inspect, "plot": commands.run_plot}
 """The run function of each command."""
 
