@@ -6,8 +6,10 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import geomag, inspection
-from .calibration import MagCalibration, calibrate_magnetometer
+from . import calibration_evidence, errors, geomag, inspection, units
+from .acceleration import LinearAcceleration, linear_acceleration
+from .calibration import CalibrationRefused, MagCalibration, calibrate_magnetometer
+from .calibration_evidence import CalibrationEvidence, score_calibration
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
 from .conversion import convert_matrix, convert_quaternion, convert_vector
@@ -27,18 +29,39 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
+from .recording import OrientationTable, Recording
 from .rotation import is_rotation, orthonormalize
 
 __version__ = "0.1.0"
 
+
+def read_log(path, **given) -> Recording:
+    """Read a sensor log into a :class:`Recording` (see :func:`sensorframes.readers.log.read_log` for
+    the keywords). Imports the readers (pyarrow, and pyulog for ULog files) only when called."""
+    from .readers.log import read_log as read
+
+    return read(path, **given)
+
+
 __all__ = [
+    "OrientationTable",
+    "Recording",
+    "errors",
+    "read_log",
+    "units",
     "Inspection",
     "inspect_arrays",
     "inspection",
     "FusionResult",
     "FusionStream",
+    "CalibrationEvidence",
+    "CalibrationRefused",
+    "LinearAcceleration",
     "MagCalibration",
     "calibrate_magnetometer",
+    "calibration_evidence",
+    "linear_acceleration",
+    "score_calibration",
     "declination",
     "fuse",
     "geomag",

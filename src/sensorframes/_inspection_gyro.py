@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from . import _arrays
 from ._inspection_common import (
     Finding,
     clip01,
@@ -93,6 +94,7 @@ def _matrix_fit(y: np.ndarray, g: np.ndarray, v: np.ndarray) -> np.ndarray | Non
 def _units_from_scale(k: float) -> tuple[str | None, float, dict]:
     ev: dict = {"scale_rad_per_unit": k}
     if not np.isfinite(k) or k == 0:
+        ev["reason"] = "no scale fitted: the gyroscope's rates do not follow how gravity and the field turn"
         return None, 0.0, ev
     dist = {name: abs(np.log10(abs(k) / s)) for name, s in GYRO_SCALES.items()}
     ev["log10_distance"] = dist
@@ -106,7 +108,7 @@ def _units_from_scale(k: float) -> tuple[str | None, float, dict]:
 
 
 def _time_base(dt_or_t, n: int) -> np.ndarray:
-    t = np.asarray(dt_or_t, dtype=float)
+    t = _arrays.as_real(dt_or_t, "dt_or_t", np.dtype(np.float64))
     if t.ndim == 0:
         if not t > 0:
             raise ValueError(f"dt must be a positive number of seconds, got {float(t)}")

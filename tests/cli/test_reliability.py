@@ -25,8 +25,8 @@ import pytest
 import sensorframes as sf
 from sensorframes import cli
 from sensorframes.cli import commands
-from sensorframes.cli.errors import UsageError
-from sensorframes.cli.tables.write import TEMP_TAG, AtomicFile, AtomicOutput, ErrorReport, remove_stale
+from sensorframes.cli.write import TEMP_TAG, AtomicFile, AtomicOutput, ErrorReport, remove_stale
+from sensorframes.errors import UsageError
 
 cli_main = importlib.import_module("sensorframes.cli.main")  # the module (the package's ``main`` is the function)
 
@@ -496,7 +496,7 @@ class FailingClose(io.StringIO):
 
 
 def test_error_report_abort_deletes_even_when_close_fails(tmp_path):
-    from sensorframes.cli.errors import RowError
+    from sensorframes.errors import RowError
 
     report = ErrorReport(tmp_path / "report.csv")
     report.add(RowError("f.csv", 2, 1, "a", "not a number", "x"))
@@ -605,7 +605,9 @@ def test_interrupt_while_the_dask_cluster_starts_is_one_line(tmp_path):
             proc.kill()
             proc.wait()
     assert started or proc.returncode == 0, err
-    if proc.returncode != 0:
+    if proc.returncode != 0 and b"its output was complete" in err:  # the signal came after the output
+        assert proc.returncode == 130 and out.is_dir()
+    elif proc.returncode != 0:
         assert proc.returncode == 130
         assert "no output written" in one_clean_line(err)
         assert not out.exists()

@@ -3,30 +3,27 @@
 
 A calibration is fitted on the raw magnetometer columns, in the log's own axes and units, and
 applied to them before anything else (:meth:`sensorframes.MagCalibration.apply`). The declination
-(east positive, degrees) is given (``--declination``), or comes from WMM2025
-(:func:`sensorframes.declination`) at ``--location`` or at the log's latitude/longitude columns, on
-``--date``; ``true_heading = (compass + declination) mod 360``.
+(east positive, degrees) is given (``--declination``), or comes from the field model covering
+``--date`` (WMM2025, IGRF-14 before 2025: :func:`sensorframes.geomag.field_at`) at ``--location``
+or at the log's latitude/longitude columns; ``true_heading = (compass + declination) mod 360``.
 """
 
 from __future__ import annotations
 
 import datetime
 import json
-import warnings
 
 import numpy as np
 
 import sensorframes as sf
 
-from .errors import DataError, UsageError
-from .tables.read import Reader
+from ..errors import DataError, UsageError
+from ..readers.read import Reader
 
 FIT_SAMPLES = 200_000
 """At most this many magnetometer rows are kept for a fit (every k-th row; k doubles as the log grows)."""
 MODELS = (10, 7, 4)
 """``--mag-cal auto`` tries these models in turn, and says which one the data could determine."""
-LATITUDE_NAMES = ("latitude", "lat")
-LONGITUDE_NAMES = ("longitude", "lon", "lng", "long")
 
 
 def read_mag(reader: Reader, columns: tuple[str, ...], on_error: str = "fail") -> tuple[np.ndarray, int]:
@@ -59,7 +56,7 @@ def fit(mag: np.ndarray, units: str, models=MODELS) -> tuple[sf.MagCalibration, 
             return sf.calibrate_magnetometer(mag, model=model, units=units), refused
         except ValueError as exc:
             refused.append(f"model {model}: {exc}")
-    raise DataError("the magnetometer cannot be calibrated from this log:\n  " + "\n  ".join(refused))
+    raise DataError("the magnetometer cannot be calibrated from this log: " + "; ".join(refused))
 
 
 def spread(mag: np.ndarray) -> float:
@@ -91,14 +88,15 @@ def load(path: str) -> sf.MagCalibration:
         raise DataError(f"not a calibration file (from `sensorframes calibrate -o FILE`): {exc}", path) from None
 
 
-def auto(reader: Reader, spec) -> tuple[sf.MagCalibration, list[str]]:
-    """``--mag-cal auto``: a first pass over the log's magnetometer columns, then a fit."""
-    with Reader(reader.path, block_bytes=reader.block_bytes, batch_rows=reader.batch_rows) as first:
-        mag, rows = read_mag(first, spec.mag, on_error="skip")
-    cal, refused = fit(mag, spec.mag_units)
-    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag)} of {rows} rows, model "
-             f"{cal.model}, field {cal.field:.2f} {spec.mag_units}, fit error {cal.fit_error:.2f}%, "
-             f"|m| spread {100 * spread(mag):.1f}% -> {100 * spread(cal.apply(mag)):.1f}%)"]
+def auto(reader: Reader, mag) -> tuple[sf.MagCalibration, list[str]]:
+    """``--mag-cal auto``: a pass over the log's magnetometer columns (``mag``, a
+    :class:`~sensorframes.log_conventions.SensorConvention`), then a fit."""
+    mag_rows, rows = read_mag(reader, mag.columns, on_error="skip")
+    units = mag.units.value
+    cal, refused = fit(mag_rows, units)
+    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag_rows)} of {rows} rows, model "
+             f"{cal.model}, field {cal.field:.2f} {units}, fit error {cal.fit_error:.2f}%, "
+             f"|m| spread {100 * spread(mag_rows):.1f}% -> {100 * spread(cal.apply(mag_rows)):.1f}%)"]
     notes += [f"  not determined: {r.splitlines()[0][:140]}" for r in refused]
     return cal, notes
 
@@ -113,6 +111,10 @@ def parse_location(text: str) -> tuple[float, float, float]:
         raise UsageError(f"--location takes LAT,LON[,ALT_KM] in degrees (and km), got {text!r}")
     if not (-90 <= parts[0] <= 90 and -180 <= parts[1] <= 360):
         raise UsageError(f"--location {text!r}: latitude must be in [-90, 90], longitude in [-180, 360]")
+    low, high = sf.geomag.ALT_RANGE_KM
+    if len(parts) == 3 and not low <= parts[2] <= high:
+        raise UsageError(f"--location {text!r}: the altitude must be in [{low:g}, {high:g}] km above the WGS-84 "
+                         "ellipsoid (the range WMM2025 is specified for)")
     return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0
 
 
@@ -123,51 +125,13 @@ def parse_date(text: str) -> datetime.date:
         raise UsageError(f"--date takes YYYY-MM-DD, got {text!r}") from None
 
 
-def position_columns(names) -> tuple[str, str] | None:
-    """Latitude and longitude columns of a header (e.g. from GPS), matched case-insensitively."""
-    lower = {n.lower(): n for n in names}
-    lat = next((lower[n] for n in LATITUDE_NAMES if n in lower), None)
-    lon = next((lower[n] for n in LONGITUDE_NAMES if n in lower), None)
-    return (lat, lon) if lat and lon else None
-
-
-def wmm(lat, lon, alt_km, date) -> np.ndarray:
-    """WMM2025 declination (deg, east positive); NaN where the position is missing or unreliable."""
-    lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
-    out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
-    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
-    if ok.any():
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", sf.geomag.GeomagWarning)  # the blackout zone is NaN, counted
-                out[ok] = sf.declination(np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok],
-                                         alt_km, date)
-        except ImportError as exc:
-            raise UsageError(str(exc)) from None
-        except ValueError as exc:
-            raise UsageError(f"WMM2025 cannot give the declination: {exc}") from None
-    return out
-
-
-def true_heading(compass: np.ndarray, declination) -> np.ndarray:
-    """``(compass + declination) mod 360`` in [0, 360), degrees."""
-    h = np.mod(np.asarray(compass, dtype=float) + declination, 360.0)
-    return np.where(h >= 360.0, h - 360.0, h) + 0.0
-
-
-def resolve_declination(spec) -> tuple[float | None, str | None]:
-    """A fixed declination (deg) from ``--declination`` or ``--location`` + ``--date``, and its summary line."""
-    if spec.declination is not None:
-        return spec.declination, f"true_heading:    compass + {spec.declination:g} deg (--declination): true north"
-    if spec.location is not None and spec.date is None:
-        return None, ("true_heading:    not computed: --location without --date (the field changes from year to "
-                      "year); give --date YYYY-MM-DD")
-    if spec.location is not None:
-        lat, lon, alt = spec.location
-        d = float(wmm(lat, lon, alt, parse_date(spec.date)))
-        if not np.isfinite(d):
-            raise UsageError(f"--location {lat:g},{lon:g}: the declination is undefined there (too close to a "
-                             "magnetic pole: WMM2025's blackout zone); give --declination DEG")
-        return d, (f"true_heading:    compass + {d:.2f} deg (WMM2025 at {lat:g}, {lon:g}, {alt:g} km on "
-                   f"{spec.date}): true north")
-    return None, None
+def model_declination(lat, lon, alt_km, date) -> tuple[np.ndarray, str]:
+    """(the declination in deg, east positive, NaN where the position is missing or unreliable; the name
+    of the model: WMM2025 for 2025-2030, IGRF-14 from 1900). A date no model covers, or a model not
+    installed, is refused naming ``--declination``."""
+    try:
+        return sf.geomag.declination_or_nan(lat, lon, alt_km, date), sf.geomag.model_for(date)
+    except ImportError as exc:
+        raise UsageError(f"{exc}; or give --declination DEG") from None
+    except ValueError as exc:
+        raise UsageError(f"no field model gives the declination: {exc}; give --declination DEG") from None

@@ -1,0 +1,251 @@
+"""Multi-file logs merged on time into one table: Sensor Logger exports (a folder or a zip).
+
+Sensor Logger (Android and iOS) writes one CSV per sensor, each with ``time`` (integer nanoseconds
+since the epoch), ``seconds_elapsed`` and ``x``, ``y``, ``z`` (in any column order); units m/s^2,
+rad/s, uT; ``Orientation.csv`` holds ``qx, qy, qz, qw``. Per Sensor Logger's unit reference,
+``TotalAcceleration.csv`` includes gravity (Android), ``Accelerometer.csv`` excludes it, and iOS
+writes ``Accelerometer.csv`` and ``Gravity.csv`` only; the accelerometer used here is
+TotalAcceleration, else Accelerometer + Gravity (gravity interpolated onto the accelerometer's
+clock), never the gravity-free acceleration alone.
+
+The merged table runs on the accelerometer's clock (its exact ``time``); the gyroscope and the
+magnetometer are interpolated linearly onto it (NaN outside their own time span: those rows are
+kept and come out ``valid=false``), the orientation quaternion takes the nearest sample (its
+components are not interpolated: q and -q are the same orientation). Everything is read into
+memory: a phone recording is small.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import os
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError, UsageError
+from ..log_conventions import LayoutFacts
+from ..settle import Told
+
+FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
+         "Orientation.csv", "Location.csv", "Metadata.csv")
+"""The Sensor Logger files read."""
+MAX_MEMBER_BYTES = 1 << 30
+"""The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
+SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
+
+
+def _too_large(name: str, size: int, label: str) -> DataError:
+    return DataError(f"{name} holds {size:,} bytes; a Sensor Logger file is read into memory whole and may hold at "
+                     f"most {MAX_MEMBER_BYTES:,} (split the recording, or convert it to Parquet)", label)
+
+
+def _members(path: Path, raw=None) -> dict[str, bytes]:
+    """The Sensor Logger files of a folder or a zip (found at any depth), by file name, each of at
+    most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
+    out: dict[str, bytes] = {}
+    label = str(path)
+    if path.is_dir():
+        for name in FILES:
+            hits = sorted(path.rglob(name)) or sorted(path.rglob(name.lower()))
+            if hits:
+                if hits[0].stat().st_size > MAX_MEMBER_BYTES:
+                    raise _too_large(name, hits[0].stat().st_size, label)
+                out[name] = hits[0].read_bytes()
+        return out
+    try:
+        with zipfile.ZipFile(raw if raw is not None else path) as zf:
+            for info in zf.infolist():
+                base = {f.lower(): f for f in FILES}.get(os.path.basename(info.filename).lower())
+                if base is not None and base not in out:
+                    if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
+                        raise _too_large(info.filename, info.file_size, label)
+                    out[base] = zf.read(info)
+    # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
+    except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
+            ValueError) as exc:
+        raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", label) from None
+    return out
+
+
+def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    types = {c: pa.int64() if c == "time" else pa.float64() for c in columns}
+    try:
+        t = pacsv.read_csv(io.BytesIO(data), convert_options=pacsv.ConvertOptions(
+            include_columns=list(columns), column_types=types, null_values=[""]))
+    except (pa.ArrowInvalid, KeyError) as exc:
+        raise DataError(f"{name}: cannot read the columns {', '.join(columns)}: {exc}", label) from None
+    out = {c: t.column(c).to_numpy(zero_copy_only=False) for c in columns if c != "time"}
+    time = t.column("time")
+    if time.null_count:
+        raise DataError(f"{name}: empty cells in 'time'", label)
+    out["time"] = time.to_numpy()
+    if len(out["time"]) == 0:
+        raise DataError(f"{name}: no data rows", label)
+    if np.any(np.diff(out["time"]) < 0):
+        raise DataError(f"{name}: 'time' goes backwards; cannot merge on it", label)
+    return out
+
+
+def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], t0: int) -> list[np.ndarray]:
+    """``src`` columns linearly interpolated at the times ``t`` (ns); NaN outside the source's span."""
+    ts = (src["time"] - t0).astype(np.float64)  # offsets from t0 are exact in float64 for 104 days
+    tq = (t - t0).astype(np.float64)
+    inside = (tq >= ts[0]) & (tq <= ts[-1])
+    return [np.where(inside, np.interp(tq, ts, src[c]), np.nan) for c in cols]
+
+
+def _nearest(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...]) -> list[np.ndarray]:
+    k = np.clip(np.searchsorted(src["time"], t), 1, len(src["time"]) - 1)
+    prev_closer = (t - src["time"][k - 1]) <= (src["time"][k] - t)
+    k = np.where(prev_closer, k - 1, k)
+    return [src[c][k] for c in cols]
+
+
+def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.ndarray], str]:
+    xyz = ("time", "seconds_elapsed", "x", "y", "z")
+    if "TotalAcceleration.csv" in files:
+        return _table(files["TotalAcceleration.csv"], "TotalAcceleration.csv", label, xyz), "TotalAcceleration.csv"
+    if "Accelerometer.csv" in files and "Gravity.csv" in files:
+        acc = _table(files["Accelerometer.csv"], "Accelerometer.csv", label, xyz)
+        grav = _table(files["Gravity.csv"], "Gravity.csv", label, xyz)
+        g = _onto(acc["time"], grav, ("x", "y", "z"), int(acc["time"][0]))
+        for c, v in zip("xyz", g):
+            acc[c] = acc[c] + v  # acceleration without gravity + gravity = what an accelerometer reads
+        return acc, "Accelerometer.csv + Gravity.csv (summed)"
+    if "Accelerometer.csv" in files:
+        raise DataError("Sensor Logger's Accelerometer.csv excludes gravity; the orientation needs "
+                        "TotalAcceleration.csv (Android) or Gravity.csv (iOS) as well", label)
+    raise UsageError(f"{label}: a folder or zip, but not a Sensor Logger export (no TotalAcceleration.csv or "
+                     "Accelerometer.csv); folders of Parquet files need --engine dask")
+
+
+def read_sensor_logger(path: str | os.PathLike, raw=None):
+    """A Sensor Logger export merged into one table: ``(pyarrow.Table, notes, meta, facts)``.
+
+    ``raw``: the zip file already open (read from it, not opened again); ``facts`` the
+    :class:`~sensorframes.log_conventions.LayoutFacts` of the export (its columns, units, axes).
+
+    Columns: ``time`` (int64 ns since the epoch, exact), ``seconds_elapsed``, ``TotalAcceleration
+    x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``
+    when those files exist. ``meta["location"]`` is the median (lat, lon) of ``Location.csv``.
+    """
+    import pyarrow as pa
+
+    path = Path(path)
+    label = str(path)
+    files = _members(path, raw)
+    acc, source = _accelerometer(files, label)
+    t, t0 = acc["time"], int(acc["time"][0])
+    cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
+    for c in "xyz":
+        cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
+    notes = [f"Sensor Logger export merged on the clock of {source} ({len(t)} rows)"]
+    for name, (sensor, unit) in SENSORS.items():
+        if name in files:
+            src = _table(files[name], name, label, ("time", "x", "y", "z"))
+            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"), t0)):
+                cols[f"{sensor} {c} ({unit})"] = v
+            notes.append(f"{name} ({len(src['time'])} rows) linearly interpolated onto it (NaN outside its span)")
+    if "Orientation.csv" in files:
+        src = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
+        for c, v in zip(("qx", "qy", "qz", "qw"), _nearest(t, src, ("qx", "qy", "qz", "qw"))):
+            cols[c] = v
+        notes.append("Orientation.csv: nearest sample")
+    meta: dict[str, object] = {"files": sorted(files)}
+    said: dict[str, str] = {}
+    if "Location.csv" in files:
+        loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
+        lat, lon = loc["latitude"], loc["longitude"]
+        ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
+        if ok.any():
+            meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
+            said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
+    sign, said_sign = _platform_sign(files.get("Metadata.csv"))
+    if sign is not None:
+        said["accel_sign"] = said_sign
+    evidence = {}
+    if "Orientation.csv" in files:
+        up = _sign_from_orientation(files, acc, label)
+        if up is not None:
+            evidence["accel_sign"] = up
+    facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
+    return pa.table(cols), notes, meta, facts
+
+
+def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
+    """The accelerometer sign Sensor Logger's ``Metadata.csv`` implies, and why.
+
+    Sensor Logger's documentation (awesome-sensor-logger, COORDINATES.md and CROSSPLATFORM.md): its
+    acceleration and gravity follow the applied force on Android (flat, screen up: gravity +z) and the
+    inertial force on iOS (-z), unless "Standardise Units & Frames" (app 1.29 on, off by default)
+    converts iOS to Android's convention. So Android, or iOS standardised, is acceleration-positive;
+    iOS otherwise gravity-positive. None when the file or its platform is missing.
+    """
+    if not metadata:
+        return None, ""
+    try:
+        rows = list(csv.reader(io.StringIO(metadata.decode("utf-8-sig", errors="replace"))))
+    except csv.Error:
+        return None, ""
+    if len(rows) < 2:
+        return None, ""
+    row = {k.strip().lower(): v.strip() for k, v in zip(rows[0], rows[1])}
+    platform = row.get("platform", "").lower()
+    standard = next((v for k, v in row.items() if k.startswith(("standardis", "standardiz"))), None)
+    if platform == "android":
+        return "acceleration", "Metadata.csv: platform android (Sensor Logger reports the applied force)"
+    if platform != "ios":
+        return None, ""
+    if standard is not None and standard.lower() in ("true", "1", "yes", "on"):
+        return "acceleration", "Metadata.csv: platform ios, standardised to Android's convention"
+    state = "not standardised" if standard is not None else "no standardisation column (an app before 1.29)"
+    return "gravity", f"Metadata.csv: platform ios, {state} (Sensor Logger reports the inertial force)"
+
+
+def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], label: str) -> Told | None:
+    """The accelerometer sign told by the export's own orientation.
+
+    Orientation.csv's quaternion (device -> a z-up earth frame) gives the earth's vertical in device
+    axes; an acceleration-positive accelerometer (or Gravity.csv, in the same convention) points along
+    it, a gravity-positive one against it. Only the z component R_zz of the rotation is compared with
+    the reading's z (R_zz is the same whichever way the quaternion rotates), on the rows where both
+    are clearly away from the horizontal.
+    """
+    q = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
+    with_gravity = "Gravity.csv" in files
+    src = _table(files["Gravity.csv"], "Gravity.csv", label, ("time", "x", "y", "z")) if with_gravity else acc
+    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _nearest(src["time"], q, ("qx", "qy", "qz", "qw")))
+    rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / (qx * qx + qy * qy + qz * qz + qw * qw)
+    v = np.stack([src["x"], src["y"], src["z"]], -1)
+    cz = v[:, 2] / np.linalg.norm(v, axis=1)
+    ok = np.isfinite(rzz) & np.isfinite(cz) & (np.abs(rzz) > 0.5) & (np.abs(cz) > 0.5)
+    if ok.sum() < 3:
+        return None
+    agree = np.sign(rzz[ok] * cz[ok])
+    along = float(np.median(agree)) > 0
+    share = float(np.mean(agree == (1.0 if along else -1.0)))
+    which = "Gravity.csv" if with_gravity else "the accelerometer"
+    return Told("acceleration" if along else "gravity", 0.95 * float(np.clip(2 * share - 1, 0, 1)),
+                f"Orientation.csv's vertical against {which} ({100 * share:.0f}% of {int(ok.sum())} samples)")
+
+
+def _facts(cols: dict, meta: dict) -> LayoutFacts:
+    columns = {"accel": tuple(f"TotalAcceleration {c} (m/s^2)" for c in "xyz")}
+    units = {"accel": "m/s^2"}
+    for name, (sensor, unit) in SENSORS.items():
+        key = {"Gyroscope.csv": "gyro", "Magnetometer.csv": "mag"}[name]
+        if f"{sensor} x ({unit})" in cols:
+            columns[key] = tuple(f"{sensor} {c} ({unit})" for c in "xyz")
+            units[key] = unit
+    if "qw" in cols:
+        columns["quat"] = ("qx", "qy", "qz", "qw")
+    return LayoutFacts("sensor-logger", columns, units, axes="ENU", accel_sign=None, mag_axes="x,y,z", time="time",
+                       time_unit="ns", location=meta.get("location"))
