@@ -106,9 +106,7 @@ def convert_vector(
     v : array_like, shape (..., 3)
         Readings along the ``src`` sensor axes, any units (kept: g stays g, uT stays uT).
     src, dst : Frame or str
-        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
-        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
-        longer frame name such as ``"android"``.
+        As for :func:`conversion_matrix`.
     kind : {"accelerometer", "magnetometer", "gyroscope"}
     src_sign, dst_sign : {"gravity", "acceleration"}, optional
         Accelerometer only: ``"gravity"`` (a still axis pointing down reads +1 g) or

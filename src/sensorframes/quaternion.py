@@ -104,7 +104,7 @@ def quat_conj_multiply(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     Parameters
     ----------
     a, b : array_like, shape (..., 4)
-        Scalar-first quaternions, any norm (not normalised); they broadcast.
+        As for :func:`quat_multiply`.
 
     Returns
     -------

@@ -129,6 +129,15 @@ def publish(tmp: str | os.PathLike, path: Path, overwrite: bool) -> None:
     os.unlink(tmp)
 
 
+
+def discard(file, spool) -> None:
+    """Abort a temporary file and close a spool, whichever there is (cleanup never raises for the spool)."""
+    if file is not None:
+        file.abort()
+    if spool is not None:
+        with contextlib.suppress(Exception):
+            spool.close()
+
 class AtomicFile:
     """A temporary file beside ``path``, renamed over it by :meth:`commit`, deleted by :meth:`abort`.
 
@@ -337,12 +346,8 @@ class AtomicOutput:
             with contextlib.suppress(Exception):
                 self.finish()
         finally:
-            if self._file is not None:
-                self._file.abort()
-            if self._spool is not None:
-                with contextlib.suppress(Exception):
-                    self._spool.close()
-                self._spool = None
+            discard(self._file, self._spool)
+            self._spool = None
             self._release()
 
     def __enter__(self) -> AtomicOutput:
@@ -421,9 +426,5 @@ class ErrorReport:
                 with contextlib.suppress(Exception):
                     fh.close()
         finally:
-            if self._file is not None:
-                self._file.abort()
-            if self._spool is not None:
-                with contextlib.suppress(Exception):
-                    self._spool.close()
-                self._spool = None
+            discard(self._file, self._spool)
+            self._spool = None
