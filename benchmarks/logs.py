@@ -61,7 +61,7 @@ def run_logs(n: int, repeats: int, rng) -> list[dict]:
         rows.append(_row("fuse vqf", n, ours, direct, "vqf.VQF.updateBatch"))
         direct = best_time(lambda: vqf.offlineVQF(gyr, acc, mag, 1 / m["rate"]), repeats)
         ours = best_time(lambda: sf.NED.fuse(m["gyro"], m["accel"], m["mag"], rate_hz=m["rate"], **units,
-                                              offline=True), repeats)
+                                                offline=True), repeats)
         rows.append(_row("fuse vqf offline", n, ours, direct, "vqf.offlineVQF"))
     R, _ = sf.NED.ecompass(m["accel"], m["mag"])
     q = sf.quaternion_from_matrix(R)
