@@ -149,6 +149,27 @@ def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
     assert len(calls) == 1
 
 
+@pytest.mark.parametrize("entry", ["orient", "read_log"])
+def test_a_ulog_is_parsed_once(tmp_path, capsys, monkeypatch, entry):
+    pyulog = pytest.importorskip("pyulog")
+    made = []
+    real = pyulog.ULog
+
+    class Counting(real):
+        def __init__(self, *args, **kwargs):
+            made.append(args)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(pyulog, "ULog", Counting)
+    log = DATA / "layouts" / "px4_new.ulg"
+    if entry == "orient":
+        code, _, err = run_cli(["orient", log, "-o", tmp_path / "o.csv"], capsys)
+        assert code == 0, err
+    else:
+        assert sf.read_log(log).accel.shape[1] == 3
+    assert len(made) == 1
+
+
 @pytest.mark.parametrize("command", ["inspect", "calibrate"])
 def test_inspect_and_calibrate_read_standard_input(command):
     args = [sys.executable, "-m", "sensorframes.cli", command, "-"] + (["-q"] if command == "calibrate" else [])
