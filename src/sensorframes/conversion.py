@@ -191,9 +191,7 @@ def convert_quaternion(q: ArrayLike, src: System, dst: System) -> np.ndarray:
         Global->sensor quaternions (q0, q1, q2, q3), scalar first, in ``src`` axes; any sign,
         any non-zero norm.
     src, dst : Frame or str
-        A Frame (brings its accelerometer sign); three axis letters such as ``"NWU"``, the earth
-        directions of sensor x, y, z at identity (always axes, no sign: ``"ned"`` too); or a
-        longer frame name such as ``"android"``.
+        As for :func:`conversion_matrix`.
 
     Returns
     -------

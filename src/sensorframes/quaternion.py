@@ -300,7 +300,7 @@ def rotvec_from_matrix(R: ArrayLike) -> np.ndarray:
     Parameters
     ----------
     R : array_like, shape (..., 3, 3)
-        Global->sensor rotation matrices (``v_sensor = R @ v_global``).
+        As for :func:`quaternion_from_matrix`.
 
     Returns
     -------
