@@ -80,6 +80,9 @@ class FusionResult:
         gyro_bias: ``(N, 3)`` the engine's gyroscope bias estimate after each sample, in the frame's sensor
             axes and the input gyroscope units (subtract it from a reading to correct it); ``None`` for
             ``imufusion`` (its AHRS has no bias estimate).
+        gyro_bias_sigma: ``(N,)`` the engine's standard deviation of that estimate after each sample, in the
+            input gyroscope units (VQF ``biasSigma``: the uncertainty in the worst direction, an upper bound from
+            the largest eigenvalue of the bias covariance); ``None`` for ``imufusion``.
         mag_disturbance: ``(N,)`` bool, the engine's magnetic disturbance flag (VQF ``magDistDetected``;
             imufusion ``magnetometer_ignored``); ``None`` without magnetometer.
         rest: ``(N,)`` bool, VQF's rest detection; ``None`` for ``imufusion``.
@@ -93,6 +96,7 @@ class FusionResult:
     rest: np.ndarray | None
     method: str
     uses_magnetometer: bool
+    gyro_bias_sigma: np.ndarray | None = None
 
 
 def _choice(value: Any, allowed, name: str) -> str:
@@ -198,7 +202,8 @@ class _VQF:
 
     def run(self, gyr, acc, mag):
         out = self._filter.updateBatch(gyr, acc, mag)
-        return out["quat6D" if mag is None else "quat9D"], out["bias"], out.get("magDistDetected"), out["restDetected"]
+        return (out["quat6D" if mag is None else "quat9D"], out["bias"], out.get("magDistDetected"),
+                out["restDetected"], out["biasSigma"])
 
 
 class _Imufusion:
@@ -221,11 +226,11 @@ class _Imufusion:
                 ahrs.update(gyr[k], acc[k], mag[k])
                 ignored[k] = ahrs.get_internal_states().magnetometer_ignored
             q[k] = ahrs.get_quaternion()  # float32 inside the engine
-        return q, None, ignored, None
+        return q, None, ignored, None, None
 
 
 def _result(conv: _Convention, raw, method: str, uses_mag: bool) -> FusionResult:
-    q, bias, disturbance, rest = raw
+    q, bias, disturbance, rest, sigma = raw
     return FusionResult(
         quaternion=conv.quaternion(q),
         gyro_bias=None if bias is None else conv.bias(np.asarray(bias)),
@@ -233,6 +238,7 @@ def _result(conv: _Convention, raw, method: str, uses_mag: bool) -> FusionResult
         rest=None if rest is None else np.asarray(rest, dtype=bool),
         method=method,
         uses_magnetometer=uses_mag,
+        gyro_bias_sigma=None if sigma is None else np.asarray(sigma, dtype=np.float64) / conv.gyro_factor,
     )
 
 
@@ -365,5 +371,6 @@ def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits 
     gyro, accel, mag = _inputs(gyro, accel, mag)
     offline_vqf = _import("vqf").offlineVQF
     out = offline_vqf(*conv.readings(gyro, accel, mag), 1.0 / rate, params)
-    raw = (out["quat6D" if mag is None else "quat9D"], out["bias"], out.get("magDistDetected"), out["restDetected"])
+    raw = (out["quat6D" if mag is None else "quat9D"], out["bias"], out.get("magDistDetected"), out["restDetected"],
+           out["biasSigma"])
     return _result(conv, raw, "vqf-offline", mag is not None)

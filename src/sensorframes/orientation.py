@@ -7,7 +7,9 @@ frame's sensor axes, accelerometer sign and units (the magnetometer calibrated f
 own axes and units); :func:`orient_block` turns them into orientation with the eCompass (Eq 5.x of
 the note, optionally low-pass filtered) or VQF, the angles of the frame (roll, pitch, yaw, compass,
 tilt, deg), the eCompass inclination (deg), the global->sensor quaternion (scalar first, q0 >= 0)
-and, with a declination, ``true_heading``. What runs from one block to the next lives in an
+and, with a declination, ``true_heading``; on request, for fused methods, the linear and earth-frame
+acceleration (:data:`ACCELERATION_COLUMNS`) and what VQF knows besides the orientation
+(:data:`VQF_STATE_COLUMNS`). What runs from one block to the next lives in an
 :class:`OrientState`, so blocked runs equal whole ones. NumPy only (VQF and the geomagnetic model
 are imported by the functions that call them).
 """
@@ -21,6 +23,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .acceleration import linear_acceleration
 from .conversion import convert_vector
 from .euler import Angles
 from .frames import Frame
@@ -34,6 +37,18 @@ ORIENT_COLUMNS = (*ANGLE_COLUMNS, "inclination", "q0", "q1", "q2", "q3", "valid"
 """The columns an orientation table computes, after the pass-through time and gyroscope columns."""
 HEADING_COLUMNS = ("declination", "true_heading")
 """Added when a declination is known: degrees east of true north, and the true-north heading."""
+ACCELERATION_COLUMNS = ("lin_ax", "lin_ay", "lin_az", "earth_ax", "earth_ay", "earth_az")
+"""Added with ``linear_acceleration``: the accelerometer with gravity removed
+(:func:`sensorframes.linear_acceleration`), m/s², kinematic sign, zero at rest; ``lin_*`` in the frame's
+sensor axes, ``earth_*`` in its earth axes (:attr:`sensorframes.Frame.axes`: north, east, down for ``ned``;
+east, north, up for ``android`` and ``win8``)."""
+BIAS_COLUMNS = ("gyro_bias_x", "gyro_bias_y", "gyro_bias_z", "gyro_bias_sigma")
+"""Added with ``vqf_state``: VQF's gyroscope bias estimate after each sample (deg/s, the frame's sensor axes;
+subtract it from a reading in those axes to correct it) and its standard deviation (deg/s, VQF's ``biasSigma``,
+the worst direction)."""
+VQF_STATE_COLUMNS = (*BIAS_COLUMNS, "rest_detected", "mag_dist_detected")
+"""Added with ``vqf_state``: :data:`BIAS_COLUMNS`, VQF's rest detection (``restDetected``) and, with a
+magnetometer, its magnetic disturbance detection (``magDistDetected``); False on rows not fused."""
 OFFLINE_MAX_ROWS = 2_000_000
 """``vqf-offline`` holds the whole log in memory; above this many rows it is refused (use ``vqf``)."""
 
@@ -57,7 +72,10 @@ class OrientSettings:
     ``frame`` a name in :data:`sensorframes.FRAMES`; ``rate_hz`` the sample rate (Hz) the filters
     need; ``lpf`` the eCompass low-pass coefficient in (0, 1]; ``mag_cal`` a
     :class:`~sensorframes.MagCalibration` applied to the raw magnetometer; ``declination`` a fixed
-    declination (deg, east positive), or ``position_columns`` + ``date`` for one per row (WMM).
+    declination (deg, east positive), or ``position_columns`` + ``date`` for one per row (WMM);
+    ``linear_acceleration`` adds :data:`ACCELERATION_COLUMNS`, ``vqf_state`` :data:`VQF_STATE_COLUMNS`, both
+    for fused methods only (the eCompass takes its vertical from the accelerometer itself, so removing
+    gravity along it would remove the acceleration too).
     """
 
     frame: str = "ned"
@@ -69,6 +87,15 @@ class OrientSettings:
     declination: float | None = None
     position_columns: tuple[str, str] | None = None
     date: datetime.date | None = None
+    linear_acceleration: bool = False
+    vqf_state: bool = False
+
+    def __post_init__(self) -> None:
+        for name, words in (("linear_acceleration", "the linear acceleration"), ("vqf_state", "VQF's state")):
+            if getattr(self, name) and not self.method.fused:
+                raise ValueError(f"{words} (--{name.replace('_', '-')}, {name}=True) needs gyro-aided fusion "
+                                 f"(method vqf or vqf-offline), not {self.method.value}: the eCompass has no "
+                                 "filter state and takes its vertical from the accelerometer itself")
 
     @property
     def stateful(self) -> bool:
@@ -142,6 +169,8 @@ class OrientState:
     stream: object | None = None  # the fusion filter (sensorframes.FusionStream)
     lpf_last: np.ndarray | None = None  # last low-pass filtered quaternion
     bias: np.ndarray | None = None  # last gyroscope bias estimate (output frame axes, gyro units)
+    bias_sigma: float | None = None  # its standard deviation (gyro units, VQF's worst direction)
+    rest: int = 0  # samples VQF detected at rest
     disturbed: int = 0  # samples VQF flagged as magnetically disturbed
     fused: int = 0
     skipped: int = 0  # rows with a non-finite reading, not fed to the filter
@@ -164,8 +193,9 @@ def _ecompass_quaternions(settings: OrientSettings, R: np.ndarray, state: Orient
 
 
 def _fused_quaternions(settings: OrientSettings, frame: Frame, r: Readings,
-                       state: OrientState) -> tuple[np.ndarray, np.ndarray]:
-    """(quaternions, rows fused) of VQF for one block; rows with a non-finite reading are not fed."""
+                       state: OrientState) -> tuple[np.ndarray, np.ndarray, object]:
+    """(quaternions, rows fused, the engine's result on those rows or None) of VQF for one block; rows with a
+    non-finite reading are not fed."""
     from .fusion import FusionStream
 
     gyro, accel, mag = r.gyro, r.accel, r.mag
@@ -173,21 +203,21 @@ def _fused_quaternions(settings: OrientSettings, frame: Frame, r: Readings,
     if mag is not None:
         ok &= np.isfinite(mag).all(axis=1)
     q = np.full((len(gyro), 4), np.nan)
+    result = None
     if settings.method is Method.VQF_OFFLINE:
         if ok.any():
             result = frame.fuse(gyro[ok], accel[ok], None if mag is None else mag[ok], rate_hz=settings.rate_hz,
                                 gyro_units=r.gyro_units, accel_units=r.accel_units, offline=True)
-            q[ok] = result.quaternion
-            _count(state, result)
     else:
         if state.stream is None:
             state.stream = FusionStream(frame, rate_hz=settings.rate_hz, gyro_units=r.gyro_units,
                                         accel_units=r.accel_units, use_mag=mag is not None)
         result = state.stream.update(gyro[ok], accel[ok], None if mag is None else mag[ok])
+    if result is not None:
         q[ok] = result.quaternion
         _count(state, result)
     state.skipped += int(np.count_nonzero(~ok))
-    return q, ok
+    return q, ok, result
 
 
 def _count(state: OrientState, result) -> None:
@@ -203,6 +233,28 @@ def _count(state: OrientState, result) -> None:
         state.fused += n
         if result.gyro_bias is not None:
             state.bias = np.asarray(result.gyro_bias[-1], dtype=float)
+        if result.gyro_bias_sigma is not None:
+            state.bias_sigma = float(result.gyro_bias_sigma[-1])
+        if result.rest is not None:
+            state.rest += int(np.count_nonzero(result.rest))
+
+
+def _vqf_state_columns(result, ok: np.ndarray, gyro_units: str, mag: bool) -> dict[str, np.ndarray]:
+    """:data:`VQF_STATE_COLUMNS` of one block from the engine's ``result`` on the rows ``ok`` (bias in deg/s;
+    NaN and False on the rows not fused; no ``mag_dist_detected`` without a magnetometer)."""
+    n = len(ok)
+    bias = np.full((n, 4), np.nan)
+    flags = {"rest_detected": np.zeros(n, dtype=bool)}
+    if mag:
+        flags["mag_dist_detected"] = np.zeros(n, dtype=bool)
+    if result is not None:
+        bias[ok, :3] = result.gyro_bias
+        bias[ok, 3] = result.gyro_bias_sigma
+        flags["rest_detected"][ok] = result.rest
+        if mag:
+            flags["mag_dist_detected"][ok] = result.mag_disturbance
+    bias = convert(bias, gyro_units, "deg/s", ANGULAR_RATE)
+    return {**dict(zip(BIAS_COLUMNS, bias.T)), **flags}
 
 
 def declination_of(settings: OrientSettings, block: Mapping[str, object], n: int) -> np.ndarray:
@@ -227,9 +279,10 @@ def orient_block(conv: LogConventions, settings: OrientSettings, block: Mapping[
     """The orientation table of one block, and the state for the next.
 
     Returns the ``passthrough`` columns as given, then :data:`ORIENT_COLUMNS` (and
-    :data:`HEADING_COLUMNS` with a declination). ``valid`` is False where every output is NaN: a
-    degenerate eCompass sample or, for fusion, a row with a non-finite reading. ``inclination`` is
-    always the eCompass's per-sample dip.
+    :data:`HEADING_COLUMNS` with a declination, :data:`ACCELERATION_COLUMNS` with ``linear_acceleration``,
+    :data:`VQF_STATE_COLUMNS` with ``vqf_state``; ``valid`` stays the last column). ``valid`` is False
+    where every output is NaN: a degenerate eCompass sample or, for fusion, a row with a non-finite reading.
+    ``inclination`` is always the eCompass's per-sample dip.
     """
     from .frames import frame as frame_named
 
@@ -240,9 +293,15 @@ def orient_block(conv: LogConventions, settings: OrientSettings, block: Mapping[
         R, inclination = None, np.full(len(r.accel), np.nan)
     else:
         R, inclination = out_frame.ecompass(r.accel, r.mag)
+    extra: dict[str, object] = {}
     if settings.method.fused:
-        q, valid = _fused_quaternions(settings, out_frame, r, state)
+        q, valid, result = _fused_quaternions(settings, out_frame, r, state)
         R = matrix_from_quaternion(q)
+        if settings.linear_acceleration:
+            extra.update(zip(ACCELERATION_COLUMNS, np.concatenate(
+                linear_acceleration(out_frame, q, r.accel, accel_units=r.accel_units), axis=1).T))
+        if settings.vqf_state:
+            extra.update(_vqf_state_columns(result, valid, r.gyro_units, r.mag is not None))
     elif R is None:  # the accelerometer alone: the vertical, not the heading
         R = out_frame.tilt_matrix(r.accel)
         q = np.full((len(r.accel), 4), np.nan)
@@ -265,6 +324,7 @@ def orient_block(conv: LogConventions, settings: OrientSettings, block: Mapping[
     if settings.true_heading and conv.mag is not None:  # a 6-axis heading has no north to add it to
         out["declination"] = declination_of(settings, block, len(q))
         out["true_heading"] = true_heading(ang.compass, out["declination"])
+    out.update(extra)
     out["valid"] = valid
     if settings.continuous and valid.any():
         k = np.flatnonzero(valid)[-1]

@@ -137,7 +137,8 @@ class Recording:
 
     def orient(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
                rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
-               declination: float | None = None, date: datetime.date | None = None) -> OrientationTable:
+               declination: float | None = None, date: datetime.date | None = None,
+               linear_acceleration: bool = False, vqf_state: bool = False) -> OrientationTable:
         """The orientation table, the same columns and values as ``sensorframes orient``.
 
         Parameters
@@ -150,6 +151,11 @@ class Recording:
         mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer.
         declination : degrees east of true north, adding ``declination`` and ``true_heading``; or
             ``date`` with the log's GPS columns for WMM's declination per row.
+        linear_acceleration : add ``lin_ax, lin_ay, lin_az`` (the frame's sensor axes) and ``earth_ax, earth_ay,
+            earth_az`` (its earth axes), gravity removed, m/s², kinematic sign
+            (:data:`~sensorframes.orientation.ACCELERATION_COLUMNS`); fused methods only.
+        vqf_state : add VQF's gyroscope bias estimate and its sigma (deg/s), rest and magnetic disturbance
+            detection (:data:`~sensorframes.orientation.VQF_STATE_COLUMNS`); fused methods only.
         """
         conv = self.conventions
         chosen = Method(method) if method is not None else (Method.VQF if conv.gyro is not None else Method.ECOMPASS)
@@ -163,7 +169,7 @@ class Recording:
         settings = OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
                                   rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
                                   position_columns=conv.position_columns if declination is None else None,
-                                  date=when)
+                                  date=when, linear_acceleration=linear_acceleration, vqf_state=vqf_state)
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen)

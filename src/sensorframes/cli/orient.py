@@ -15,10 +15,14 @@ import numpy as np
 
 from .. import settle
 from ..errors import DataError, UsageError
+from ..frames import ANDROID, Frame
+from ..frames import frame as frame_named
 from ..log_conventions import Given, LogConventions, check_arrangement, check_axes, settle_conventions
 from ..orientation import (
+    ACCELERATION_COLUMNS,
     HEADING_COLUMNS,
     ORIENT_COLUMNS,
+    VQF_STATE_COLUMNS,
     Method,
     OrientSettings,
     OrientState,
@@ -27,7 +31,7 @@ from ..orientation import (
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from ..recording import fixed_rate
-from ..units import TIME
+from ..units import ANGULAR_RATE, TIME, convert
 from . import magnetic
 from .timecheck import TimeWatch
 
@@ -102,7 +106,9 @@ class OrientSpec:
 
     @property
     def computed(self) -> tuple[str, ...]:
-        return ORIENT_COLUMNS + HEADING_COLUMNS
+        s = self.settings
+        return (ORIENT_COLUMNS + HEADING_COLUMNS + (ACCELERATION_COLUMNS if s.linear_acceleration else ())
+                + (VQF_STATE_COLUMNS if s.vqf_state else ()))
 
     @property
     def numeric(self) -> tuple[str, ...]:
@@ -154,14 +160,56 @@ class OrientSpec:
                      "gyroscope's bias)"]
         else:
             lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 9-axis; yaw from magnetic north)"]
-        if state.bias is not None:
-            b = ", ".join(f"{v:.4f}" for v in state.bias)
-            lines.append(f"gyro bias:       ({b}) {self.conventions.gyro.units.value}, VQF's estimate at the last "
-                         f"sample (frame {s.frame} axes)")
+        lines += filter_lines(state, self.conventions.gyro.units.value, s.frame)
+        if s.linear_acceleration:
+            lines.append(acceleration_line(frame_named(s.frame), self.conventions.mag is not None))
         lines += disturbance_lines(state, s.rate_hz)
         if state.skipped:
             lines.append(f"not fused:       {state.skipped} rows with a non-finite reading (valid=false)")
         return lines
+
+
+def filter_lines(state: OrientState, gyro_units: str, frame: str) -> list[str]:
+    """VQF's gyroscope bias estimate at the last sample (deg/s, with its standard deviation) and its rest detection."""
+    lines = []
+    if state.bias is not None:
+        b = ", ".join(f"{v:.4f}" for v in convert(state.bias, gyro_units, "deg/s", ANGULAR_RATE))
+        sigma = "" if state.bias_sigma is None else \
+            f" +- {float(convert(state.bias_sigma, gyro_units, 'deg/s', ANGULAR_RATE)):.4f}"
+        lines.append(f"gyro bias:       ({b}){sigma} deg/s, VQF's estimate at the last sample (frame {frame} axes; "
+                     "+- its standard deviation, worst direction)")
+    if state.fused and state.bias is not None:
+        lines.append(f"at rest:         {100 * state.rest / state.fused:.1f}% of the {state.fused} fused samples "
+                     "(VQF's rest detection)")
+    return lines
+
+
+def acceleration_line(frame: Frame, mag: bool) -> str:
+    """What ``earth_ax, earth_ay, earth_az`` are: the frame's earth axes, named from :attr:`Frame.axes`."""
+    names = {"N": "north", "S": "south", "E": "east", "W": "west", "U": "up", "D": "down"}
+    axes = ", ".join(names[letter] for letter in frame.axes.upper())
+    heading = "" if mag else " (6-axis: north is the heading at the first sample, drifting)"
+    return (f"acceleration:    gravity removed, m/s^2, kinematic sign; lin_a* in the frame's sensor axes, earth_a* "
+            f"{axes}{heading}")
+
+
+def compass_words(frame: Frame) -> tuple[str, str]:
+    """Which heading the ``compass`` column of ``frame`` is (section 1.5's ρ), in its sources' words, and
+    when it is not the top edge's bearing ("" when it always is).
+
+    In a frame whose outer Euler rotation is about the sensor axis that points north at the identity (ned: x,
+    win8: y), the compass is that axis's bearing: the top edge's (the axis a device points with). Otherwise
+    (android: the outer rotation is about x, which points east) it is the frame's yaw, which is that bearing
+    only when the device lies flat: for android, the legacy ``Sensor.TYPE_ORIENTATION`` azimuth.
+    """
+    north_axis = int(np.argmax(frame.earth[:, 0]))
+    letter = "xyz"[north_axis]
+    if frame.outer_axis == north_axis:
+        return f"the top edge's bearing (sensor {letter} axis, north at the identity)", ""
+    if frame == ANDROID:
+        return ("Android's legacy azimuth (Sensor.TYPE_ORIENTATION values[0], the note's yaw, section 3.5)",
+                "not the top edge's bearing (SensorManager.getOrientation's azimuth) when tilted")
+    return "the frame's yaw", f"not the top edge's bearing (sensor {letter} axis) when tilted"
 
 
 def disturbance_lines(state: OrientState, rate_hz: float | None) -> list[str]:
@@ -241,7 +289,9 @@ def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
                                             and conv.date is not None and conv.date.origin is settle.Origin.FLAG):
             raise UsageError("true_heading needs a magnetometer (magnetic north); this log has none")
         return {}, ["compass:         no north (no magnetometer): true_heading is not computed"]
-    lines = ["compass:         magnetic north (the horizontal field's direction)"]
+    what, caveat = compass_words(frame_named(args.frame))
+    lines = [f"compass:         magnetic north (the horizontal field's direction); {what}"
+             + (f", {caveat}" if caveat else "")]
     if args.declination is not None:
         lines.append(f"true_heading:    compass + {args.declination:g} deg (--declination): true north")
         return {"declination": float(args.declination)}, lines
@@ -328,7 +378,11 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
                      f"{mag_cal.field:.2f} {mag_cal.units}, fit error {mag_cal.fit_error:.2f}%)")
     if rate_line:
         lines.append(f"sample rate:     {rate_line}")
-    settings = OrientSettings(frame=args.frame, method=method, continuous=args.continuous, rate_hz=rate,
-                              lpf=args.lpf, mag_cal=mag_cal, **north)
+    try:
+        settings = OrientSettings(frame=args.frame, method=method, continuous=args.continuous, rate_hz=rate,
+                                  lpf=args.lpf, mag_cal=mag_cal, vqf_state=getattr(args, "vqf_state", False),
+                                  linear_acceleration=getattr(args, "linear_acceleration", False), **north)
+    except ValueError as exc:  # --linear-acceleration or --vqf-state without fusion
+        raise UsageError(str(exc)) from None
     notes = conv.notes + tuple(settle.info(line) for line in lines + north_lines)
     return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto", time_step=step)

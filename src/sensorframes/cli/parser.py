@@ -207,6 +207,17 @@ def _orient_options(o: argparse.ArgumentParser) -> None:
                    "latitude/longitude columns)")
 
 
+def _orient_outputs(o: argparse.ArgumentParser) -> None:
+    """``orient``'s optional output columns beyond the orientation (issue 19), for fused methods."""
+    o.add_argument("--linear-acceleration", action="store_true",
+                   help="add lin_ax, lin_ay, lin_az (the output frame's sensor axes) and earth_ax, earth_ay, earth_az "
+                        "(its earth axes: N, E, D for ned; E, N, U for android and win8): the accelerometer with "
+                        "gravity removed, m/s^2, +north when accelerating north; needs --method vqf*")
+    o.add_argument("--vqf-state", action="store_true",
+                   help="add what VQF knows besides the orientation: gyro_bias_x, gyro_bias_y, gyro_bias_z and "
+                        "gyro_bias_sigma (deg/s, frame axes), rest_detected and mag_dist_detected")
+
+
 def _report_parser(sub) -> None:
     r = sub.add_parser("report", help="an interactive HTML page of a log's orientation",
                        description="Orient a log exactly as `orient` does (the same flags) and write one "
@@ -240,6 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _orient_options(o)
+    _orient_outputs(o)
     _common(o)
     _log_flags(o)  # issue 12: log conventions, and the inspect command
     _inspect_parser(sub)
