@@ -251,6 +251,7 @@ def test_real_data_equals_vqf_called_directly(xio, offline, with_mag):
         b = np.degrees(np.stack([out["bias"][:, 1], -out["bias"][:, 0], out["bias"][:, 2]], 1))  # NWU
         np.testing.assert_allclose(res.gyro_bias, b * ([1, -1, -1] if frame is sf.NED else 1), atol=1e-12)
         np.testing.assert_array_equal(res.rest, out["restDetected"])
+        np.testing.assert_allclose(res.gyro_bias_sigma, np.degrees(out["biasSigma"]), rtol=1e-12)  # rad/s -> deg/s
         if with_mag:
             np.testing.assert_array_equal(res.mag_disturbance, out["magDistDetected"])
         else:

@@ -73,6 +73,23 @@ def test_recording_orient_equals_the_command_line(tmp_path, capsys, method, fram
         assert list(df.columns) == list(cli) and len(df) == len(q)
 
 
+@pytest.mark.parametrize("method, frame", [("vqf", "android"), ("vqf-offline", "ned")])
+def test_recording_orient_adds_acceleration_and_vqf_state_as_the_command_line(tmp_path, capsys, method, frame):
+    out = tmp_path / "o.csv"
+    code, _, err = run_cli(["orient", EXCERPT, "--method", method, "--frame", frame, "--linear-acceleration",
+                            "--vqf-state", "-o", out], capsys)
+    assert code == 0, err
+    cli = csv_columns(out)
+    table = sf.read_log(EXCERPT).orient(method=method, frame=frame, linear_acceleration=True, vqf_state=True)
+    assert list(table.columns) == list(cli) and list(cli)[-1] == "valid"
+    for name in ("lin_ax", "lin_az", "earth_ay", "gyro_bias_z", "gyro_bias_sigma"):
+        np.testing.assert_allclose(table[name], cli[name], atol=1e-9, rtol=0, err_msg=name)
+    for name in ("rest_detected", "mag_dist_detected"):
+        np.testing.assert_array_equal(table[name], cli[name].astype(bool))
+    with pytest.raises(ValueError, match="needs gyro-aided fusion"):
+        sf.read_log(EXCERPT).orient(method="ecompass", linear_acceleration=True)
+
+
 def test_recording_orient_is_vqf_called_directly_on_the_readings():
     vqf = pytest.importorskip("vqf")
     rec = sf.read_log(SAMPLE)

@@ -143,3 +143,23 @@ def test_dask_failures_leave_no_output_folder(cluster, dataset, tmp_path, capsys
     assert len(list(out.iterdir())) == 3
     code, _, err = run(["orient", tmp_path / "nothing-*.parquet", "--engine", "dask", "-o", tmp_path / "x"], capsys)
     assert code == 2 and "no Parquet files" in err
+
+
+def test_linear_acceleration_and_vqf_state_through_dask_are_bit_identical_to_local(cluster, dataset, tmp_path,
+                                                                                   capsys):
+    """``--linear-acceleration --vqf-state`` columns (issue 19) on Dask: each file as the local engine writes it.
+
+    ``--rate`` fixed: without it Dask reads the rate from the first file's time stamps for every file, the local
+    engine from each file's own (a different rate is a different filter)."""
+    pytest.importorskip("vqf")
+    extra = ["--method", "vqf", "--rate", "99.2", "--linear-acceleration", "--vqf-state", "--frame", "android"]
+    out = tmp_path / "out"
+    code, _, err = run(["orient", dataset, "--engine", "dask", "--scheduler", cluster.scheduler_address,
+                        "-o", out, *extra], capsys)
+    assert code == 0, err
+    for f in sorted(dataset.iterdir()):
+        local = tmp_path / f"local-{f.name}"
+        assert run(["orient", f, "-o", local, "-q", *extra], capsys)[0] == 0
+        got = pq.read_table(out / f.name)
+        assert {"lin_ax", "earth_az", "gyro_bias_sigma", "rest_detected", "mag_dist_detected"} <= set(got.column_names)
+        assert_tables_identical(got, pq.read_table(local))

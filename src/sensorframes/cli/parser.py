@@ -42,6 +42,7 @@ ENU). Without a magnetometer: 6-axis fusion (heading relative to the start) or, 
 gyroscope either, roll, pitch and tilt only.
 Output columns: time, gyroscope (as read), roll, pitch, yaw, compass, tilt, inclination (deg),
 q0..q3 (scalar first, global->sensor), valid (false on degenerate rows, which are kept and counted).
+With fusion, --linear-acceleration and --vqf-state add columns before valid (see their help).
 Without INPUT and without -o only the first 5 rows are printed, with the summary.
 With --engine dask each file is one task (--continuous traces restart at each file).
 Inputs are never written; OUTPUT appears whole or not at all (docs/contract.md).
