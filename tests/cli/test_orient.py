@@ -89,9 +89,7 @@ def test_vqf_state_columns_are_vqfs_own(excerpt_out):
     gyr = np.ascontiguousarray(np.radians(raw[:, 1:4]) @ enu.T)
     acc = np.ascontiguousarray(raw[:, 4:7] * G @ enu.T)
     mag = np.ascontiguousarray(raw[:, 7:10] @ enu.T)
-    rate = (len(t) - 1) / (t[-1] - t[0])
-    # the rate orient reads: 1 / median step (recording.fixed_rate)
-    rate = 1.0 / np.median(np.diff(t))
+    rate = 1.0 / np.median(np.diff(t))  # the rate orient reads from the time stamps: 1 / the median step
     out = vqf.VQF(1.0 / rate).updateBatch(gyr, acc, mag)
     c = excerpt_out
     # ENU-like -> NWU -> NED: (e, n, u) -> NWU (n, -e, u) -> NED (n, e, -u)
@@ -104,7 +102,6 @@ def test_vqf_state_columns_are_vqfs_own(excerpt_out):
 
 
 def test_summary_reports_bias_in_degrees_per_second_and_the_share_at_rest(tmp_path, capsys):
-    vqf = pytest.importorskip("vqf")
     code, _, err = run(["orient", SAMPLE, "-o", tmp_path / "o.csv", "--vqf-state"], capsys)
     assert code == 0, err
     c = table(tmp_path / "o.csv")
@@ -112,7 +109,7 @@ def test_summary_reports_bias_in_degrees_per_second_and_the_share_at_rest(tmp_pa
     assert f"gyro bias:       ({', '.join(last)}) +- {c['gyro_bias_sigma'][-1]:.4f} deg/s" in err
     share = 100 * np.count_nonzero(c["rest_detected"]) / len(c["rest_detected"])
     assert f"at rest:         {share:.1f}% of the {len(c['rest_detected'])} fused samples" in err
-    assert 5 < share < 95 and vqf
+    assert 5 < share < 95
 
 
 # -- a simulated device: known trajectory, readings derived with SciPy --------------------------------------
