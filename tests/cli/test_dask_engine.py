@@ -149,10 +149,10 @@ def test_linear_acceleration_and_vqf_state_through_dask_are_bit_identical_to_loc
                                                                                    capsys):
     """``--linear-acceleration --vqf-state`` columns (issue 19) on Dask: each file as the local engine writes it.
 
-    ``--rate`` fixed: without it Dask reads the rate from the first file's time stamps for every file, the local
-    engine from each file's own (a different rate is a different filter)."""
+    No ``--rate``: each task reads its own file's rate from its time stamps, as a local run does (the three
+    files' median steps differ, and a different rate is a different filter)."""
     pytest.importorskip("vqf")
-    extra = ["--method", "vqf", "--rate", "99.2", "--linear-acceleration", "--vqf-state", "--frame", "android"]
+    extra = ["--method", "vqf", "--linear-acceleration", "--vqf-state", "--frame", "android"]
     out = tmp_path / "out"
     code, _, err = run(["orient", dataset, "--engine", "dask", "--scheduler", cluster.scheduler_address,
                         "-o", out, *extra], capsys)

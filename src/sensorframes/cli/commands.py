@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import os
 import shutil
 import sys
@@ -304,11 +305,11 @@ def run_dask(args) -> int:
     if args.on_error == "skip":
         raise UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
     files = dask_engine.dataset_files(args.input)
-    with Reader(files[0], batch_rows=args.batch_rows) as first:
+    with Reader(files[0], batch_rows=args.batch_rows) as first:  # what cannot be settled is refused before Dask starts
         spec = table_spec(args, LogSource(first, str(files[0])))
         _print_warnings(args, spec)
     started = time.perf_counter()
-    summary = dask_engine.run(spec, files, args.output, overwrite=args.overwrite,
+    summary = dask_engine.run(functools.partial(table_spec, args), files, args.output, overwrite=args.overwrite,
                               scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows,
                               quiet=args.quiet)
     elapsed = time.perf_counter() - started

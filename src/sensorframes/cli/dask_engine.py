@@ -1,8 +1,9 @@
 """``--engine dask``: ``orient`` and ``convert`` over a Parquet dataset on ``dask.distributed``.
 
-One task per input file runs :func:`sensorframes.cli.run.process_file`, the very function the local
-engine runs, so each output file is bit-identical to what the local engine writes for that input
-file (``--continuous`` traces restart at the start of each file). The output is a folder holding one
+One task per input file settles that file's conventions from its own sample (its rate, its
+``--mag-cal auto`` fit) and runs :func:`sensorframes.cli.run.process_file`, the very function the
+local engine runs, so each output file is bit-identical to what the local engine writes for that
+input file (``--continuous`` traces restart at the start of each file). The output is a folder holding one
 Parquet file per input file, with the same names; it is assembled in a temporary folder beside the
 destination and renamed into place only when every task has succeeded.
 
@@ -20,7 +21,7 @@ import glob
 import logging
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..errors import DataError, UsageError
@@ -51,12 +52,18 @@ def dataset_files(dataset: str | os.PathLike) -> list[Path]:
     return files
 
 
-def process_one(spec, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
-    """One task: the local engine on one file, written as Parquet to ``out_path``."""
+SpecOf = Callable[[LogSource], object]
+"""What settles one file: its :class:`~sensorframes.cli.run.TableCommand` from its own sample
+(``functools.partial(commands.table_spec, args)``; picklable, as it travels to the workers)."""
+
+
+def process_one(spec_of: SpecOf, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
+    """One task: the local engine on one file (settled on its own), written as Parquet to ``out_path``."""
     with Reader(in_path, batch_rows=batch_rows) as reader:
         sink = AtomicOutput(out_path)
         try:
-            summary = process_file(spec, LogSource(reader, in_path), sink)
+            source = LogSource(reader, in_path)
+            summary = process_file(spec_of(source), source, sink)
             sink.commit()
         except BaseException:
             sink.abort()
@@ -91,7 +98,7 @@ def _check_destination(out: Path, files: Sequence[Path], overwrite: bool) -> Non
         raise UsageError(f"{out}: folder {str(out.parent)!r} does not exist")
 
 
-def run(spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
+def run(spec_of: SpecOf, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bool = False,
         scheduler: str | None = None, n_workers: int = 2, batch_rows: int = BATCH_ROWS,
         quiet: bool = False) -> Summary:
     """Process ``files`` on Dask into the folder ``output``; the merged :class:`~sensorframes.cli.summary.Summary`.
@@ -119,7 +126,7 @@ def run(spec, files: Sequence[Path], output: str | os.PathLike, *, overwrite: bo
                         cluster = LocalCluster(n_workers=max(n_workers, 1), threads_per_worker=1, processes=True,
                                                dashboard_address=None, silence_logs=logging.CRITICAL)
                     client = Client(cluster)
-            results = _gather(client, spec, files, staging, batch_rows)
+            results = _gather(client, spec_of, files, staging, batch_rows)
         finally:
             with interrupts.deferred():  # closing must finish too
                 if client is not None:
@@ -161,12 +168,18 @@ def _quiet_logs(quiet: bool):
             lg.setLevel(level)
 
 
-def _gather(client, spec, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:
-    """Submit one task per file and wait for all; a task's failure is a :class:`DataError`."""
-    futures = [client.submit(process_one, spec, str(f), str(staging / f.name), batch_rows,
-                             pure=False, key=f"sensorframes-{type(spec).__name__}-{n}-{os.getpid()}-{id(staging)}")
+def _gather(client, spec_of: SpecOf, files: Sequence[Path], staging: Path, batch_rows: int) -> list[Summary]:
+    """Submit one task per file and wait for all; a task's failure is a :class:`DataError`.
+
+    Every task is waited for, failed or not, before the failure is raised: the staging folder is
+    removed next, and a task still writing into it would race that removal."""
+    from dask.distributed import wait
+
+    futures = [client.submit(process_one, spec_of, str(f), str(staging / f.name), batch_rows,
+                             pure=False, key=f"sensorframes-{n}-{os.getpid()}-{id(staging)}")
                for n, f in enumerate(files)]
     try:
+        wait(futures)
         return client.gather(futures)
     except (DataError, UsageError):
         raise
