@@ -72,8 +72,15 @@ def imports(name: str) -> list[tuple[int, str, list[str]]]:
     return out
 
 
+LAZY_UPWARD = {("sensorframes.recording", "sensorframes.report.build"): "report"}
+"""The one upward import of the core besides the facade's: ``Recording.report`` reaches the report
+layer inside that method only (as ``read_log`` reaches the readers)."""
+
+
 def graph() -> dict[str, set[str]]:
-    return {n: {m for _, m, _ in imports(n) if m in NAMES and m != n} for n in NAMES}
+    """Module -> the modules it imports; the allowed lazy upward import is left out (the layer it
+    reaches imports the core, so it closes a loop by design, at call time only)."""
+    return {n: {m for _, m, _ in imports(n) if m in NAMES and m != n and (n, m) not in LAZY_UPWARD} for n in NAMES}
 
 
 def test_no_import_cycles():
@@ -122,11 +129,25 @@ def layer(name: str) -> int:
     return next((n for prefix, n in LAYERS.items() if name == prefix or name.startswith(prefix + ".")), 0)
 
 
+def enclosing_functions(name: str, line: int) -> list[str]:
+    """The names of the functions (innermost last) whose body holds ``line`` of module ``name``."""
+    tree = ast.parse(NAMES[name].read_text(encoding="utf-8"))
+    return [node.name for node in ast.walk(tree) if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.lineno < line <= node.end_lineno]
+
+
+def upward(name: str) -> list[str]:
+    """The imports of module ``name`` of a higher layer, except the allowed lazy one inside its function."""
+    return [f"{name}:{line} imports {target}" for line, target, _ in imports(name)
+            if target.startswith("sensorframes") and layer(target) > layer(name)
+            and enclosing_functions(name, line) != [LAZY_UPWARD.get((name, target))]]
+
+
 def test_dependencies_point_one_way():
-    bad = [f"{name}:{line} imports {target}" for name in NAMES if name != "sensorframes"
-           for line, target, _ in imports(name)
-           if target.startswith("sensorframes") and layer(target) > layer(name)]
+    bad = [b for name in NAMES if name != "sensorframes" for b in upward(name)]
     assert not bad, bad
+    assert all(enclosing_functions(name, line) == [function] for (name, target), function in LAZY_UPWARD.items()
+               for line, t, _ in imports(name) if t == target)
     facade = [target for _, target, _ in imports("sensorframes") if layer(target) > 0]
     assert facade == ["sensorframes.readers.log"], facade  # read_log, imported when called
 
@@ -152,7 +173,7 @@ def test_small_modules_and_functions(path):
 def test_import_sensorframes_loads_numpy_only():
     code = ("import sys, sensorframes, sensorframes.units, sensorframes.recording; "
             "print(sorted({m.split('.')[0] for m in sys.modules} & "
-            "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas'}))")
+            "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas', 'plotly'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
 
@@ -166,3 +187,7 @@ def test_the_rules_can_fail(tmp_path):
     assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
         "sensorframes.errors"
     assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.recording")
+    recording = [line for line, target, _ in imports("sensorframes.recording")
+                 if target.startswith("sensorframes.report")]
+    assert recording and enclosing_functions("sensorframes.recording", recording[0]) == ["report"]
+    assert enclosing_functions("sensorframes.recording", 1) == []  # a module-level import is not excused

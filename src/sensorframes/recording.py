@@ -167,3 +167,19 @@ class Recording:
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen)
+
+    def report(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
+               rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
+               declination: float | None = None, date: datetime.date | None = None):
+        """The report page of this recording, oriented by :meth:`orient` with the same keywords.
+
+        Returns a :class:`sensorframes.report.Report`: ``.html`` the self-contained page (str),
+        ``.save(path)`` writes it, and a notebook shows it inline. The page is built by the
+        command line's own builder (``sensorframes report``): the same findings, rows and figures.
+        Needs plotly (``pip install 'sensorframes[report]'``) when the page is rendered.
+        """
+        from .report.build import recording_report  # the report layer, imported only when a report is asked for
+
+        table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
+                            mag_cal=mag_cal, declination=declination, date=date)
+        return recording_report(self, table, mag_cal=mag_cal, declination=declination, date=date)

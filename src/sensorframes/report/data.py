@@ -64,6 +64,28 @@ class Finding:
         return cls(item, str(value), fact.origin, fact.confidence, fact.why)
 
 
+@dataclasses.dataclass(frozen=True)
+class Decimation:
+    """How the rows of a :class:`ReportData` were chosen from a longer log as it was read
+    (:class:`sensorframes.report.decimate.RowKeeper`).
+
+    Attributes
+    ----------
+    rows : the log's rows (every one was read).
+    invalid : the log's invalid rows (``valid`` False), counted on every row.
+    run : rows per run; each run kept its first row, its first invalid row and the rows of each
+        tracked series' smallest and largest value.
+    """
+
+    rows: int
+    invalid: int
+    run: int
+
+    def __post_init__(self) -> None:
+        if not (self.rows >= 1 and 0 <= self.invalid <= self.rows and self.run >= 1):
+            raise ValueError(f"decimation needs rows >= 1, 0 <= invalid <= rows and run >= 1, got {self}")
+
+
 def _column(value, name: str, n: int, dtype, width: int | None = None) -> np.ndarray:
     arr = np.array(value, dtype=dtype, copy=True)
     shape = (n,) if width is None else (n, width)
@@ -129,6 +151,11 @@ class ReportData:
         The run's summary lines (``orient``'s own), shown as they are.
     notes : tuple of sensorframes.settle.Note
         Sentences to show beside the findings (what a run decided or doubts; info or warning).
+    row : (n,) int64 or None
+        Each row's number in the log (0 for the first), increasing; None when the rows are the log's
+        every row in order.
+    decimation : Decimation or None
+        How these rows were chosen from a longer log (None: they are all of it).
     """
 
     log: str
@@ -154,6 +181,8 @@ class ReportData:
     findings: tuple[Finding, ...] = ()
     summary: tuple[str, ...] = ()
     notes: tuple[Note, ...] = ()
+    row: np.ndarray | None = None
+    decimation: Decimation | None = None
 
     def __post_init__(self) -> None:
         if self.frame not in FRAMES:
@@ -182,6 +211,21 @@ class ReportData:
                 raise TypeError(f"{name} must hold {kind.__name__} values")
             put(self, name, items)
         put(self, "summary", tuple(str(s) for s in self.summary))
+        put(self, "row", _optional(self.row, "row", n, np.int64))
+        if self.row is not None and np.any(np.diff(self.row) <= 0):
+            raise ValueError("row must increase (the rows' numbers in the log)")
+        if self.decimation is not None and not isinstance(self.decimation, Decimation):
+            raise TypeError("decimation must be a Decimation or None")
+
+    @property
+    def log_rows(self) -> int:
+        """The log's rows (more than :attr:`rows` when the rows were decimated as the log was read)."""
+        return self.decimation.rows if self.decimation is not None else self.rows
+
+    @property
+    def log_invalid(self) -> int:
+        """The log's invalid rows, counted on every row."""
+        return self.decimation.invalid if self.decimation is not None else int(np.count_nonzero(~self.valid))
 
     @property
     def rows(self) -> int:

@@ -7,6 +7,8 @@ row, so a gap stays a gap). A line through the kept rows has the envelope of the
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 
 from .._inspection_common import sample_index
@@ -54,3 +56,104 @@ def envelope_index(y: np.ndarray, buckets: int) -> np.ndarray:
 def even_index(n: int, count: int) -> np.ndarray:
     """At most ``count`` evenly spaced row indices of ``n`` rows, first and last included."""
     return sample_index(n, count)
+
+
+KEEP_RUNS = 4096
+"""The most runs :class:`RowKeeper` cuts a log into while it is read (a log of up to this many rows is kept whole)."""
+MAX_PARTS = 64
+"""Chunks :class:`RowKeeper` holds apart before it picks again from them (a run cut by a chunk's end is
+picked from twice until then)."""
+
+
+def first_per_group(hit: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """Positions of the first True of ``hit`` in each run of equal ``group`` values (``group`` sorted)."""
+    where = np.flatnonzero(hit)
+    if where.size == 0:
+        return where
+    g = group[where]
+    return where[np.r_[True, g[1:] != g[:-1]]]
+
+
+def run_picks(index: np.ndarray, series: Sequence[np.ndarray], gap: np.ndarray, run: int) -> np.ndarray:
+    """The rows to keep of rows ``index`` (global row numbers, increasing) cut into runs of ``run`` rows.
+
+    Each run (``index // run``) keeps its first row, its first ``gap`` row (an invalid row) and, for each
+    (m,) float array of ``series``, the rows of its smallest and largest value (NaN ignored). Returns a
+    (m,) bool mask, at most ``2 + 2 * len(series)`` rows per run. Picking again from kept rows with a
+    longer run keeps what picking from every row would: the extremes of a run are among the extremes of
+    its parts.
+    """
+    group = np.asarray(index, dtype=np.int64) // int(run)
+    m = group.shape[0]
+    keep = np.zeros(m, dtype=bool)
+    if m == 0:
+        return keep
+    new = np.r_[True, group[1:] != group[:-1]]
+    starts = np.flatnonzero(new)
+    member = np.cumsum(new) - 1
+    keep[starts] = True
+    keep[first_per_group(np.asarray(gap, dtype=bool), group)] = True
+    for y in series:
+        y = np.asarray(y, dtype=np.float64)
+        for fill, reduce in ((np.inf, np.minimum), (-np.inf, np.maximum)):
+            v = np.where(np.isnan(y), fill, y)
+            keep[first_per_group(v == reduce.reduceat(v, starts)[member], group)] = True
+    return keep
+
+
+class RowKeeper:
+    """Rows of a log read chunk by chunk, kept bounded: at most ``runs`` runs of equal length.
+
+    The run length starts at one row (everything kept) and doubles whenever the rows seen would make
+    more than ``runs`` runs; each run then keeps what :func:`run_picks` keeps (its first row, first
+    invalid row and the extremes of each ``tracked`` series). So memory holds at most about
+    ``runs * (2 + 2 * len(tracked))`` rows plus one chunk, whatever the log's length, and a line drawn
+    through the kept rows has the envelope and the gaps of the whole log.
+
+    Parameters
+    ----------
+    tracked : names of the (n,) float columns whose extremes each run keeps.
+    gap : the name of the (n,) bool column that is False on an invalid row.
+    runs : the most runs (at least 1).
+    """
+
+    def __init__(self, tracked: Sequence[str], gap: str = "valid", runs: int = KEEP_RUNS) -> None:
+        if runs < 1:
+            raise ValueError(f"runs must be at least 1, got {runs}")
+        self.tracked, self.gap, self.runs = tuple(tracked), gap, int(runs)
+        self.run = 1
+        self.seen = 0
+        self._picked_at = 1  # the run length every kept row was picked with
+        self._index: list[np.ndarray] = []
+        self._parts: dict[str, list[np.ndarray]] = {}
+
+    def _pick(self, index: np.ndarray, rows: Mapping[str, np.ndarray]) -> np.ndarray:
+        series = [rows[name] for name in self.tracked if name in rows]
+        return run_picks(index, series, ~np.asarray(rows[self.gap], dtype=bool), self.run)
+
+    def add(self, rows: Mapping[str, np.ndarray]) -> None:
+        """The next rows of the log: name -> array whose first axis is the rows (every name, every time)."""
+        n = len(rows[self.gap])
+        index = np.arange(self.seen, self.seen + n, dtype=np.int64)
+        self.seen += n
+        while -(-self.seen // self.run) > self.runs:
+            self.run *= 2
+        keep = self._pick(index, rows)
+        self._index.append(index[keep])
+        for name, values in rows.items():
+            self._parts.setdefault(name, []).append(np.asarray(values)[keep])
+        if self.run != self._picked_at or len(self._index) > MAX_PARTS:
+            self._compact()
+
+    def _compact(self) -> None:
+        kept = self.kept()
+        keep = self._pick(kept["index"], kept)
+        self._index = [kept.pop("index")[keep]]
+        self._parts = {name: [values[keep]] for name, values in kept.items()}
+        self._picked_at = self.run
+
+    def kept(self) -> dict[str, np.ndarray]:
+        """The kept rows: every column by name, and ``"index"``, their row numbers in the log (increasing)."""
+        out = {name: np.concatenate(parts) for name, parts in self._parts.items()}
+        out["index"] = np.concatenate(self._index) if self._index else np.zeros(0, dtype=np.int64)
+        return out

@@ -33,7 +33,7 @@ def plotly_modules():
 def time_axis(data: ReportData) -> tuple[np.ndarray, str]:
     """The x of every time plot and its title: seconds since the first sample, or the sample number."""
     if data.time is None:
-        return np.arange(data.rows, dtype=np.float64), "sample"
+        return (np.arange(data.rows, dtype=np.float64) if data.row is None else data.row.astype(np.float64)), "sample"
     return data.time, "time since the first sample (s)"
 
 
@@ -250,6 +250,7 @@ def replay_frames(data: ReportData, rows: np.ndarray) -> dict:
     def listed(a: np.ndarray) -> list:
         return [v.tolist() if good else None for v, good in zip(a, ok)]
 
-    return {"row": rows.tolist(), "t": np.round(x[rows], 6).tolist(), "corners": listed(corners),
+    logged = rows if data.row is None else data.row[rows]  # the rows' numbers in the log
+    return {"row": logged.tolist(), "t": np.round(x[rows], 6).tolist(), "corners": listed(corners),
             "tips": listed(tips),
             "readout": {k: [None if not np.isfinite(v) else float(v) for v in a] for k, a in readout.items()}}

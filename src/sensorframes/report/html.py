@@ -15,8 +15,6 @@ import tempfile
 from importlib.resources import files
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
 from ..frames import FRAMES
 from . import figures
@@ -74,10 +72,15 @@ def decimation_note(data: ReportData, max_points: int, sphere_points: int, steps
     n = data.rows
     k = bucket_size(n, max_points)
     parts = []
+    d = data.decimation
+    if d is not None:
+        parts.append(f"while the log was read it was cut into runs of {d.run:,} rows, each keeping its first row, "
+                     "its first invalid row and the rows of each plotted series' smallest and largest value "
+                     f"({n:,} rows kept)")
     if k > 1:
         runs = -(-n // k)
-        parts.append(f"the time plots keep, of each of {runs:,} runs of {k:,} rows, the smallest and the largest "
-                     "value and the first invalid row (at most "
+        parts.append(f"the time plots keep, of each of {runs:,} runs of {k:,} {'kept ' if d else ''}rows, the smallest "
+                     "and the largest value and the first invalid row (at most "
                      f"{3 * runs:,} points per line; the envelope and every gap stay visible)")
     mags = [m for m in (data.mag_raw, data.mag_calibrated) if m is not None]
     if mags and n > sphere_points:
@@ -86,7 +89,7 @@ def decimation_note(data: ReportData, max_points: int, sphere_points: int, steps
         parts.append(f"the replay steps through {steps:,} evenly spaced rows")
     if not parts:
         return ""
-    return (f"<p class=\"decimated\">This log has {n:,} rows; decimated for the page: {'; '.join(parts)}. "
+    return (f"<p class=\"decimated\">This log has {data.log_rows:,} rows; decimated for the page: {'; '.join(parts)}. "
             "The summary is computed from every row.</p>")
 
 
@@ -98,10 +101,10 @@ def _figure(div_id: str, fig, *, timeplot: bool) -> str:
 
 def _header(data: ReportData) -> str:
     f = FRAMES[data.frame]
-    invalid = int(np.count_nonzero(~data.valid))
+    invalid = data.log_invalid
     north = "magnetic north" + (", and true north (true_heading)" if data.true_heading is not None else "")
     return (f"<header class=\"page\"><h1>sensorframes report: <span class=\"log\">{html.escape(data.log)}</span></h1>"
-            f"<p>{data.rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
+            f"<p>{data.log_rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
             f"frame <b>{html.escape(f.title)}</b> &middot; method <b>{html.escape(data.method)}</b> &middot; "
             f"{invalid:,} invalid rows &middot; headings from {north}</p></header>")
 
@@ -202,8 +205,10 @@ def write(data: ReportData, path: str | os.PathLike, **options) -> Path:
     The page goes to a temporary file beside ``path`` that is renamed into place, so a failed
     render never leaves a partial file. Returns the path written.
     """
-    path = Path(path)
-    text = render(data, **options)
+    return _write_text(render(data, **options), Path(path))
+
+
+def _write_text(text: str, path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -216,3 +221,37 @@ def write(data: ReportData, path: str | os.PathLike, **options) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+class Report:
+    """A log's report page: :attr:`html`, :meth:`save`, and shown inline by Jupyter.
+
+    Made by :meth:`sensorframes.Recording.report` (and by ``sensorframes report``, from the same
+    :class:`~sensorframes.report.build.ReportBuilder`). The page is rendered once, when first asked for.
+    ``options`` go to :func:`render` (``max_points``, ``sphere_points``, ``replay_steps``).
+    """
+
+    def __init__(self, data: ReportData, **options) -> None:
+        self.data = data
+        self._options = options
+        self._html: str | None = None
+
+    @property
+    def html(self) -> str:
+        """The self-contained page (plotly.js embedded), as one string."""
+        if self._html is None:
+            self._html = render(self.data, **self._options)
+        return self._html
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the page to ``path`` (replacing a file there, atomically); returns the path."""
+        return _write_text(self.html, Path(path))
+
+    def _repr_html_(self) -> str:
+        """The page in an ``<iframe srcdoc>``: its scripts and style run apart from the notebook's."""
+        return (f"<iframe srcdoc=\"{html.escape(self.html, quote=True)}\" title=\"sensorframes report: "
+                f"{html.escape(self.data.log, quote=True)}\" style=\"width:100%;height:900px;border:0\" "
+                "sandbox=\"allow-scripts\"></iframe>")
+
+    def __repr__(self) -> str:
+        return f"<sensorframes Report of {self.data.log!r}: {self.data.log_rows:,} rows, frame {self.data.frame}>"
