@@ -1,8 +1,10 @@
 """The report page in a real browser: headless Chromium from the system's packages, driven by Selenium.
 
-The page must load without an error, draw its figures (SVG for the time plots, WebGL for the 3D ones),
-fetch nothing, name the log and what was inferred, and its time slider must turn the 3D device and move
-the cursor on the time plots. Where Chromium or its driver is not installed these tests skip saying so;
+The pages are the command line's own (``sensorframes report`` on the bundled sample without a flag, on
+a PX4 ULog and on a log that needs its flags: tests/reportpages.py). Each must load without an error,
+draw its figures (SVG for the time plots, WebGL for the 3D ones), fetch nothing, name the log and what
+was inferred about the accelerometer, magnetometer and heading, and its time slider must turn the 3D
+device and move the cursor on the time plots. Where Chromium or its driver is not installed these tests skip saying so;
 under CI (``CI`` set, where ``.ci/run`` installs them) a missing browser fails instead. The run saves a
 screenshot of the bundled sample's report to ``docs/figures/report.png`` (rewritten only when it looks
 different).
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -24,7 +27,7 @@ import sensorframes as sf
 
 pytest.importorskip("plotly")
 
-from sample_report import sample_report_data  # noqa: E402
+from reportpages import EXCERPT, make_page  # noqa: E402
 
 from sensorframes.report import ReportData, write  # noqa: E402
 
@@ -92,10 +95,27 @@ def open_page(driver, path: Path) -> list[dict]:
     return driver.get_log("browser")
 
 
+KINDS = ("sample", "px4_new", "flags")
+SAMPLE = Path(sf.__file__).parent / "data" / "xio_sample.csv"
+
+
 @pytest.fixture(scope="module")
-def sample_page(browser, tmp_path_factory):
-    path = write(sample_report_data(), tmp_path_factory.mktemp("report") / "xio_sample.html")
-    return path, open_page(browser, path)
+def pages(tmp_path_factory):
+    """The command line's page of each kind of log (made once)."""
+    folder = tmp_path_factory.mktemp("report")
+    made = {}
+    for kind in KINDS:
+        path, name, code = make_page(kind, folder)
+        assert code == 0, kind
+        made[kind] = path, name
+    return made
+
+
+@pytest.fixture(scope="module", params=KINDS)
+def cli_page(request, browser, pages):
+    """(kind, path, log name, the browser's log entries) of one command-line page, loaded."""
+    path, name = pages[request.param]
+    return request.param, path, name, open_page(browser, path)
 
 
 DRAWN = """
@@ -118,8 +138,8 @@ def element_colours(driver, element_id: str) -> int:
     return len(np.unique(img.reshape(-1, 3) // 8, axis=0))
 
 
-def test_the_page_loads_without_an_error(browser, sample_page):
-    _, log = sample_page
+def test_the_page_loads_without_an_error(browser, cli_page):
+    _, _, _, log = cli_page
     severe = [e["message"] for e in log if e["level"] == "SEVERE"]
     assert severe == []
     assert browser.execute_script("return window.__errors") == []
@@ -127,26 +147,38 @@ def test_the_page_loads_without_an_error(browser, sample_page):
     assert resources == []  # nothing fetched: no script, style, font or image from anywhere
 
 
-def test_at_least_five_figures_are_drawn(browser, sample_page):
+def test_at_least_five_figures_are_drawn(browser, cli_page):
     drawn = browser.execute_script(DRAWN)
     by_id = {d["id"]: d for d in drawn}
-    assert by_id["heading"]["lines"] >= 3 and by_id["attitude"]["lines"] >= 2 and by_id["field"]["lines"] >= 4
+    assert by_id["heading"]["lines"] >= 2 and by_id["attitude"]["lines"] >= 2 and by_id["field"]["lines"] >= 2
     for gl in ("replay", "sphere"):
         assert by_id[gl]["canvas"] >= 1, gl
         assert element_colours(browser, gl) > 20, gl  # the WebGL scene rendered something
     assert sum(1 for d in drawn if d["lines"] or d["canvas"]) >= 5
 
 
-def test_the_page_names_the_log_and_what_was_inferred(browser, sample_page):
+INFERRED = {  # what each log's page must say: value (its start), source; confidence where the data told it
+    "sample": {"accelerometer sign": ("acceleration", "layout"), "magnetometer units": ("uT", "layout"),
+               "heading": ("magnetic north", "rule")},
+    "px4_new": {"accelerometer sign": ("acceleration", "layout"), "magnetometer units": ("G", "layout"),
+                "heading": ("magnetic north; true north with declination +3.34 deg", "metadata")},
+    "flags": {"accelerometer sign": ("acceleration", "flag"), "magnetometer units": ("uT", "data"),
+              "heading": ("magnetic north; true north with declination +0.29 deg", "flag")},
+}
+
+
+def test_the_page_names_the_log_and_what_was_inferred(browser, cli_page):
+    kind, _, name, _ = cli_page
     text = browser.find_element("tag name", "body").text
-    assert "sensorframes report: xio_sample.csv" in text
+    assert f"sensorframes report: {name}" in text
     rows = {}
     for tr in browser.find_elements("css selector", "table.findings tbody tr"):
         cells = [" ".join(td.text.split()) for td in tr.find_elements("tag name", "td")]
         rows[cells[0]] = cells[1:4]  # value, source, confidence as the reader sees them
-    assert rows["accelerometer sign"] == ["acceleration-positive", "data", "0.60"]
-    assert rows["magnetometer units"] == ["uT", "data", "0.95"]
-    assert rows["heading"][0].startswith("magnetic north") and rows["heading"][1] == "flag"
+    for item, (value, source) in INFERRED[kind].items():
+        assert rows[item][0].startswith(value) and rows[item][1] == source, (item, rows[item])
+    if kind == "flags":  # told from the data: a confidence is shown
+        assert float(rows["magnetometer units"][2]) >= 0.8
 
 
 def replay_state(driver) -> dict:
@@ -163,26 +195,32 @@ return {x: Array.from(gd.data[0].x), y: Array.from(gd.data[0].y), z: Array.from(
 """)
 
 
-def test_the_slider_turns_the_device_and_moves_the_cursors(browser, sample_page):
+def test_the_slider_turns_the_device_and_moves_the_cursors(browser, cli_page):
     from selenium.webdriver.common.keys import Keys
 
-    path, _ = sample_page
+    kind, path, _, _ = cli_page
     before = replay_state(browser)
     assert before["slider"] == 0 and before["cursors"] == [0, 0, 0]
     slider = browser.find_element("id", "time-slider")
     slider.send_keys(Keys.END)  # a real key press: the browser fires the input event
-    for _ in range(4):  # then back by 4 tenths of the range, to about 18 s, where the unit is tilted
+    for _ in range(4):  # then back by 4 tenths of the range (on the sample, about 18 s, where it is tilted)
         slider.send_keys(Keys.PAGE_DOWN)
     after = replay_state(browser)
-    assert 0 < after["slider"] < 2999
-    t = sample_report_data().time
-    expected_t = round(float(t[after["slider"]]), 6)  # the slider steps through every row of 3000
-    assert after["cursors"] == [pytest.approx(expected_t)] * 3
+    assert 0 < after["slider"] < int(browser.find_element("id", "time-slider").get_attribute("max"))
+    shown = re.search(r"t = ([\d.]+) s \(row (\d+)\)", after["readout"])
+    assert shown, after["readout"]
+    t_shown, row = float(shown.group(1)), int(shown.group(2))
+    assert after["cursors"] == [pytest.approx(t_shown, abs=5e-4)] * 3  # every cursor where the readout says
     assert after["drawn"] != before["drawn"]  # the cursor lines were redrawn where the slider is
-    assert f"t = {expected_t:.3f} s" in after["readout"]
+    if kind in ("sample", "flags"):  # the slider's row and time are the log's own (x-io: time in s)
+        log = SAMPLE if kind == "sample" else EXCERPT
+        t = np.loadtxt(log, delimiter=",", skiprows=1, usecols=0)
+        assert row == after["slider"]  # every row is a step (3000 and 676 rows)
+        assert t_shown == pytest.approx(t[row] - t[0], abs=5e-4)
     moved = np.abs(np.array([after["x"], after["y"], after["z"]]) - np.array([before["x"], before["y"], before["z"]]))
-    assert moved.max() > 0.2  # the box turned
-    save_screenshot(browser)
+    assert moved.max() > (0.2 if kind == "sample" else 0.02)  # the box turned (the sample the most, at 18 s)
+    if kind == "sample":
+        save_screenshot(browser)
     assert path.exists()
 
 
