@@ -173,7 +173,8 @@ def test_small_modules_and_functions(path):
 def test_import_sensorframes_loads_numpy_only():
     code = ("import sys, sensorframes, sensorframes.units, sensorframes.recording; "
             "print(sorted({m.split('.')[0] for m in sys.modules} & "
-            "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas', 'plotly'}))")
+            "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas', "
+            "'plotly'}))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
 
