@@ -18,14 +18,14 @@ from .orient import OrientSpec
 from .run import computed, whole
 
 
-def report_data(spec: OrientSpec, source: LogSource, label: str, runs: int | None = None) -> ReportData:
-    """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder` (``runs`` its bound)."""
+def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
+    """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder`."""
     spec, lines = spec.prepare(source)
     chunks = source.reader.chunks(spec.numeric, spec.passthrough)
     if spec.whole_file:
         chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, "--method vqf-offline")])
     s = spec.settings
-    builder = ReportBuilder(spec.conventions, s.frame, s.method.value, s.mag_cal, **({"runs": runs} if runs else {}))
+    builder = ReportBuilder(spec.conventions, s.frame, s.method.value, s.mag_cal)
     box: dict = {}
     for chunk, out, _table, _ in computed(spec, chunks, 1, None, box):
         builder.add(chunk.columns, out)
