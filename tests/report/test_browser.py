@@ -265,3 +265,26 @@ def test_a_known_orientation_is_drawn_where_it_points(browser, tmp_path):
     assert np.ptp(corners[:, 0]) > 1.5 * np.ptp(corners[:, 1]) > 0  # long to the east
     assert np.ptp(corners[:, 2]) < 0.2  # still flat
     assert last["cursors"] == [pytest.approx(9.9)] * 3  # heading, attitude and the dip (no magnetometer rows)
+
+
+def test_the_notebook_view_draws_the_page_in_its_frame(browser, tmp_path):
+    """``Report._repr_html_`` (what Jupyter shows) in a host page: the page inside the iframe runs its
+    scripts (plotly embedded) to the end, draws its figures and logs no error."""
+    report = sf.read_log(EXCERPT).report()
+    host = tmp_path / "notebook.html"
+    host.write_text(f"<!DOCTYPE html><html><body><h1>a notebook cell</h1>{report._repr_html_()}</body></html>",
+                    encoding="utf-8")
+    browser.get(host.as_uri())
+    browser.switch_to.frame(browser.find_element("tag name", "iframe"))
+    try:
+        deadline = time.monotonic() + 30
+        while browser.execute_script("return document.body && document.body.getAttribute('data-ready')") != "true":
+            assert time.monotonic() < deadline, "the page in the frame did not finish drawing within 30 s"
+            time.sleep(0.1)
+        drawn = browser.execute_script(DRAWN)
+        assert sum(1 for d in drawn if d["lines"] or d["canvas"]) >= 5
+        assert "sensorframes report:" in browser.find_element("tag name", "h1").text
+        assert browser.execute_script("return window.__errors || []") == []
+    finally:
+        browser.switch_to.default_content()
+    assert [e["message"] for e in browser.get_log("browser") if e["level"] == "SEVERE"] == []
