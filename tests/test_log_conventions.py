@@ -97,3 +97,14 @@ def test_orient_block_units_and_degenerate_rows():
     np.testing.assert_allclose([out[f"q{k}"][0] for k in range(4)], [1, 0, 0, 0], atol=1e-12)
     assert out["valid"].tolist() == [True, False]
     assert all(np.isnan(out[k][1]) for k in ORIENT_COLUMNS[:-1])
+
+
+def test_the_hemisphere_says_where_its_place_came_from():
+    """The magnetic hemisphere is settled by what told the place (here the flag), and is not settled by nothing."""
+    from conftest import EXCERPT
+
+    import sensorframes as sf
+
+    told = sf.read_log(EXCERPT, location=(51.5, -0.1)).conventions.hemisphere
+    assert (told.value, told.origin) == ("north", Origin.FLAG)
+    assert sf.read_log(EXCERPT).conventions.hemisphere is None  # nothing tells it: assumed, never settled

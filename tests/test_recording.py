@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import builtins
 import csv
+import datetime
 import subprocess
 import sys
 from pathlib import Path
@@ -71,6 +72,22 @@ def test_recording_orient_equals_the_command_line(tmp_path, capsys, method, fram
     df = table.to_pandas() if _has("pandas") else None
     if df is not None:
         assert list(df.columns) == list(cli) and len(df) == len(q)
+
+
+def test_recording_orient_takes_true_north_from_the_logs_place_and_date_as_the_command_line(tmp_path, capsys):
+    pytest.importorskip("pyulog")
+    pytest.importorskip("ppigrf")
+    log = DATA / "layouts" / "px4_new.ulg"  # one GPS place (Zurich) and its date, 2024-06-01: IGRF-14's years
+    out = tmp_path / "o.csv"
+    code, _, err = run_cli(["orient", log, "-o", out], capsys)
+    assert code == 0, err
+    cli = csv_columns(out)
+    table = sf.read_log(log).orient()
+    assert list(table.columns) == list(cli)
+    # the model called at the GPS fix the ULog holds
+    wanted = sf.geomag.igrf_field(47.3769, 8.5417, 0.0, datetime.date(2024, 6, 1)).declination
+    np.testing.assert_allclose(table["declination"], wanted, atol=1e-9)
+    np.testing.assert_allclose(table["true_heading"], cli["true_heading"], atol=1e-9)
 
 
 @pytest.mark.parametrize("method, frame", [("vqf", "android"), ("vqf-offline", "ned")])

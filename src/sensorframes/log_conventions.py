@@ -412,7 +412,7 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
         mag=SensorConvention(tuple(cols["mag"]), m_units, arrangement=arrangement) if cols["mag"] else None,
         time=cols["time"], time_unit=t_unit, quat=facts.columns.get("quat"), position=place,
         position_columns=position_columns, date=date,
-        hemisphere=Settled(hemisphere, Origin.METADATA if place else Origin.RULE, hemisphere_why) if hemisphere
+        hemisphere=Settled(hemisphere, place.origin if place else Origin.RULE, hemisphere_why) if hemisphere
         else None, notes=tuple(settler.notes))
 
 

@@ -149,8 +149,9 @@ class Recording:
         rate_hz : sample rate in Hz; default from the time column (fusion and ``lpf`` need it).
         lpf : eCompass low-pass coefficient in (0, 1].
         mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer.
-        declination : degrees east of true north, adding ``declination`` and ``true_heading``; or
-            ``date`` with the log's GPS columns for WMM's declination per row.
+        declination : degrees east of true north, adding ``declination`` and ``true_heading``. Without it,
+            the field model's declination at the log's one known place on its date (or ``date``), as the
+            command line does, or per row from the log's GPS columns.
         linear_acceleration : add ``lin_ax, lin_ay, lin_az`` (the frame's sensor axes) and ``earth_ax, earth_ay,
             earth_az`` (its earth axes), gravity removed, m/s², kinematic sign
             (:data:`~sensorframes.orientation.ACCELERATION_COLUMNS`); fused methods only.
@@ -166,6 +167,9 @@ class Recording:
         if (chosen.fused or lpf) and rate_hz is None:
             rate_hz = self.sample_rate()
         when = date if date is not None else (conv.date.value if conv.date else None)
+        if (declination is None and conv.mag is not None and conv.position is not None and not conv.position_columns
+                and when is not None):
+            declination = place_declination(conv.position.value, when)
         settings = OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
                                   rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
                                   position_columns=conv.position_columns if declination is None else None,
@@ -189,3 +193,17 @@ class Recording:
         table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
                             mag_cal=mag_cal, declination=declination, date=date)
         return recording_report(self, table, mag_cal=mag_cal, declination=declination, date=date)
+
+
+def place_declination(position: tuple[float, float, float], date: datetime.date) -> float | None:
+    """The field model's declination (deg, east positive) at ``position`` (latitude and longitude in
+    degrees, altitude in km) on ``date``; None where no model covers the date, none is installed or
+    the place is in its blackout zone (``true_heading`` is then not computed)."""
+    from . import geomag
+
+    lat, lon, alt_km = position
+    try:
+        d = float(geomag.declination_or_nan(lat, lon, alt_km, date))
+    except (ImportError, ValueError):
+        return None
+    return d if np.isfinite(d) else None

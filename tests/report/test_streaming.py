@@ -89,7 +89,7 @@ def test_a_big_logs_page_is_bounded_in_points_and_says_it_was_decimated(tmp_path
     rows, run, kept = (int(g.replace(",", "")) for g in note.groups())
     assert rows == n and run == 64  # 150,000 rows in at most 4096 runs: 64 rows each
     assert kept <= -(-n // run) * (2 + 2 * len(TRACKED)) and kept < n / 4
-    assert "1 invalid rows" in page
+    assert "1 invalid row " in page
     figures = page_figures(page)
     lines = [tr for name in ("heading", "attitude", "field") for tr in figures[name]["data"]]
     assert lines and all(len(decoded(tr["x"])) <= 3 * MAX_POINTS + 400 for tr in lines)  # + the wrap breaks

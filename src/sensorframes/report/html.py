@@ -106,7 +106,7 @@ def _header(data: ReportData) -> str:
     return (f"<header class=\"page\"><h1>sensorframes report: <span class=\"log\">{html.escape(data.log)}</span></h1>"
             f"<p>{data.log_rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
             f"frame <b>{html.escape(f.title)}</b> &middot; method <b>{html.escape(data.method)}</b> &middot; "
-            f"{invalid:,} invalid rows &middot; headings from {north}</p></header>")
+            f"{invalid:,} invalid row{'' if invalid == 1 else 's'} &middot; headings from {north}</p></header>")
 
 
 def _notes(data: ReportData) -> str:
