@@ -190,8 +190,11 @@ class Recording:
         """
         from .report.build import recording_report  # the report layer, imported only when a report is asked for
 
+        conv = self.conventions
+        fused = (Method(method).fused if method is not None else conv.gyro is not None)
         table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
-                            mag_cal=mag_cal, declination=declination, date=date)
+                            mag_cal=mag_cal, declination=declination, date=date,
+                            vqf_state=fused and conv.mag is not None)  # VQF's disturbance flag, drawn
         return recording_report(self, table, mag_cal=mag_cal, declination=declination, date=date)
 
 

@@ -10,6 +10,8 @@ stream (a log of any length; the page says when it was decimated). The page is r
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..orientation import OFFLINE_MAX_ROWS
 from ..readers.log import LogSource
 from ..report import ReportBuilder, ReportData, write
@@ -19,7 +21,10 @@ from .run import computed, whole
 
 
 def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
-    """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder`."""
+    """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder` (with VQF's
+    magnetic disturbance flag when VQF fuses a magnetometer)."""
+    if spec.settings.method.fused and spec.conventions.mag is not None:
+        spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, vqf_state=True))
     spec, lines = spec.prepare(source)
     chunks = source.reader.chunks(spec.numeric, spec.passthrough)
     if spec.whole_file:

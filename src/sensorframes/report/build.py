@@ -26,7 +26,10 @@ from ..units import TIME
 from .data import ANGLE_NAMES, QUATERNION_NAMES, Decimation, Finding, ReportData
 from .decimate import KEEP_RUNS, RowKeeper
 
-TRACKED = (*ANGLE_NAMES, "true_heading", "mag_raw_norm", "mag_calibrated_norm")
+DISTURBED = "mag_dist_detected"
+"""VQF's magnetic disturbance flag among ``orient --vqf-state``'s columns, drawn as ``disturbed``."""
+
+TRACKED = (*ANGLE_NAMES, "true_heading", "mag_raw_norm", "mag_calibrated_norm", "disturbed")
 """The series whose extremes every run of a decimated log keeps (the lines the page draws over time)."""
 
 
@@ -146,6 +149,8 @@ class ReportBuilder:
         if t is not None:
             rows["time"] = t
         self._magnetometer(block, rows)
+        if DISTURBED in out:  # tracked as 0/1: every run that holds a disturbed row keeps one
+            rows["disturbed"] = np.asarray(out[DISTURBED], dtype=np.float64)
         self.invalid += int(np.count_nonzero(~rows["valid"]))
         self.keeper.add(rows)
 
@@ -164,6 +169,8 @@ class ReportBuilder:
         columns = {name: kept[name] for name in ANGLE_NAMES + HEADING_COLUMNS if name in kept}
         columns.update({f"q{k}": kept["quaternion"][:, k] for k in range(4)}, valid=kept["valid"])
         extra = {name: kept[name] for name in ("mag_raw", "mag_calibrated") if name in kept}
+        if "disturbed" in kept:
+            extra["disturbed"] = kept["disturbed"] > 0.5
         lines = (f"rows:            {self.keeper.seen:,}", f"invalid rows:    {self.invalid:,}")
         return ReportData.from_columns(
             columns, log=log, layout=self.conventions.layout, frame=self.frame.name, method=self.method,
