@@ -280,3 +280,75 @@ def test_title_says_what_the_file_holds_and_infers_no_frame(tmp_path):
     assert fig.get_suptitle() == "o.csv: 50 rows, 7 invalid rows (gaps)"
     assert fig.axes[0].get_title(loc="left") == ("holds roll, pitch, yaw, compass, tilt, inclination; "
                                                  "frame and method not recorded in the file")
+
+
+# ---------------------------------------------------------------------------------------------
+# a long log: streamed and decimated, the points drawn bounded
+
+
+def smooth_table(n: int, time_name: str, times) -> tuple[pa.Table, np.ndarray]:
+    """An orient-like table of a slow roll and pitch, a heading turning through north, rows 40%..41% invalid."""
+    k = np.arange(n)
+    valid = ~((k >= 4 * n // 10) & (k < 41 * n // 100))
+    roll = 170.0 * np.sin(k / n * 40.0)
+    pitch = 80.0 * np.cos(k / n * 23.0)
+    heading = np.mod(k / n * 3 * 360.0, 360.0)
+    cols = {time_name: times, "roll": roll, "pitch": pitch, "yaw": heading, "compass": heading,
+            "tilt": np.hypot(roll, pitch) % 90.0, "inclination": 60.0 + np.sin(k / 997.0), "valid": valid}
+    return pa.table(cols), valid
+
+
+def drawn_points(fig) -> int:
+    return sum(len(line.get_xdata()) for ax in fig.axes for line in ax.get_lines())
+
+
+def test_a_long_log_is_drawn_with_a_bounded_number_of_points_and_its_envelope(tmp_path, monkeypatch):
+    import pyarrow.parquet as pq
+
+    from sensorframes.cli import plotdata
+
+    monkeypatch.setattr(plotdata, "DRAWN_RUNS", 100)
+    counts = {}
+    for n in (20_000, 200_000):
+        table, valid = smooth_table(n, "Time (s)", np.arange(n) * 0.001)  # 1 kHz: under 300 s, drawn in seconds
+        src = tmp_path / f"long{n}.parquet"
+        pq.write_table(table, src, row_group_size=30_000)  # read in several chunks
+        fig = plots.draw_orientation(src)
+        counts[n] = drawn_points(fig)
+        assert counts[n] < 100 * 4 * 13  # four panels' lines: at most 13 rows a run, and the wraps' 3 points
+        assert f"long{n}.parquet: {n:,} rows, {n // 100:,} invalid rows (gaps)" in fig.get_suptitle()
+        assert "decimated for drawing" in fig.get_suptitle()
+        for ax, name in zip(fig.axes, ("roll", "pitch", None, "inclination")):
+            if name is None:
+                continue
+            (line,) = ax.get_lines()
+            x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+            full = table.column(name).to_numpy()[valid]
+            assert np.nanmin(y) == full.min() and np.nanmax(y) == full.max()  # the envelope of every row
+            t_gap = np.arange(n)[~valid] * 0.001
+            inside = (x >= t_gap[0]) & (x <= t_gap[-1])
+            assert not np.isfinite(y[inside]).any()  # the invalid rows stay a gap
+            assert np.isnan(y[(x >= t_gap[0] - 0.001 * (n // 100)) & (x <= t_gap[-1] + 0.001 * (n // 100))]).any()
+            assert x[0] == 0.0 and x[-1] == pytest.approx((n - 1) * 0.001)  # first and last rows kept
+    assert counts[200_000] < 1.5 * counts[20_000]  # ten times the rows, about the same points
+
+
+def test_a_long_log_in_epoch_nanoseconds_draws_as_much_as_seconds(tmp_path, monkeypatch):
+    import pyarrow.parquet as pq
+
+    from sensorframes.cli import plotdata
+
+    monkeypatch.setattr(plotdata, "DRAWN_RUNS", 100)
+    n = 60_000
+    seconds, _ = smooth_table(n, "Time (s)", np.arange(n) * 0.01)
+    pq.write_table(seconds, tmp_path / "s.parquet", row_group_size=7_000)
+    ns, _ = smooth_table(n, "time_ns", EPOCH_NS + np.arange(n, dtype=np.int64) * 10_000_000)
+    write_csv(ns, tmp_path / "ns.csv")
+    ref = drawn_lines(plots.draw_orientation(tmp_path / "s.parquet"))
+    got = drawn_lines(plots.draw_orientation(tmp_path / "ns.csv"))
+    assert [len(p) for p in got] == [len(p) for p in ref] and sum(map(len, ref)) >= 4
+    for ref_panel, got_panel in zip(ref, got):
+        for (rx, ry), (gx, gy) in zip(ref_panel, got_panel):
+            assert 100 < rx.size < 100 * 13
+            np.testing.assert_allclose(gx, rx, atol=1e-6)
+            np.testing.assert_array_equal(gy, ry)

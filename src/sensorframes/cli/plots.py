@@ -7,7 +7,6 @@ atomic writer (:func:`sensorframes.cli.write.write_atomically`).
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import os
 from collections.abc import Sequence
@@ -18,13 +17,12 @@ import numpy as np
 import sensorframes as sf
 from sensorframes.sweeps import ANGLES, JUMP_THRESHOLD, SWEEPS, behaviour_table, figure_number, sweep_angles, sweeps
 
-from ..errors import DataError
-from ..readers.layouts import time_column, time_unit
-from ..readers.read import Reader
 from ..report.angles import heading_axis, wrap_breaks, wrapped
-from ..timebase import seconds_since_first
-from ..units import TIME
+from .plotdata import HEADINGS, OrientationFile, load_orientation
 from .write import write_atomically
+
+__all__ = ["OrientationFile", "default_png", "draw_figures", "draw_orientation", "load_orientation",
+           "plot_orientation"]
 
 COLOURS = {"roll": "tab:blue", "pitch": "tab:orange", "yaw": "tab:green", "compass": "tab:purple",
            "true_heading": "tab:brown"}
@@ -174,14 +172,6 @@ def draw_comparison(out_png: str | os.PathLike, frames: Sequence[sf.Frame | str]
 # ---------------------------------------------------------------------------------------------
 # orientation logs
 
-PLOT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "true_heading")
-"""The columns of an ``orient`` output that :func:`plot_orientation` draws (degrees)."""
-ORIENTATION_COLUMNS = ("roll", "pitch", "yaw", "compass", "inclination")
-"""A file with none of these is not an orientation file."""
-HEADINGS = ("compass", "true_heading", "yaw")
-"""The heading panel's columns, in drawing order (yaw only where it differs from compass, as in Windows 8)."""
-
-
 def default_png(path: Path) -> Path:
     """The input's name with ``.png`` for its table extension."""
     name = path.name
@@ -189,103 +179,6 @@ def default_png(path: Path) -> Path:
         if name.lower().endswith(ext):
             return path.with_name(name[: -len(ext)] + ".png")
     return path.with_name(name + ".png")
-
-
-PLOT_LIMIT = 1e12
-"""Angles (degrees) beyond this magnitude are drawn as gaps: no axis can span them."""
-
-
-def _drawable(v: np.ndarray) -> np.ndarray:
-    """Finite and within :data:`PLOT_LIMIT` (an infinite or absurd value is a gap, like an invalid row)."""
-    with np.errstate(invalid="ignore"):
-        return np.abs(v) <= PLOT_LIMIT
-
-
-@dataclasses.dataclass
-class OrientationFile:
-    """What :func:`load_orientation` read from an ``orient`` output.
-
-    Attributes
-    ----------
-    names : every column name of the file, in order.
-    time : (n,) float64: seconds since the first time stamp (NaN where the time is not finite), or the
-        column's own values less its first where its unit is unknown, or the sample index without a
-        time column.
-    time_column : the time column's name, or None.
-    time_unit : "s", "ms", "us" or "ns" (None: unknown or no time column); ``time_unit_from`` says
-        how it was known: "column name" (``Time (s)``, ``time_ns``) or "data" (``sf.inspection.infer_time``).
-    time_base : "epoch", "since start" or "offset" (e.g. since boot), as ``infer_time`` tells it, or None.
-    start_epoch_s : the first time stamp as Unix seconds when the base is the epoch, else None.
-    columns : float arrays (degrees) of the present :data:`PLOT_COLUMNS`, NaN on invalid rows.
-    valid : (n,) bool (all true when the file has no ``valid`` column).
-    """
-
-    names: list[str]
-    time: np.ndarray
-    time_column: str | None
-    time_unit: str | None
-    time_unit_from: str | None
-    time_base: str | None
-    start_epoch_s: float | None
-    columns: dict[str, np.ndarray]
-    valid: np.ndarray
-
-
-def _time_base(raw: np.ndarray, name: str) -> tuple[np.ndarray, str | None, str | None, str | None, float | None]:
-    """(time as in :class:`OrientationFile`, unit, how the unit is known, base, start as Unix seconds)."""
-    finite = np.isfinite(raw)
-    unit, source = time_unit(name), "column name"
-    base = None
-    if finite.sum() >= 3:
-        found = sf.inspection.infer_time(raw[finite], unit_hint=unit)
-        base = found.base
-        if unit is None and found.unit is not None:
-            unit, source = found.unit, "data"
-    rel = np.full(raw.shape, np.nan)
-    if not finite.any():
-        return rel, unit, source if unit else None, base, None
-    rel[finite] = seconds_since_first(raw[finite], unit) if unit else raw[finite] - raw[finite][0]
-    start = float(raw[finite][0]) * TIME.factor(unit, "s") if unit and base == "epoch" else None
-    return rel, unit, source if unit else None, base, start
-
-
-def load_orientation(path: str | os.PathLike) -> OrientationFile:
-    """Read the columns :func:`plot_orientation` draws from an ``orient`` output file.
-
-    ``path`` is ``.csv``, ``.csv.gz`` or ``.parquet``, read by the command line's one reader. The
-    time column is a name of :data:`~sensorframes.readers.layouts.TIME_NAMES` (matched case-insensitively)
-    in any unit and base: seconds, ms, us or ns, since the epoch, since boot or since the start; its
-    unit from its name, else from its values (:func:`sensorframes.inspection.infer_time`). Rows whose
-    ``valid`` flag is false (or 0) and angles that are not finite or beyond :data:`PLOT_LIMIT` are
-    NaN. Raises :class:`UsageError` for a missing file and :class:`DataError` naming the file and the
-    columns found when no orientation column is present, or for a malformed row.
-    """
-    path = Path(path)
-    with Reader(path) as reader:
-        names = list(reader.names)
-        lower = {n.lower(): n for n in names}
-        if not any(c in lower for c in ORIENTATION_COLUMNS):
-            raise DataError(f"not an orientation file: columns found are {', '.join(names) or '(none)'}; "
-                            "expected roll, pitch, yaw, compass, tilt, inclination, valid (from `sensorframes orient`)",
-                            str(path))
-        angles = [lower[c] for c in PLOT_COLUMNS if c in lower]
-        time_col = time_column(names)
-        numeric = angles + ([time_col] if time_col else [])
-        flags = [lower["valid"]] if "valid" in lower else []
-        parts: dict[str, list[np.ndarray]] = {c: [] for c in numeric + flags}
-        for chunk in reader.chunks(numeric, flags=flags):
-            for c in parts:
-                parts[c].append(np.asarray(chunk.columns[c]))
-    data = {c: np.concatenate(v) for c, v in parts.items()}
-    n = len(next(iter(data.values())))
-    valid = data[flags[0]].astype(bool) if flags else np.ones(n, dtype=bool)
-    columns = {c: np.where(valid & _drawable(data[lower[c]]), data[lower[c]], np.nan) for c in PLOT_COLUMNS
-               if c in lower}
-    if time_col:
-        time, unit, source, base, start = _time_base(np.asarray(data[time_col], dtype=np.float64), time_col)
-    else:
-        time, unit, source, base, start = np.arange(n, dtype=np.float64), None, None, None, None
-    return OrientationFile(names, time, time_col, unit, source, base, start, columns, valid)
 
 
 def _time_label(f: OrientationFile) -> tuple[float, str]:
@@ -305,13 +198,13 @@ def _time_label(f: OrientationFile) -> tuple[float, str]:
     return scale, f"time since the first sample ({shown}); {held}"
 
 
-def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray]) -> list[str]:
-    """Compass, true heading and (where it differs from compass) yaw on one turn centred on their mean,
+def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray], yaw_is_compass: bool) -> list[str]:
+    """Compass, true heading and (unless ``yaw_is_compass``) yaw on one turn centred on their mean,
     each line broken where it crosses an end (no line across the panel). Returns the names drawn."""
     from matplotlib.ticker import FixedLocator
 
     names = [c for c in HEADINGS if c in data]
-    if "yaw" in names and "compass" in data and np.allclose(data["yaw"], data["compass"], equal_nan=True):
+    if "yaw" in names and "compass" in data and yaw_is_compass:
         names.remove("yaw")  # yaw is the compass heading in NED and Android: one line
     if not names:
         return []
@@ -329,10 +222,11 @@ def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray]) -> list[str]:
 def _titles(path: Path, f: OrientationFile, frame: str | None, method: str | None) -> tuple[str, str]:
     """(the figure's title: rows, invalid rows and the frame and method the caller gave; the first panel's:
     the columns the file holds, and that it does not record a frame or method when none was given)."""
-    invalid = int(np.count_nonzero(~f.valid))
-    gaps = f"{invalid} invalid rows (gaps)" if invalid else "no invalid rows"
+    gaps = f"{f.invalid:,} invalid rows (gaps)" if f.invalid else "no invalid rows"
     said = ([f"frame {frame}"] if frame else []) + ([f"method {method}"] if method else [])
-    title = f"{path.name}: {f.time.size} rows, {gaps}" + (f"; {', '.join(said)}" if said else "")
+    title = f"{path.name}: {f.rows:,} rows, {gaps}" + (f"; {', '.join(said)}" if said else "")
+    if f.run > 1:
+        title += f"\ndecimated for drawing: {f.time.size:,} rows kept, each run of {f.run:,} rows by its extremes"
     held = f"holds {', '.join(f.columns)}" + ("" if said else "; frame and method not recorded in the file")
     return title, held
 
@@ -348,7 +242,7 @@ def draw_orientation(path: str | os.PathLike, *, frame: str | None = None, metho
     axes = fig.subplots(4, 1, sharex=True)
     for ax, name in zip(axes, ("roll", "pitch", "heading", "inclination")):
         if name == "heading":
-            drawn = _heading_panel(ax, x, f.columns)
+            drawn = _heading_panel(ax, x, f.columns, f.yaw_is_compass)
         elif name in f.columns:
             xs, ys = _broken(x, f.columns[name]) if name != "inclination" else (x, f.columns[name])
             ax.plot(xs, ys, label=name, lw=1.0, color=COLOURS.get(name, "tab:red"))
