@@ -25,7 +25,7 @@ import sensorframes as sf
 from sensorframes.cli import commands
 from sensorframes.cli.timecheck import TimeWatch
 from sensorframes.errors import DataError
-from sensorframes.readers import merge
+from sensorframes.readers import merge, read
 from sensorframes.readers.log import KEPT_ERRORS, LogSource
 from sensorframes.readers.read import Chunk, Reader
 
@@ -137,6 +137,45 @@ def test_inspect_of_malformed_rows_reads_a_bounded_sample(tmp_path, capsys):
     path.write_text("ax,ay,az\n" + "x,y,z\n" * 30_000)
     code, out, err = run_cli(["inspect", path, "--json", "--rows", "1000"], capsys)
     assert code == 1 and "bad.csv:2: column 1 ('ax')" in one_line(err)
+
+
+def quoted_log(path: Path, repeats: int, closed_later: bool) -> Path:
+    """300 good rows, a quote opened and never closed (line 302), then quoted fields holding line ends."""
+    with open(path, "w") as fh:
+        fh.write("ax,ay,az,mx,my,mz\n" + "0,0,1,20,0,-40\n" * 300)
+        fh.write('0,0,"1,20,0,-40\n')
+        fh.write('0,"1\n\n2",0,1,20,"0\n-40"\n' * repeats)
+        if closed_later:
+            fh.write('"\n' + "0,0,1,20,0,-40\n" * 300)
+    return path
+
+
+@pytest.mark.parametrize("closed_later", [False, True])
+def test_a_quote_never_closed_and_quoted_line_ends_stay_in_blocks(tmp_path, capsys, monkeypatch, closed_later):
+    """No quote spans a line (a quoted line end is a malformed row): Arrow never gets more than a block and
+    its last line, and the sample stops after its bound of bad rows (the 2 GB ``inspect`` of issue 22)."""
+    path = quoted_log(tmp_path / "quoted.csv", 5_000, closed_later)
+    code, out, err = run_cli(["inspect", path, "--rows", "1000"], capsys)
+    assert code == 0, err
+    good = 600 if closed_later else 300  # the block's good rows, the 300 after the quote closes too
+    assert f"rows:          {good} (the first {good} of more)" in out
+    assert "1000 malformed rows left out of the sample, the first: " in out
+    assert f"{path}:302: malformed CSV row: unexpected end of data" in out
+    path = quoted_log(tmp_path / "big.csv", 100_000, closed_later)  # 2.4 MB
+    blocks = []
+    cut = Reader._blocks
+
+    def recording(self):
+        for block, first in cut(self):
+            blocks.append(len(block))
+            yield block, first
+
+    monkeypatch.setattr(Reader, "_blocks", recording)
+    with Reader(path, block_bytes=16_384) as reader:
+        sample = LogSource(reader)._read(["ax", "ay", "az", "mx", "my", "mz"], None, 1000)
+        assert sample.rows == 300 and not sample.complete
+        assert max(blocks) <= 16_384 + read.MAX_LINE_BYTES
+        assert reader.position < reader.size / 10
 
 
 def test_a_zip_member_larger_than_the_bound_is_refused_before_it_is_read(tmp_path, capsys, monkeypatch):
