@@ -23,6 +23,7 @@ from .log_conventions import LogConventions
 from .orientation import OFFLINE_MAX_ROWS, Method, OrientSettings, OrientState, Readings, orient_block, readings
 from .settle import Note
 from .timebase import StepStatistics, seconds_since_first, step_statistics
+from .units import TIME
 
 SAMPLE_ROWS = 200_000
 """The first rows of a log that its conventions and its sample rate are told from (the command line
@@ -45,8 +46,8 @@ def fixed_rate(time, unit: str | None, column: str) -> tuple[float, StepStatisti
                          "from it")
     if not stats.fixed_rate:
         raise ValueError(f"time column {column!r} is irregular: {100 * stats.irregular_share:.1f}% of the steps "
-                         f"differ from the median step {stats.median:g} {unit} by more than 50%; the filter needs "
-                         "a fixed rate")
+                         f"differ from the median step {TIME.readable(stats.median, unit)} by more than 50%; the "
+                         "filter needs a fixed rate")
     return stats.rate_hz(unit), stats
 
 

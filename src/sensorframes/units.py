@@ -49,6 +49,14 @@ class Quantity:
                 raise ValueError(f"{self.name}: unit {unit!r} not known; one of {', '.join(self.units)}")
         return self.factors[src] / self.factors[dst]
 
+    def readable(self, value: float, unit: str) -> str:
+        """``value`` (in ``unit``) written in the largest of this quantity's units in which it is at least 1,
+        with that unit: ``TIME.readable(2e7, "ns")`` is ``"20 ms"`` (the smallest unit for smaller values)."""
+        value = float(value)
+        order = sorted(self.factors, key=self.factors.__getitem__, reverse=True)
+        shown = next((u for u in order if abs(value * self.factor(unit, u)) >= 1.0), order[-1])
+        return f"{value * self.factor(unit, shown):.6g} {shown}"
+
 
 ACCELERATION = Quantity(
     "acceleration", "m/s^2", {"g": STANDARD_GRAVITY, "m/s^2": 1.0},

@@ -50,3 +50,29 @@ def test_statistics_skip_nan_in_valid_rows_and_float_integers_print_exactly():
     assert "mean 70.00 deg, std 8.16, min 60.00, max 80.00" in lines  # of 60, 70, 80: std sqrt(200/3)
     assert "time:            112614000 .. 112654000" in lines  # not 1.12614e+08
     assert "circular mean 10.0 deg" in lines and "tilt:            max 4.0 deg" in lines
+
+
+def test_a_time_step_is_written_in_a_readable_unit():
+    from sensorframes.units import MAGNETIC_FIELD, TIME
+
+    # each expected value worked by hand: the largest unit in which the value is at least 1
+    assert TIME.readable(2e7, "ns") == "20 ms"
+    assert TIME.readable(0.0100794, "s") == "10.0794 ms"
+    assert TIME.readable(5e-4, "s") == "500 us"
+    assert TIME.readable(2.5, "s") == "2.5 s"
+    assert TIME.readable(0.5, "ns") == "0.5 ns"
+    assert MAGNETIC_FIELD.readable(0.48, "G") == "48 uT"
+
+
+def test_the_rate_line_of_nanosecond_stamps_shows_the_step_in_ms(tmp_path, capsys):
+    from logtools import run_cli
+
+    n = 300
+    rows = [f"{1_772_366_400_000_000_000 + 20_000_000 * k},0,0,1,20,0,-40" for k in range(n)]  # 50 Hz in ns
+    (tmp_path / "log.csv").write_text("time_ns,ax,ay,az,mx,my,mz\n" + "\n".join(rows) + "\n")
+    code, _, err = run_cli(["orient", tmp_path / "log.csv", "-o", tmp_path / "o.csv", "--lpf", "0.5", "--method",
+                            "ecompass", "--axes", "NED", "--accel-sign", "acceleration", "--mag-axes", "x,y,z"],
+                           capsys)
+    assert code == 0, err
+    line = next(ln for ln in err.splitlines() if "Hz from" in ln)
+    assert "50.000 Hz from 'time_ns' (median step 20 ms," in line and "e+" not in line, line

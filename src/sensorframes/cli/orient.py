@@ -88,7 +88,8 @@ class OrientSpec:
         """What checks the whole log's time steps during the pass, when the rate was read from them."""
         if self.time_step is None or self.time_column is None:
             return None
-        return TimeWatch(self.time_column, self.time_step, self.settings.rate_hz, label)
+        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
+        return TimeWatch(self.time_column, self.time_step, self.settings.rate_hz, label, unit=unit)
 
     @property
     def time_column(self) -> str | None:
@@ -229,7 +230,7 @@ def _rate(args, conv: LogConventions, sample, method: Method, label: str) -> tup
         rate, stats = fixed_rate(t, unit, conv.time)
     except ValueError as exc:
         raise DataError(f"{exc}: give --rate HZ (or resample the log)", label) from None
-    return rate, (f"{rate:.3f} Hz from {conv.time!r} (median step {stats.median:g} {unit}, jitter "
+    return rate, (f"{rate:.3f} Hz from {conv.time!r} (median step {TIME.readable(stats.median, unit)}, jitter "
                   f"{100 * stats.jitter:.1f}%, {stats.irregular} irregular steps in the first {stats.steps})"), \
         stats.median
 

@@ -19,13 +19,16 @@ import numpy as np
 from ..errors import DataError
 from ..recording import SAMPLE_ROWS
 from ..timebase import IRREGULAR_SHARE, IRREGULAR_TOLERANCE, as_numbers
+from ..units import TIME
 
 
 class TimeWatch:
     """Checks a time column chunk by chunk (in input order) against the median step ``step`` (its unit)."""
 
-    def __init__(self, column: str, step: float, rate_hz: float | None, label: str, checked: int = SAMPLE_ROWS):
+    def __init__(self, column: str, step: float, rate_hz: float | None, label: str, checked: int = SAMPLE_ROWS,
+                 unit: str | None = None):
         self.column, self.step, self.rate_hz, self.label = column, float(step), rate_hz, label
+        self.unit = unit  # the time column's (messages show the step in a readable one)
         self.checked = checked  # the first rows, whose steps the rate was read from (and checked) already
         self.last = None
         self.rows = 0
@@ -69,8 +72,9 @@ class TimeWatch:
         if not self.irregular:
             return []
         share = self.irregular / self.steps
+        step = TIME.readable(self.step, self.unit) if self.unit else f"{self.step:g}"
         said = (f"time column {self.column!r}: {self.irregular} of the {self.steps} steps after the first "
-                f"{self.checked:,} rows differ from the median step {self.step:g} by more than "
+                f"{self.checked:,} rows differ from the median step {step} by more than "
                 f"{100 * IRREGULAR_TOLERANCE:.0f}% (the first at line {self.first_irregular})")
         if share > IRREGULAR_SHARE:
             raise DataError(f"{said}: {100 * share:.1f}% of the log, more than {100 * IRREGULAR_SHARE:g}%; the filter "
