@@ -390,3 +390,21 @@ def test_real_excerpt_5_hz():
                              "--mag-axes", "x,y,z"]
     hinted = si.inspect_arrays(d["t"], d["accel"], d["gyro"], d["mag"], hemisphere="north", time_unit="s")
     assert "--gyro-units" in hinted.flags() and "--time-units" in hinted.flags()
+
+
+@pytest.mark.parametrize("text", ["x,y,z", "y,x,-z", "-z,x,-y", "+y,-x,z"])
+def test_remap_axes_is_the_remap_matrix_product_and_keeps_infinities_in_their_axis(text):
+    rng = np.random.default_rng(5)
+    v = rng.normal(size=(50, 3)) * 40.0
+    signs = {"": 1.0, "+": 1.0, "-": -1.0}
+    # the remap read directly from the text: output axis i is input axis text[i] with its sign
+    expected = np.stack([signs[s[:-1]] * v[:, "xyz".index(s[-1])] for s in text.split(",")], axis=1)
+    np.testing.assert_array_equal(si.remap_axes(v, text), expected)
+    np.testing.assert_array_equal(si.remap_axes(v, text), v @ si.remap_matrix(text).T)
+    bad = np.array([[np.inf, 1.0, 2.0], [np.nan, 1.0, 2.0], [1e308, -1e308, 3.0]])
+    with np.errstate(all="raise"):  # no inf * 0, no overflow: nothing to warn about
+        got = si.remap_axes(bad, text)
+    for row, out in zip(bad, got):
+        for i, s in enumerate(text.split(",")):
+            j = "xyz".index(s[-1])
+            assert out[i] == signs[s[:-1]] * row[j] or (np.isnan(out[i]) and np.isnan(row[j]))

@@ -168,6 +168,18 @@ def remap_matrix(text: str) -> np.ndarray:
     return p
 
 
+def remap_axes(v, text: str) -> np.ndarray:
+    """``v`` (..., 3) with its axes rearranged as ``text`` says (``"y,x,-z"``): ``P @ v`` for the
+    :func:`remap_matrix` P, computed as a signed choice of columns.
+
+    Exact, and a non-finite component stays in its own axis (a product with P would spread NaN to the
+    others through ``inf * 0``, with a RuntimeWarning). float64 out, as ``v @ P.T``.
+    """
+    p = remap_matrix(text)
+    cols = np.abs(p).argmax(axis=1)
+    return np.asarray(v)[..., cols] * p[np.arange(3), cols]
+
+
 def nearest_signed_permutation(m: np.ndarray) -> tuple[np.ndarray, float]:
     """Signed permutation P (any handedness) best matching m, and the scale k with m ~ k P (k > 0)."""
     best = max(ALL_PERMUTATIONS, key=lambda p: float(np.sum(p * m)))

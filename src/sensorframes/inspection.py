@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _arrays
-from ._inspection_common import STRONG, Finding, jsonable, remap_matrix
+from ._inspection_common import STRONG, Finding, jsonable, remap_axes, remap_matrix
 from ._inspection_gyro import GyroFinding, infer_gyroscope
 from ._inspection_orientation import OrientationFinding, infer_orientation
 from ._inspection_sensors import AccelFinding, MagFinding, infer_accelerometer, infer_magnetometer
@@ -39,6 +39,7 @@ __all__ = [
     "infer_orientation",
     "infer_time",
     "inspect_arrays",
+    "remap_axes",
     "remap_matrix",
 ]
 
@@ -140,7 +141,7 @@ def _mag_in_accel_axes(mag, found: MagFinding | None) -> tuple[np.ndarray | None
     if found is not None and found.evidence["remap"].get("offset_subtracted"):
         m = m - np.asarray(found.evidence["sphere_fit"]["offset"])  # the hard-iron offset would bend the dip
     if found is not None and found.remap and found.remap_confidence >= STRONG:
-        return m @ remap_matrix(found.remap).T, True
+        return remap_axes(m, found.remap), True
     return m, False
 
 

@@ -374,7 +374,7 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
     insp = _inspect(facts, cols, sample, hemisphere, given.time_units or facts.time_unit) if sample else NOTHING
     told_a_units, told_sign = _told_accel(insp, hemisphere_why)
     if arrangement_hint is not None and insp.accelerometer is not None and cols["mag"]:
-        raw = sample.stack(cols["mag"]) @ inspection.remap_matrix(arrangement_hint).T
+        raw = inspection.remap_axes(sample.stack(cols["mag"]), arrangement_hint)
         told_sign = sign_told(inspection.infer_accelerometer(sample.stack(cols["accel"]), raw,
                                                              hemisphere=hemisphere), hemisphere_why)
     told_sign = _told_sign(settler, facts, told_sign)
@@ -422,7 +422,7 @@ def field_notes(sample: Sample, cols: dict, sign: str, arrangement: str, units: 
     (:func:`sensorframes.fieldcheck.check`): a warning when they disagree grossly, else an info line."""
     from . import fieldcheck
 
-    mag = sample.stack(cols["mag"]) @ inspection.remap_matrix(arrangement).T
+    mag = inspection.remap_axes(sample.stack(cols["mag"]), arrangement)
     to_ut = MAGNETIC_FIELD.factor(units, "uT") if units in MAGNETIC_FIELD.units else None
     found = fieldcheck.check(sample.stack(cols["accel"]), mag, sign, to_ut, *place.value[:2],
                              date.value if date else None)

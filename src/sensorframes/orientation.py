@@ -109,7 +109,7 @@ def readings(conv: LogConventions, block: Mapping[str, object], frame: Frame, *,
              gyro: bool = True) -> Readings:
     """The readings of ``block`` in ``frame``'s axes and sign: accelerometer in g, magnetometer in uT
     (calibrated first by ``mag_cal``, in the log's own axes and units), gyroscope in its own units."""
-    from .inspection import remap_matrix
+    from .inspection import remap_axes
 
     if conv.axes is None:
         raise ValueError("the sensor axes of this log are not known: give --axes (axes= to read_log)")
@@ -125,7 +125,7 @@ def readings(conv: LogConventions, block: Mapping[str, object], frame: Frame, *,
         if m_units != "unknown":  # unknown units: the direction is all the eCompass and VQF read
             mag, m_units = convert(mag, m_units, "uT", MAGNETIC_FIELD), "uT"
         if conv.mag.arrangement.value != "x,y,z":
-            mag = mag @ remap_matrix(conv.mag.arrangement.value).T
+            mag = remap_axes(mag, conv.mag.arrangement.value)
         m = convert_vector(mag, axes, frame, "magnetometer")
     g = g_units = None
     if gyro and conv.gyro is not None and conv.gyro.units.value in ANGULAR_RATE.units:

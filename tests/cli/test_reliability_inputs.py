@@ -428,3 +428,15 @@ def test_a_dask_task_whose_time_goes_backwards_names_its_file(tmp_path, capsys):
     assert code == 1, err
     assert "b.parquet:251" in one_line(err) and "backwards" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_infinite_magnetometer_reading_under_a_remap_warns_of_nothing(tmp_path, capsys):
+    rows = [f"0,0,1,{20 + k % 3},0,-40" for k in range(300)]
+    rows[10] = "0,0,1,inf,0,-40"
+    (tmp_path / "log.csv").write_text("ax,ay,az,mx,my,mz\n" + "\n".join(rows) + "\n")
+    flags = ["--method", "ecompass", "--axes", "NED", "--accel-sign", "acceleration", "--mag-axes", "y,x,-z"]
+    code, _, err = run_cli(["orient", tmp_path / "log.csv", "-q", "-o", tmp_path / "o.csv", *flags], capsys)
+    assert code == 0, err
+    assert "encountered in" not in err and "RuntimeWarning" not in err, err  # was "invalid value encountered in matmul"
+    out = pa.csv.read_csv(tmp_path / "o.csv")
+    assert out.column("valid").to_pylist() == [k != 10 for k in range(300)]

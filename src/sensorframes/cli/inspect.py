@@ -92,7 +92,7 @@ def find_columns(source: LogSource, given: Given, quat: str | None = None):
 
 def _sign_with_axes(a, accel: np.ndarray, mag: np.ndarray, mag_axes: str, hemisphere: str | None) -> None:
     """Redo the accelerometer sign with the magnetometer in the accelerometer's axes as documented."""
-    found = sf.inspection.infer_accelerometer(accel, mag @ sf.inspection.remap_matrix(mag_axes).T,
+    found = sf.inspection.infer_accelerometer(accel, sf.inspection.remap_axes(mag, mag_axes),
                                               hemisphere=hemisphere)
     a.sign, a.sign_confidence = found.sign, found.sign_confidence
     a.evidence["sign"] = dict(found.evidence.get("sign", {}), mag_axes_documented=mag_axes)
