@@ -40,6 +40,8 @@ def main() -> None:
     except KeyboardInterrupt:  # between the two handlers
         os.write(2, b"sensorframes: interrupted; no output written\n")
         code = 130
+    except SystemExit as exc:  # the run re-raises one it did not start; it ends here too, not in the teardown
+        code = exc.code
     exit_now(code)
 
 

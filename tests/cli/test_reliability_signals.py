@@ -5,6 +5,7 @@ Item numbers are issue 22's.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -107,21 +108,41 @@ def test_a_signal_inside_a_finalizer_at_the_very_end_is_reported(tmp_path, capsy
 # -- 22: the exit under load ------------------------------------------------------------------------------------
 
 
+TEARDOWN = "import atexit, os\natexit.register(lambda: os.write(2, b'TEARDOWN RAN'))\n"
+"""Registered first in a child: printed only if the interpreter's teardown (where Arrow's pool races) runs."""
+
+
+@pytest.mark.parametrize("start", ["import sensorframes_cli\nsensorframes_cli.main()",
+                                   "import runpy\nrunpy.run_module('sensorframes.cli', run_name='__main__')"],
+                         ids=["console-script", "python-m"])
+def test_the_command_ends_without_the_interpreters_teardown(tmp_path, start):
+    log = sphere_log(tmp_path / "log.csv", n=2000)
+    out = tmp_path / "cal.json"
+    proc = subprocess.run([sys.executable, "-c", TEARDOWN + start, "calibrate", str(log), "-q", "-o", str(out),
+                           *CAL_FLAGS], capture_output=True, text=True, env=env(), timeout=120)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr  # no TEARDOWN RAN: static destructors skipped
+    assert json.loads(out.read_text())["units"] == "uT"  # and the output was complete before the end
+
+
+def test_a_system_exit_from_the_run_also_ends_without_the_teardown(tmp_path):
+    script = TEARDOWN + ("import sys, sensorframes_cli, sensorframes.cli.main\n"
+                         "def run():\n    raise SystemExit(3)\n"
+                         "sys.modules['sensorframes.cli.main'].main = run\nsensorframes_cli.main()")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env(), timeout=120)
+    assert (proc.returncode, proc.stderr) == (3, "")
+
+
 def test_calibrate_exits_cleanly_under_load(tmp_path):
-    """Two busy loops (bounded in time) keep both cores busy while calibrate runs and exits, a few times."""
+    """Four calibrate runs at once on the machine's cores (each a load for the others), all exiting while
+    Arrow's pool may still hold threads: every one exits 0 with its output whole (no abort, exit 134)."""
     log = sphere_log(tmp_path / "log.csv", n=5000)
-    loop = "import time\nend = time.time() + 90\nwhile time.time() < end: pass"
-    busy = [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(2)]
-    try:
-        for k in range(3):
-            proc = subprocess.run([sys.executable, "-m", "sensorframes.cli", "calibrate", str(log), "-q", "-o",
-                                   str(tmp_path / f"cal{k}.json"), *CAL_FLAGS], capture_output=True, text=True,
-                                  env=env(), timeout=120)
-            assert proc.returncode == 0 and "terminate called" not in proc.stderr, proc.stderr
-    finally:
-        for p in busy:
-            p.kill()
-            p.wait()
+    procs = [subprocess.Popen([sys.executable, "-m", "sensorframes.cli", "calibrate", str(log), "-q", "-o",
+                               str(tmp_path / f"cal{k}.json"), *CAL_FLAGS], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env()) for k in range(4)]
+    results = [(p.wait(timeout=180), p.communicate()[1]) for p in procs]
+    assert results == [(0, "")] * 4, results
+    fits = [json.loads((tmp_path / f"cal{k}.json").read_text()) for k in range(4)]
+    assert all(f == fits[0] for f in fits)
 
 
 # -- 20: --on-error skip re-parses only short pieces ------------------------------------------------------------

@@ -2,4 +2,8 @@
 
 from .main import exit_now, main
 
-exit_now(main())
+try:
+    code = main()
+except SystemExit as exc:  # ended here too, not in the interpreter's teardown
+    code = exc.code
+exit_now(code)

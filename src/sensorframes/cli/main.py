@@ -125,13 +125,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
-def exit_now(code: int) -> None:
+def exit_now(code: int | str | None) -> None:
     """End the process with ``code`` once stdout and stderr are flushed, without the interpreter's teardown.
 
     The run has closed and published everything by then; what is left is the interpreter's own
     teardown, where Arrow's thread pool can race the exit under load ("terminate called without
-    an active exception", exit 134). Nothing of ours needs it.
+    an active exception", exit 134: the pool's static destructor meets a worker thread still
+    joinable). ``os._exit`` runs no static destructor and no ``atexit`` handler, so that race cannot
+    happen, whatever Arrow's threads are doing; nothing of ours needs the teardown (every output is
+    closed, renamed or copied before this). ``code`` is read as ``SystemExit`` reads it: None is 0,
+    a message is printed and is 1.
     """
+    if not isinstance(code, int):
+        if code is not None:
+            _say(str(code))
+        code = 0 if code is None else 1
     for stream in (sys.stdout, sys.stderr):
         try:
             if stream is not None:
