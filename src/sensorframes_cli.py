@@ -30,19 +30,17 @@ for _signum, _usual in ((_signal.SIGINT, _signal.default_int_handler), (_signal.
 def main() -> None:
     """Run the ``sensorframes`` command (the console script)."""
     previous = _PREVIOUS
-    from sensorframes.cli.main import exit_now
-    from sensorframes.cli.main import main as run
+    from sensorframes.cli.main import run_process
 
-    try:
+    def hand_over() -> None:  # Python's handlers back: the command arms its own (recording until its imports)
         for signum, handler in previous.items():
             _signal.signal(signum, handler)
-        code = run()
-    except KeyboardInterrupt:  # between the two handlers
+
+    try:
+        run_process(hand_over)
+    except KeyboardInterrupt:  # between the two handlers, before the command's run started
         os.write(2, b"sensorframes: interrupted; no output written\n")
-        code = 130
-    except SystemExit as exc:  # the run re-raises one it did not start; it ends here too, not in the teardown
-        code = exc.code
-    exit_now(code)
+        os._exit(130)
 
 
 if __name__ == "__main__":

@@ -348,6 +348,10 @@ def test_interrupt_at_any_moment_is_one_line_and_no_leftovers(tmp_path, big_log,
     expected = 130 if sig == signal.SIGINT else 143
     if proc.returncode == 0:  # finished before the signal landed: a whole output is fine too
         assert pq.read_table(out).num_rows == 150_000
+    elif b"its output was complete" in err:  # landed after the output was published (a slow, loaded machine)
+        assert proc.returncode == expected, err
+        assert one_clean_line(err).endswith("as the run ended; its output was complete")
+        assert pq.read_table(out).num_rows == 150_000
     else:
         assert proc.returncode == expected, err
         assert "no output written" in one_clean_line(err)

@@ -51,12 +51,18 @@ def _preload(args) -> None:
 
     command, engine = args.command, getattr(args, "engine", None)
     pyarrow.enable_signal_handlers(False)  # Arrow's temporary SIGINT handler can swallow the signal
+    # the first Arrow scalar (``pc.fill_null`` in every CSV block) imports pandas through pyarrow's
+    # pandas shim when pandas is installed (0.3-1 s): here, not where an interrupt may land in it
+    pyarrow.scalar(0.0)
     if command in ("orient", "convert", "calibrate", "inspect"):
         import pyarrow.compute  # noqa: F401
         import pyarrow.csv  # noqa: F401
         import pyarrow.parquet  # noqa: F401
 
+        from ..readers import sensorlog  # noqa: F401  (imported by the reader for a SensorLog export)
         from . import calibrate, inspect, inspect_report  # noqa: F401  (imported lazily by the commands)
+
+        "".encode("utf-8-sig")  # the header's codec, looked up (imported) on first use
 
         wanted = []  # the engines this run may call (each costs 50-100 ms to import)
         if command == "orient" and getattr(args, "method", None) != "ecompass":
@@ -78,6 +84,12 @@ def _preload(args) -> None:
         with contextlib.suppress(ImportError):  # plots.py says which extra to install
             import matplotlib.figure  # noqa: F401
             import matplotlib.ticker  # noqa: F401
+        with contextlib.suppress(ImportError):  # what saving a PNG imports on first use
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import PIL.Image
+
+            PIL.Image.preinit()
+        from . import folders  # noqa: F401
         if command == "plot":
             import pyarrow.compute  # noqa: F401
             import pyarrow.csv  # noqa: F401
@@ -151,6 +163,29 @@ def exit_now(code: int | str | None) -> None:
     os._exit(code)
 
 
+def run_process(before=None) -> None:
+    """Run the command as the whole process (the console script, ``python -m``) and end it by :func:`exit_now`.
+
+    ``before`` runs first (the console script's handing over of its early signal handlers). A
+    SIGINT between the handlers (after :func:`main` restored the caller's, before the exit) is one
+    line: the output was complete if the run had returned 0. A ``SystemExit`` ends here too.
+    """
+    code = None
+    try:
+        if before is not None:
+            before()
+        code = main()
+    except KeyboardInterrupt:
+        if code is None:
+            _say(f"{PROG}: interrupted; no output written")
+        elif code == 0:
+            _say(f"{PROG}: interrupted as the run ended; its output was complete")
+        code = 130 if code in (None, 0) else code
+    except SystemExit as exc:
+        code = exc.code
+    exit_now(code)
+
+
 def _warning_printer(prog: str):
     """A :func:`warnings.showwarning`: a Python warning as one line of ours (never ``file.py:NN: UserWarning``)."""
     def show(message, category, filename, lineno, file=None, line=None) -> None:
@@ -181,6 +216,7 @@ def _main(argv: Sequence[str] | None) -> int:
         _STOP["armed"] = True
         with warnings.catch_warnings():
             warnings.simplefilter("default")  # each warning once, as one line
+            warnings.simplefilter("ignore", ResourceWarning)  # as Python's default (a file an interrupted import left)
             warnings.showwarning = _warning_printer(prog)
             return _dispatch(args, prog)
     finally:
