@@ -62,6 +62,36 @@ def test_ctrl_c_in_the_first_moments_never_shows_our_traceback(tmp_path):
             assert len(text.strip().splitlines()) <= 1, text
 
 
+LATE_IMPORTS = """
+import sys
+late = []
+class Hook:
+    def find_spec(self, name, path=None, target=None):
+        state = sys.modules.get("sensorframes.cli.interrupts")
+        if state is not None and state.STATE["armed"] and name not in sys.modules:
+            late.append(name)
+sys.meta_path.insert(0, Hook())
+from sensorframes.cli.main import main
+code = main(sys.argv[1:])
+print(code, sorted(set(late)))
+"""
+
+
+@pytest.mark.parametrize("command", ["orient", "plot"])
+def test_nothing_is_imported_once_the_handlers_raise(tmp_path, command):
+    """An interrupt inside an import leaves its file open and the import half done (pandas, which pyarrow's
+    first scalar imports, took 0.3-1 s of every run): everything is imported before the handlers are armed."""
+    log = sphere_log(tmp_path / "log.csv", n=2000)
+    args = ["orient", str(log), "-q", "-o", str(tmp_path / "o.parquet"), *ORIENT_FLAGS, "--accel-units", "g",
+            "--mag-units", "uT"]
+    if command == "plot":
+        subprocess.run([sys.executable, "-m", "sensorframes.cli", *args], env=env(), check=True, timeout=120)
+        args = ["plot", str(tmp_path / "o.parquet"), "-o", str(tmp_path / "o.png")]
+    proc = subprocess.run([sys.executable, "-c", LATE_IMPORTS, *args], capture_output=True, text=True, env=env(),
+                          timeout=120)
+    assert proc.stdout.strip() == "0 []", (proc.stdout, proc.stderr)
+
+
 # -- 13: a signal that lands in a finalizer -----------------------------------------------------------------------
 
 
