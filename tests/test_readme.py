@@ -159,6 +159,16 @@ def test_every_console_command_runs_and_prints_what_the_readme_shows(tmp_path, m
             else:
                 assert g == e, command
     assert (tmp_path / "sample_ned.png").read_bytes()[:4] == b"\x89PNG"
+    for command, _ in commands:  # a second time, on their own outputs (a newcomer runs them again)
+        code, got = run_command(command, capsys)
+        assert code == 0, (command, got)
+    written = sorted(p.name for p in tmp_path.iterdir() if p.name not in ("src", "tests"))
+    assert len(written) >= 8
+    if (ROOT / ".git").exists():  # what they write in the repository's root is ignored by git
+        with capsys.disabled():
+            ignored = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", *written],
+                                     capture_output=True, text=True, check=False).stdout.split()
+        assert sorted(ignored) == written
 
 
 def test_setup_block_names_real_extras_and_the_ci_command(capsys):
