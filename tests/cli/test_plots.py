@@ -308,6 +308,7 @@ def test_a_long_log_is_drawn_with_a_bounded_number_of_points_and_its_envelope(tm
     from sensorframes.cli import plotdata
 
     monkeypatch.setattr(plotdata, "DRAWN_RUNS", 100)
+    monkeypatch.setattr(plotdata, "WHOLE_ROWS", 1000)
     counts = {}
     for n in (20_000, 200_000):
         table, valid = smooth_table(n, "Time (s)", np.arange(n) * 0.001)  # 1 kHz: under 300 s, drawn in seconds
@@ -316,7 +317,7 @@ def test_a_long_log_is_drawn_with_a_bounded_number_of_points_and_its_envelope(tm
         fig = plots.draw_orientation(src)
         counts[n] = drawn_points(fig)
         assert counts[n] < 100 * 4 * 13  # four panels' lines: at most 13 rows a run, and the wraps' 3 points
-        assert f"long{n}.parquet: {n:,} rows, {n // 100:,} invalid rows (gaps)" in fig.get_suptitle()
+        assert f"long{n}.parquet: {n} rows, {n // 100} invalid rows (gaps)" in fig.get_suptitle()
         assert "decimated for drawing" in fig.get_suptitle()
         for ax, name in zip(fig.axes, ("roll", "pitch", None, "inclination")):
             if name is None:
@@ -339,6 +340,7 @@ def test_a_long_log_in_epoch_nanoseconds_draws_as_much_as_seconds(tmp_path, monk
     from sensorframes.cli import plotdata
 
     monkeypatch.setattr(plotdata, "DRAWN_RUNS", 100)
+    monkeypatch.setattr(plotdata, "WHOLE_ROWS", 1000)
     n = 60_000
     seconds, _ = smooth_table(n, "Time (s)", np.arange(n) * 0.01)
     pq.write_table(seconds, tmp_path / "s.parquet", row_group_size=7_000)

@@ -89,7 +89,7 @@ def test_nothing_is_imported_once_the_handlers_raise(tmp_path, command):
         args = ["plot", str(tmp_path / "o.parquet"), "-o", str(tmp_path / "o.png")]
     proc = subprocess.run([sys.executable, "-c", LATE_IMPORTS, *args], capture_output=True, text=True, env=env(),
                           timeout=120)
-    assert proc.stdout.strip() == "0 []", (proc.stdout, proc.stderr)
+    assert proc.stdout.strip().splitlines()[-1] == "0 []", (proc.stdout, proc.stderr)  # plot prints its PNG first
 
 
 # -- 13: a signal that lands in a finalizer -----------------------------------------------------------------------

@@ -2,13 +2,14 @@
 
 A plot cannot show more than a few thousand points across; a log of millions of rows would cost
 gigabytes held whole (416 MB at 1M rows, 1.47 GB at 5M, issue 22). :func:`load_orientation` reads
-the file chunk by chunk and keeps, for each run of ``k`` consecutive rows, the rows holding every
-drawn column's smallest and largest value and its first gap (NaN), the time's extremes and the
-run's first row. ``k`` starts at 1 (nothing dropped) and doubles whenever more than
-:data:`DRAWN_RUNS` runs would be kept; what doubling keeps is exactly what choosing ``2k`` on the
-whole file would keep (a run's extremes are among its two halves' extremes), so the result does
-not depend on the chunking. A line through the kept rows has the envelope of the full series.
-Headings are compared on their unwrapped value (a turn through north is no extreme).
+the file chunk by chunk; a file of at most :data:`WHOLE_ROWS` rows is kept whole. Past that it
+keeps, for each run of ``k`` consecutive rows, the rows holding every drawn column's smallest and
+largest value and its first gap (NaN), the time's extremes and the run's first row. ``k`` starts
+at 1 and doubles whenever more than :data:`DRAWN_RUNS` runs would be kept; what doubling keeps is
+exactly what choosing ``2k`` on the whole file would keep (a run's extremes are among its two
+halves' extremes), so the result does not depend on the chunking: ``k`` is the smallest power of
+two that cuts the file into at most :data:`DRAWN_RUNS` runs. A line through the kept rows has the
+envelope of the full series. Headings are compared on their unwrapped value (a turn through north is no extreme).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ HEADINGS = ("compass", "true_heading", "yaw")
 """The heading panel's columns, in drawing order (yaw only where it differs from compass, as in Windows 8)."""
 PLOT_LIMIT = 1e12
 """Angles (degrees) beyond this magnitude are drawn as gaps: no axis can span them."""
+WHOLE_ROWS = 20_000
+"""A file of at most this many rows is drawn whole."""
 DRAWN_RUNS = 2000
 """The most runs of rows a plot keeps (each at most a few rows): twice a 9-inch figure's 900 pixels at 100 dpi."""
 TIME_SAMPLE_ROWS = 200_000
@@ -120,7 +123,8 @@ class _Kept:
         self.key_names = keys
         self.data = chunk if not self.data else {c: np.concatenate([self.data[c], chunk[c]]) for c in self.data}
         self._select()
-        while np.unique(self.data["row"] // self.k).size > DRAWN_RUNS:
+        rows = int(self.data["row"][-1]) + 1 if self.data["row"].size else 0
+        while rows > WHOLE_ROWS and -(-rows // self.k) > DRAWN_RUNS:
             self.k *= 2
             self._select()
 

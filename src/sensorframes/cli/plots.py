@@ -222,9 +222,9 @@ def _heading_panel(ax, x: np.ndarray, data: dict[str, np.ndarray], yaw_is_compas
 def _titles(path: Path, f: OrientationFile, frame: str | None, method: str | None) -> tuple[str, str]:
     """(the figure's title: rows, invalid rows and the frame and method the caller gave; the first panel's:
     the columns the file holds, and that it does not record a frame or method when none was given)."""
-    gaps = f"{f.invalid:,} invalid rows (gaps)" if f.invalid else "no invalid rows"
+    gaps = f"{f.invalid} invalid rows (gaps)" if f.invalid else "no invalid rows"
     said = ([f"frame {frame}"] if frame else []) + ([f"method {method}"] if method else [])
-    title = f"{path.name}: {f.rows:,} rows, {gaps}" + (f"; {', '.join(said)}" if said else "")
+    title = f"{path.name}: {f.rows} rows, {gaps}" + (f"; {', '.join(said)}" if said else "")
     if f.run > 1:
         title += f"\ndecimated for drawing: {f.time.size:,} rows kept, each run of {f.run:,} rows by its extremes"
     held = f"holds {', '.join(f.columns)}" + ("" if said else "; frame and method not recorded in the file")
