@@ -5,6 +5,7 @@ Item numbers are issue 22's.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -61,6 +62,36 @@ def test_ctrl_c_in_the_first_moments_never_shows_our_traceback(tmp_path):
             assert len(text.strip().splitlines()) <= 1, text
 
 
+LATE_IMPORTS = """
+import sys
+late = []
+class Hook:
+    def find_spec(self, name, path=None, target=None):
+        state = sys.modules.get("sensorframes.cli.interrupts")
+        if state is not None and state.STATE["armed"] and name not in sys.modules:
+            late.append(name)
+sys.meta_path.insert(0, Hook())
+from sensorframes.cli.main import main
+code = main(sys.argv[1:])
+print(code, sorted(set(late)))
+"""
+
+
+@pytest.mark.parametrize("command", ["orient", "plot"])
+def test_nothing_is_imported_once_the_handlers_raise(tmp_path, command):
+    """An interrupt inside an import leaves its file open and the import half done (pandas, which pyarrow's
+    first scalar imports, took 0.3-1 s of every run): everything is imported before the handlers are armed."""
+    log = sphere_log(tmp_path / "log.csv", n=2000)
+    args = ["orient", str(log), "-q", "-o", str(tmp_path / "o.parquet"), *ORIENT_FLAGS, "--accel-units", "g",
+            "--mag-units", "uT"]
+    if command == "plot":
+        subprocess.run([sys.executable, "-m", "sensorframes.cli", *args], env=env(), check=True, timeout=120)
+        args = ["plot", str(tmp_path / "o.parquet"), "-o", str(tmp_path / "o.png")]
+    proc = subprocess.run([sys.executable, "-c", LATE_IMPORTS, *args], capture_output=True, text=True, env=env(),
+                          timeout=120)
+    assert proc.stdout.strip().splitlines()[-1] == "0 []", (proc.stdout, proc.stderr)  # plot prints its PNG first
+
+
 # -- 13: a signal that lands in a finalizer -----------------------------------------------------------------------
 
 
@@ -107,21 +138,41 @@ def test_a_signal_inside_a_finalizer_at_the_very_end_is_reported(tmp_path, capsy
 # -- 22: the exit under load ------------------------------------------------------------------------------------
 
 
+TEARDOWN = "import atexit, os\natexit.register(lambda: os.write(2, b'TEARDOWN RAN'))\n"
+"""Registered first in a child: printed only if the interpreter's teardown (where Arrow's pool races) runs."""
+
+
+@pytest.mark.parametrize("start", ["import sensorframes_cli\nsensorframes_cli.main()",
+                                   "import runpy\nrunpy.run_module('sensorframes.cli', run_name='__main__')"],
+                         ids=["console-script", "python-m"])
+def test_the_command_ends_without_the_interpreters_teardown(tmp_path, start):
+    log = sphere_log(tmp_path / "log.csv", n=2000)
+    out = tmp_path / "cal.json"
+    proc = subprocess.run([sys.executable, "-c", TEARDOWN + start, "calibrate", str(log), "-q", "-o", str(out),
+                           *CAL_FLAGS], capture_output=True, text=True, env=env(), timeout=120)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr  # no TEARDOWN RAN: static destructors skipped
+    assert json.loads(out.read_text())["units"] == "uT"  # and the output was complete before the end
+
+
+def test_a_system_exit_from_the_run_also_ends_without_the_teardown(tmp_path):
+    script = TEARDOWN + ("import sys, sensorframes_cli, sensorframes.cli.main\n"
+                         "def run():\n    raise SystemExit(3)\n"
+                         "sys.modules['sensorframes.cli.main'].main = run\nsensorframes_cli.main()")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env(), timeout=120)
+    assert (proc.returncode, proc.stderr) == (3, "")
+
+
 def test_calibrate_exits_cleanly_under_load(tmp_path):
-    """Two busy loops (bounded in time) keep both cores busy while calibrate runs and exits, a few times."""
+    """Four calibrate runs at once on the machine's cores (each a load for the others), all exiting while
+    Arrow's pool may still hold threads: every one exits 0 with its output whole (no abort, exit 134)."""
     log = sphere_log(tmp_path / "log.csv", n=5000)
-    loop = "import time\nend = time.time() + 90\nwhile time.time() < end: pass"
-    busy = [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(2)]
-    try:
-        for k in range(3):
-            proc = subprocess.run([sys.executable, "-m", "sensorframes.cli", "calibrate", str(log), "-q", "-o",
-                                   str(tmp_path / f"cal{k}.json"), *CAL_FLAGS], capture_output=True, text=True,
-                                  env=env(), timeout=120)
-            assert proc.returncode == 0 and "terminate called" not in proc.stderr, proc.stderr
-    finally:
-        for p in busy:
-            p.kill()
-            p.wait()
+    procs = [subprocess.Popen([sys.executable, "-m", "sensorframes.cli", "calibrate", str(log), "-q", "-o",
+                               str(tmp_path / f"cal{k}.json"), *CAL_FLAGS], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env()) for k in range(4)]
+    results = [(p.wait(timeout=180), p.communicate()[1]) for p in procs]
+    assert results == [(0, "")] * 4, results
+    fits = [json.loads((tmp_path / f"cal{k}.json").read_text()) for k in range(4)]
+    assert all(f == fits[0] for f in fits)
 
 
 # -- 20: --on-error skip re-parses only short pieces ------------------------------------------------------------

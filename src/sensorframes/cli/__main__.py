@@ -1,5 +1,5 @@
 """``python -m sensorframes.cli``: the ``sensorframes`` command (ended by :func:`.main.exit_now`)."""
 
-from .main import exit_now, main
+from .main import run_process
 
-exit_now(main())
+run_process()
