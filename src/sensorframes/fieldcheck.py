@@ -66,6 +66,19 @@ def measured(accel: np.ndarray, mag: np.ndarray, sign: str) -> tuple[float, floa
     return float(np.median(dip[good])), float(np.median(norm[good])), int(good.sum())
 
 
+def model_field(lat: float, lon: float, date: datetime.date | None) -> tuple[float, float, str] | None:
+    """(inclination in deg, positive down; total intensity in uT; the model's name) at (lat, lon) on the
+    ground on ``date`` (today when None: the field moves a few tenths of a degree a year); None when no
+    model covers the date or none is installed."""
+    from . import geomag
+
+    try:
+        fld, model = geomag.field_at(lat, lon, 0.0, date or datetime.date.today())
+    except (ImportError, ValueError):
+        return None
+    return float(fld.inclination), float(fld.total) / 1e3, model
+
+
 def check(accel: np.ndarray, mag: np.ndarray, sign: str, to_ut: float | None, lat: float, lon: float,
           date: datetime.date | None) -> FieldCheck | None:
     """The magnetometer's dip and strength against the field model at (lat, lon) on ``date`` (today
@@ -74,16 +87,13 @@ def check(accel: np.ndarray, mag: np.ndarray, sign: str, to_ut: float | None, la
     ``to_ut`` turns the magnetometer's units into uT (None: the units are unknown, only the dip is
     compared). None when nothing can be measured or no model covers the date (or is installed).
     """
-    from . import geomag
-
     dip, strength, rows = measured(accel, mag, sign)
     if rows == 0:
         return None
-    try:
-        fld, model = geomag.field_at(lat, lon, 0.0, date or datetime.date.today())
-    except (ImportError, ValueError):
+    found = model_field(lat, lon, date)
+    if found is None:
         return None
-    model_dip, model_strength = float(fld.inclination), float(fld.total) / 1e3
+    model_dip, model_strength, model = found
     ut = strength * to_ut if to_ut is not None else None
     reasons = []
     if abs(dip - model_dip) > DIP_TOLERANCE_DEG:

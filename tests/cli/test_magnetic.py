@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import maglog
 import numpy as np
 import pyarrow.csv as pacsv
 import pytest
@@ -41,49 +42,49 @@ def write(path, cols):
     return path
 
 
-def test_calibrate_writes_a_calibration_and_orient_applies_it(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def sim():
+    return maglog.simulate(seconds=40.0)
+
+
+@pytest.fixture
+def logs(tmp_path, sim):
+    """(the simulated device's log, the same with a known hard- and soft-iron distortion)."""
+    return (maglog.write_log(tmp_path / "good.csv", sim),
+            maglog.write_log(tmp_path / "bad.csv", sim, maglog.distort(sim["mag"])))
+
+
+def test_calibrate_writes_a_calibration_and_orient_applies_it(tmp_path, capsys, logs):
     cal = tmp_path / "cal.json"
-    code, _, err = run(["calibrate", EXCERPT, "-o", cal], capsys)
+    code, _, err = run(["calibrate", logs[1], "-o", cal, *maglog.CAL_FLAGS], capsys)
     assert code == 0, err
-    for word in ("hard iron:", "soft iron W:", "field:", "fit error:", "coverage:", "|m| spread:"):
+    for word in ("hard iron:", "soft iron W:", "field:", "fit error:", "coverage:", "dip_scatter:"):
         assert word in err
     saved = json.loads(cal.read_text())
     offset, W = np.array(saved["offset"]), np.array(saved["soft_iron"])
     # orient with the file equals orient of a log whose magnetometer was calibrated by hand
-    c = columns(EXCERPT)
-    raw = np.stack([c[n] for n in MAG], -1)
+    c = columns(logs[1])
+    raw = np.stack([c[n] for n in ("mx", "my", "mz")], -1)
     fixed = (raw - offset) @ W.T
     by_hand = dict(c)
-    for k, n in enumerate(MAG):
+    for k, n in enumerate(("mx", "my", "mz")):
         by_hand[n] = fixed[:, k]
     write(tmp_path / "calibrated.csv", by_hand)
-    code, _, err = run(["orient", EXCERPT, "--mag-cal", cal, "--method", "ecompass", "-o", tmp_path / "a.csv"], capsys)
-    assert code == 0 and "calibrated (--mag-cal FILE" in err
-    assert run(["orient", tmp_path / "calibrated.csv", "--method", "ecompass", "-o", tmp_path / "b.csv", "-q"],
-               capsys)[0] == 0
+    flags = ["--method", "ecompass", *maglog.FLAGS]
+    code, _, err = run(["orient", logs[1], "--mag-cal", cal, "-o", tmp_path / "a.csv", *flags], capsys)
+    assert code == 0 and "calibrated (--mag-cal FILE" in err and "warning" not in err
+    assert run(["orient", tmp_path / "calibrated.csv", "-o", tmp_path / "b.csv", "-q", *flags], capsys)[0] == 0
     a, b = columns(tmp_path / "a.csv"), columns(tmp_path / "b.csv")
     for name in ("roll", "pitch", "compass", "inclination"):
         np.testing.assert_allclose(a[name], b[name], atol=1e-9)
-    uncalibrated = columns_of_plain_run(tmp_path, capsys)
+    assert run(["orient", logs[1], "-o", tmp_path / "plain.csv", "-q", *flags], capsys)[0] == 0
+    uncalibrated = columns(tmp_path / "plain.csv")["compass"]
     assert np.max(np.abs((a["compass"] - uncalibrated + 180) % 360 - 180)) > 1.0  # it did change the heading
 
 
 def test_the_bundled_sample_cannot_be_calibrated_and_says_why(capsys):
     code, _, err = run(["calibrate", SAMPLE], capsys)
     assert code == 1 and "a ring of directions" in err and "figure-eights" in err
-
-
-def columns_of_plain_run(tmp_path, capsys):
-    assert run(["orient", EXCERPT, "--method", "ecompass", "-o", tmp_path / "plain.csv", "-q"], capsys)[0] == 0
-    return columns(tmp_path / "plain.csv")["compass"]
-
-
-def test_auto_calibration_is_fitted_first_and_reported(tmp_path, capsys):
-    code, _, err = run(["orient", EXCERPT, "--mag-cal", "auto", "-o", tmp_path / "o.csv"], capsys)
-    assert code == 0, err
-    assert "--mag-cal auto: fitted on 676 of 676 rows" in err
-    saved = json.loads(run(["calibrate", EXCERPT], capsys)[1])  # the same fit, printed on stdout
-    assert f"field {saved['field']:.2f} uT" in err and f"model {saved['model']}" in err
 
 
 def test_calibrate_refuses_a_log_turned_about_one_axis(tmp_path, capsys):
@@ -148,3 +149,78 @@ def test_latitude_longitude_columns_give_a_declination_per_row(tmp_path, capsys)
         np.testing.assert_allclose(out["declination"][k], pygeomag_declination(cols["latitude"][k],
                                                                               cols["longitude"][k], 2025.0), atol=1e-3)
     assert np.isnan(out["declination"][5]) and np.isnan(out["true_heading"][5])
+
+
+# -- --mag-cal auto and FILE judged on the log's own evidence (issue 19) --------------------------------------
+
+
+def wrapped(a, b):
+    return (np.asarray(a) - np.asarray(b) + 180) % 360 - 180
+
+
+def test_auto_falls_back_to_the_raw_magnetometer_with_a_note(tmp_path, capsys):
+    # the x-io recording covers 14% of the directions: its one determined fit makes the dip scatter
+    code, _, err = run(["orient", EXCERPT, "--mag-cal", "auto", "-o", tmp_path / "auto.csv"], capsys)
+    assert code == 0, err
+    assert "raw (--mag-cal auto kept no calibration" in err and "model 4 does not help: dip_scatter" in err
+    assert run(["orient", EXCERPT, "-o", tmp_path / "plain.csv", "-q"], capsys)[0] == 0
+    assert (tmp_path / "auto.csv").read_bytes() == (tmp_path / "plain.csv").read_bytes()
+
+
+def test_the_fallback_is_a_typed_note_and_no_calibration():
+    from sensorframes import settle
+    from sensorframes.cli.main import build_parser
+    from sensorframes.cli.orient import orient_spec
+    from sensorframes.readers.log import LogSource
+    from sensorframes.readers.read import Reader
+
+    args = build_parser().parse_args(["orient", str(EXCERPT), "--mag-cal", "auto"])
+    with Reader(EXCERPT) as reader:
+        source = LogSource(reader, str(EXCERPT))
+        spec, notes = orient_spec(args, source).prepare(source)
+    assert spec.settings.mag_cal is None and not spec.mag_cal_auto
+    assert len(notes) == 1 and isinstance(notes[0], settle.Note) and notes[0].level is settle.Level.INFO
+    assert notes[0].flag == "--mag-cal" and "kept no calibration" in notes[0].message
+
+
+def test_auto_keeps_a_calibration_that_undoes_a_known_distortion(tmp_path, capsys, logs):
+    flags = ["--method", "ecompass", *maglog.FLAGS]
+    code, _, err = run(["orient", logs[1], "--mag-cal", "auto", "-o", tmp_path / "auto.csv", *flags], capsys)
+    assert code == 0, err
+    assert "model 10 kept on the evidence" in err
+    for line in ("dip_scatter:", "field_scatter:", "gyro_agreement:"):
+        assert line in err  # the evidence figures, each raw -> calibrated
+    assert "dip_scatter:     unavailable" not in err
+    for name, log in (("good", logs[0]), ("bad", logs[1])):
+        assert run(["orient", log, "-o", tmp_path / f"{name}_out.csv", "-q", *flags], capsys)[0] == 0
+    truth = columns(tmp_path / "good_out.csv")["compass"]  # the undistorted sensor
+    raw = columns(tmp_path / "bad_out.csv")["compass"]
+    fixed = columns(tmp_path / "auto.csv")["compass"]
+    assert np.sqrt(np.mean(wrapped(raw, truth) ** 2)) > 10.0  # the distortion matters
+    assert np.sqrt(np.mean(wrapped(fixed, truth) ** 2)) < 0.5  # and the kept calibration undoes it
+
+
+def calibration_file(path, offset, soft_iron=None, field=50.0):
+    soft_iron = np.eye(3) if soft_iron is None else np.asarray(soft_iron)
+    cal = {"offset": list(offset), "soft_iron": soft_iron.tolist(), "field": field, "fit_error": 0.5,
+           "coverage": 0.5, "model": 10, "samples": 1000, "units": "uT"}
+    path.write_text(json.dumps(cal))
+    return path
+
+
+def test_a_calibration_file_that_does_not_help_is_applied_with_a_warning(tmp_path, capsys, logs):
+    # a hard iron of 15 uT "corrected" on a sensor that has none: every figure worsens
+    wrong = calibration_file(tmp_path / "wrong.json", [15.0, 0.0, 0.0])
+    flags = ["--method", "ecompass", *maglog.FLAGS]
+    code, _, err = run(["orient", logs[0], "--mag-cal", wrong, "-o", tmp_path / "w.csv", "-q", *flags], capsys)
+    assert code == 0, err
+    assert "warning: the calibration" in err and "does not help on this log (applied as asked)" in err
+    assert "dip_scatter" in err and "(worse)" in err
+    assert run(["orient", logs[0], "-o", tmp_path / "plain.csv", "-q", *flags], capsys)[0] == 0
+    applied = columns(tmp_path / "w.csv")["compass"]
+    assert np.max(np.abs(wrapped(applied, columns(tmp_path / "plain.csv")["compass"]))) > 5.0  # still applied
+    # the true inverse of the distortion, on the distorted log: no warning
+    inverse = np.linalg.inv(maglog.SOFT_IRON)
+    right = calibration_file(tmp_path / "right.json", maglog.HARD_IRON, inverse / np.cbrt(np.linalg.det(inverse)))
+    code, _, err = run(["orient", logs[1], "--mag-cal", right, "-o", tmp_path / "r.csv", *flags], capsys)
+    assert code == 0 and "warning" not in err and "dip_scatter:" in err and "(better" in err

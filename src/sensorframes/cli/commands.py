@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+from .. import settle
 from ..errors import DataError, UsageError
 from ..orientation import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
@@ -230,6 +231,7 @@ def _run_local(args, check_stop: Callable[[], None], inp: Path, label: str, demo
             bar = _progress_bar(reader.size, "B" if reader.format != "parquet" else "row", args.quiet)
             try:
                 summary = _process(args, spec, source, sink, report, bar, demo, check_stop)
+                _print_warnings(args, spec, summary.notes)
                 # finish both (where a full disk shows) before either appears
                 sink.finish()
                 report.finish()
@@ -279,6 +281,10 @@ def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, de
         if not note.is_warning:
             print(f"  {note.message}", file=err)
     for line in summary.notes + summary.lines():
+        if isinstance(line, settle.Note):  # a prepared note: its warnings were printed when the run ended
+            if line.is_warning:
+                continue
+            line = line.message
         print(f"  {line}", file=err)
     rate = summary.rows / elapsed if elapsed > 0 else float("inf")
     print(f"  elapsed:         {elapsed:.2f} s ({rate:,.0f} rows/s)", file=err)
@@ -311,6 +317,7 @@ def run_dask(args) -> int:
     summary = dask_engine.run(spec, files, args.output, overwrite=args.overwrite,
                               scheduler=args.scheduler, n_workers=args.workers, batch_rows=args.batch_rows,
                               quiet=args.quiet)
+    _print_warnings(args, spec, summary.notes)
     elapsed = time.perf_counter() - started
     if not args.quiet:
         with contextlib.suppress(OSError):
@@ -325,10 +332,11 @@ def run_calibrate(args) -> int:
         return calibrate(args, inp, label)
 
 
-def _print_warnings(args, spec) -> None:
-    """Flags or layouts the data contradict (issue 12): printed at once, even with -q."""
-    for note in spec.notes:
-        if note.is_warning:
+def _print_warnings(args, spec, notes=None) -> None:
+    """Flags or layouts the data contradict (issue 12): printed at once, even with -q. ``notes``: those of a
+    finished run's summary (a calibration the evidence does not support), else ``spec``'s."""
+    for note in spec.notes if notes is None else notes:
+        if isinstance(note, settle.Note) and note.is_warning:
             print(f"{PROG} {args.command}: warning: {note.message}", file=sys.stderr)
 
 

@@ -1,15 +1,22 @@
 """The magnetometer around ``orient`` and ``calibrate``: hard/soft-iron calibration fitted from a log
-(or loaded from a saved file), and true north from a declination.
+(or loaded from a saved file) and judged on the log's own evidence, and true north from a declination.
 
 A calibration is fitted on the raw magnetometer columns, in the log's own axes and units, and
-applied to them before anything else (:meth:`sensorframes.MagCalibration.apply`). The declination
-(east positive, degrees) is given (``--declination``), or comes from the field model covering
-``--date`` (WMM2025, IGRF-14 before 2025: :func:`sensorframes.geomag.field_at`) at ``--location``
-or at the log's latitude/longitude columns; ``true_heading = (compass + declination) mod 360``.
+applied to them before anything else (:meth:`sensorframes.MagCalibration.apply`). It is fitted and
+scored by the library's rule (:func:`sensorframes.calibrate_magnetometer` with ``model="auto"``,
+:func:`sensorframes.score_calibration`; docs/calibration.md) on one pass over the log: its
+magnetometer, with the accelerometer and gyroscope turned into the magnetometer's axes, the sample
+rate and the field model where the log says it was recorded. ``--mag-cal auto`` falls back to the raw
+readings with a note when no model is kept; ``calibrate`` refuses; ``--mag-cal FILE`` warns.
+
+The declination (east positive, degrees) is given (``--declination``), or comes from the field model
+covering ``--date`` (WMM2025, IGRF-14 before 2025: :func:`sensorframes.geomag.field_at`) at
+``--location`` or at the log's latitude/longitude columns; ``true_heading = (compass + declination) mod 360``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 
@@ -17,52 +24,160 @@ import numpy as np
 
 import sensorframes as sf
 
+from .. import settle
+from ..calibration import MIN_COVERAGE, RefusalCause
+from ..calibration_evidence import Verdict
 from ..errors import DataError, UsageError
+from ..fieldcheck import model_field
+from ..inspection import remap_matrix
 from ..readers.read import Reader
+from ..recording import fixed_rate
+from ..units import ANGULAR_RATE
 
-FIT_SAMPLES = 200_000
-"""At most this many magnetometer rows are kept for a fit (every k-th row; k doubles as the log grows)."""
-MODELS = (10, 7, 4)
-"""``--mag-cal auto`` tries these models in turn, and says which one the data could determine."""
+SEGMENT_ROWS = 10_000
+"""The pass behind a calibration keeps whole segments of this many consecutive rows (the gyroscope's
+evidence needs consecutive samples), an even stride of segments over the whole log."""
+EVIDENCE_ROWS = 200_000
+"""At most this many rows (whole segments) are kept for a fit and its evidence; the stride of segments
+doubles (and the kept rows halve) whenever the buffer fills."""
 
 
-def read_mag(reader: Reader, columns: tuple[str, ...], on_error: str = "fail") -> tuple[np.ndarray, int]:
-    """(a subsample of at most :data:`FIT_SAMPLES` rows of the magnetometer columns, the rows read).
+@dataclasses.dataclass(frozen=True)
+class EvidenceRows:
+    """The rows a calibration is fitted and scored on, all in the magnetometer's own raw axes.
 
-    Bounded memory whatever the log's length: every ``k``-th row is kept, ``k`` doubling (and the
-    kept rows halving) whenever the buffer fills, so the result is an even stride over the whole log.
+    ``mag`` (n, 3) raw, in the log's units; ``accel`` (n, 3) in ``accel_units`` and ``gyro`` (n, 3) in
+    ``gyro_units`` (right-hand rule), None when not used. Kept segments that do not follow each other
+    are separated by a row of NaN, so that no rest run or gyroscope window spans a gap. ``read`` the
+    rows the pass read.
     """
-    kept: list[np.ndarray] = []
+
+    mag: np.ndarray
+    accel: np.ndarray | None
+    accel_units: str
+    gyro: np.ndarray | None
+    gyro_units: str
+    read: int
+
+    @property
+    def kept(self) -> int:
+        return int(np.isfinite(self.mag).all(axis=1).sum())
+
+
+def _segments(reader: Reader, names: tuple[str, ...], on_error: str) -> tuple[np.ndarray, int]:
+    """(the kept rows of ``names``, NaN rows between kept segments that do not follow each other, rows read)."""
+    kept: dict[int, list[np.ndarray]] = {}
     size, stride, seen = 0, 1, 0
-    for chunk in reader.chunks(columns, on_error=on_error):
-        block = np.stack([np.asarray(chunk.columns[c], dtype=np.float64) for c in columns], axis=-1)
-        first = (-seen) % stride  # the next row whose index is a multiple of the stride
-        part = block[first::stride]
+    for chunk in reader.chunks(names, on_error=on_error):
+        block = np.stack([np.asarray(chunk.columns[c], dtype=np.float64) for c in names], axis=-1)
+        segment = (seen + np.arange(len(block))) // SEGMENT_ROWS
         seen += len(block)
-        kept.append(part)
-        size += len(part)
-        while size > FIT_SAMPLES:
+        for s in np.unique(segment[segment % stride == 0]).tolist():
+            part = block[segment == s]
+            kept.setdefault(s, []).append(part)
+            size += len(part)
+        while size > EVIDENCE_ROWS:
             stride *= 2
-            merged = np.concatenate(kept)
-            kept, size = [merged[::2]], len(merged[::2])
-    return (np.concatenate(kept) if kept else np.empty((0, 3))), seen
+            kept = {s: parts for s, parts in kept.items() if s % stride == 0}
+            size = sum(len(p) for parts in kept.values() for p in parts)
+    pieces, last = [], None
+    gap = np.full((1, len(names)), np.nan)
+    for s in sorted(kept):
+        if last is not None and s != last + 1:
+            pieces.append(gap)
+        pieces.extend(kept[s])
+        last = s
+    return (np.concatenate(pieces) if pieces else np.empty((0, len(names)))), seen
 
 
-def fit(mag: np.ndarray, units: str, models=MODELS) -> tuple[sf.MagCalibration, list[str]]:
-    """The first model of ``models`` the readings determine, and why each larger one was refused."""
-    refused = []
-    for model in models:
-        try:
-            return sf.calibrate_magnetometer(mag, model=model, units=units), refused
-        except ValueError as exc:
-            refused.append(f"model {model}: {exc}")
-    raise DataError("the magnetometer cannot be calibrated from this log: " + "; ".join(refused))
+def read_rows(reader: Reader, conv, *, accel: bool = True, gyro: bool = True,
+              on_error: str = "skip") -> EvidenceRows:
+    """One pass over the log (``conv`` its :class:`~sensorframes.log_conventions.LogConventions`): its
+    magnetometer, and its accelerometer and gyroscope (when asked for and their units are settled) turned
+    into the magnetometer's raw axes (the inverse of its arrangement, a signed permutation)."""
+    mag_cols = tuple(conv.mag.columns)
+    use_gyro = gyro and conv.gyro is not None and conv.gyro.units.value in ANGULAR_RATE.units
+    accel_cols = tuple(conv.accel.columns) if accel and conv.accel is not None else ()
+    gyro_cols = tuple(conv.gyro.columns) if use_gyro else ()
+    names = tuple(dict.fromkeys(mag_cols + accel_cols + gyro_cols))
+    table, read = _segments(reader, names, on_error)
+    where = {n: i for i, n in enumerate(names)}
+
+    def stack(cols):
+        return table[:, [where[c] for c in cols]] if cols else None
+
+    arrangement = conv.mag.arrangement.value if conv.mag.arrangement is not None else "x,y,z"
+    back = remap_matrix(arrangement)  # mag in the accelerometer's axes = raw @ back.T, so raw = that @ back
+    a, g = stack(accel_cols), stack(gyro_cols)
+    return EvidenceRows(stack(mag_cols), None if a is None else a @ back, conv.accel.units.value if a is not None
+                        else "g", None if g is None else g @ back, conv.gyro.units.value if g is not None else "deg/s",
+                        read)
 
 
-def spread(mag: np.ndarray) -> float:
-    """Relative spread of the field magnitude, std(|m|) / mean(|m|), over finite rows."""
-    n = np.linalg.norm(mag[np.isfinite(mag).all(axis=1)], axis=1)
-    return float(n.std() / n.mean()) if n.size else float("nan")
+def sample_rate(conv, sample) -> float | None:
+    """The sample rate (Hz) of the log's first rows, for the gyroscope's evidence; None when it cannot be read."""
+    if sample is None or conv.time is None or conv.time_unit is None or conv.time not in sample.columns:
+        return None
+    try:
+        return fixed_rate(sample.columns[conv.time], conv.time_unit.value, conv.time)[0]
+    except (ValueError, TypeError):
+        return None
+
+
+def field_model(conv) -> tuple[tuple[float, float] | None, str]:
+    """(the field model's (inclination deg, intensity uT) where and when the log was recorded, or None;
+    a sentence saying which model, or why there is none)."""
+    if conv.position is None:
+        return None, "no field model (the log does not say where it was recorded: --location LAT,LON)"
+    lat, lon = conv.position.value[:2]
+    date = conv.date.value if conv.date is not None else None
+    found = model_field(lat, lon, date)
+    if found is None:
+        return None, "no field model (none is installed or covers the date)"
+    inclination, intensity, name = found
+    when = f"on {date}" if date is not None else "today (the log has no date)"
+    return (inclination, intensity), (f"{name} at ({lat:.4g}, {lon:.4g}) {when}: inclination {inclination:.1f} "
+                                      f"deg, {intensity:.1f} uT")
+
+
+def evidence_inputs(rows: EvidenceRows, rate_hz: float | None, model) -> dict:
+    """The keywords of :func:`sensorframes.calibrate_magnetometer` and :func:`sensorframes.score_calibration`
+    for these rows (the gyroscope only with a sample rate)."""
+    gyro = rows.gyro if rate_hz else None
+    return {"accel": rows.accel, "accel_units": rows.accel_units, "gyro": gyro, "gyro_units": rows.gyro_units,
+            "rate_hz": rate_hz if gyro is not None else None, "field_model": model}
+
+
+def figure_lines(evidence) -> list[str]:
+    """One line per evidence figure: raw -> calibrated, unit, verdict, tolerance, support."""
+    support = {"dip_scatter": "rest rows", "dip_model": "rest rows", "gyro_agreement": "windows"}
+    lines = []
+    for f in evidence.figures:
+        name = f"{f.kind.value}:"
+        if f.verdict is Verdict.UNAVAILABLE:
+            lines.append(f"  {name:<16} unavailable ({_missing(f.kind.value)})")
+            continue
+        lines.append(f"  {name:<16} {f.raw:.4g} -> {f.calibrated:.4g} {f.kind.unit} ({f.verdict.value}; tolerance "
+                     f"{f.tolerance:.3g}, {f.support} {support.get(f.kind.value, 'rows')})")
+    dip, fld = evidence.dip_mean, evidence.field_mean
+    if np.isfinite(dip[0]):
+        lines.append(f"  mean dip:        {dip[0]:.2f} -> {dip[1]:.2f} deg at rest")
+    lines.append(f"  mean |m|:        {fld[0]:.2f} -> {fld[1]:.2f} uT")
+    return lines
+
+
+def _missing(kind: str) -> str:
+    return {"dip_scatter": "too few rows at rest, or no accelerometer",
+            "dip_model": "no field model, or too few rows at rest",
+            "field_model": "no field model: the log does not say where it was recorded (--location, --date)",
+            "gyro_agreement": "no gyroscope, no sample rate, or too few turning windows",
+            "field_scatter": "too few finite rows"}[kind]
+
+
+def verdict(evidence) -> str:
+    """Why a calibration does not help, naming each failed figure and its numbers (empty when it helps)."""
+    return "; ".join(f"{f.kind.value} {f.raw:.4g} -> {f.calibrated:.4g} {f.kind.unit} ({f.verdict.value})"
+                     for f in evidence.reasons)
 
 
 def describe(cal: sf.MagCalibration, units: str) -> list[str]:
@@ -88,17 +203,50 @@ def load(path: str) -> sf.MagCalibration:
         raise DataError(f"not a calibration file (from `sensorframes calibrate -o FILE`): {exc}", path) from None
 
 
-def auto(reader: Reader, mag) -> tuple[sf.MagCalibration, list[str]]:
-    """``--mag-cal auto``: a pass over the log's magnetometer columns (``mag``, a
-    :class:`~sensorframes.log_conventions.SensorConvention`), then a fit."""
-    mag_rows, rows = read_mag(reader, mag.columns, on_error="skip")
-    units = mag.units.value
-    cal, refused = fit(mag_rows, units)
-    notes = [f"magnetometer:    calibrated (--mag-cal auto: fitted on {len(mag_rows)} of {rows} rows, model "
-             f"{cal.model}, field {cal.field:.2f} {units}, fit error {cal.fit_error:.2f}%, "
-             f"|m| spread {100 * spread(mag_rows):.1f}% -> {100 * spread(cal.apply(mag_rows)):.1f}%)"]
-    notes += [f"  not determined: {r.splitlines()[0][:140]}" for r in refused]
-    return cal, notes
+def auto(reader: Reader, conv, rate_hz: float | None) -> tuple[sf.MagCalibration | None, list[settle.Note]]:
+    """``--mag-cal auto``: a pass over the log, then :func:`sensorframes.calibrate_magnetometer` with
+    ``model="auto"`` and the log's evidence. (the calibration kept, or None; its typed notes). A calibration
+    the evidence refuses is never an error: the raw magnetometer is used and a note says why."""
+    rows = read_rows(reader, conv)
+    model, model_why = field_model(conv)
+    units = conv.mag.units.value
+    try:
+        cal = sf.calibrate_magnetometer(rows.mag, "auto", units=units, **evidence_inputs(rows, rate_hz, model))
+    except sf.CalibrationRefused as exc:
+        return None, [settle.info(f"magnetometer:    raw (--mag-cal auto kept no calibration, on {rows.kept} of "
+                                  f"{rows.read} rows: {refusals(exc)})", "--mag-cal")]
+    lines = [f"magnetometer:    calibrated (--mag-cal auto: model {cal.model} kept on the evidence, fitted on "
+             f"{rows.kept} of {rows.read} rows; field {cal.field:.2f} {units}, fit error {cal.fit_error:.2f}%, "
+             f"coverage {100 * cal.coverage:.0f}%; {model_why})"]
+    return cal, [settle.info(line, "--mag-cal") for line in lines + figure_lines(cal.evidence)]
+
+
+def refusals(refused: sf.CalibrationRefused, full: bool = False) -> str:
+    """Why each model was not kept, in one line: not determined (the fit's reason; ``full``: with its advice),
+    not covered, or each failed figure's numbers."""
+    return "; ".join(f"model {r.model} {_refusal(r, full)}" for r in refused.refusals)
+
+
+def _refusal(r, full: bool) -> str:
+    if r.cause is RefusalCause.EVIDENCE:
+        return f"does not help: {verdict(r.calibration.evidence)}"
+    if r.cause is RefusalCause.COVERAGE:
+        return f"covers {r.calibration.coverage:.0%} of the directions (needs {MIN_COVERAGE[r.model]:.0%})"
+    return f"not determined: {r.message if full else r.message.split(': ')[0]}"
+
+
+def score(reader: Reader, conv, cal: sf.MagCalibration, rate_hz: float | None, path: str) -> list[settle.Note]:
+    """``--mag-cal FILE``: the calibration scored on this log's evidence; a warning when it does not help
+    (it is still applied: the user asked for it)."""
+    rows = read_rows(reader, conv)
+    model, _ = field_model(conv)
+    evidence = sf.score_calibration(cal, rows.mag, units=conv.mag.units.value,
+                                    **evidence_inputs(rows, rate_hz, model))
+    notes = [settle.info(line, "--mag-cal") for line in figure_lines(evidence)]
+    if not evidence.helps:
+        notes.insert(0, settle.warning(f"the calibration {path} does not help on this log (applied as asked): "
+                                       f"{verdict(evidence)}", "--mag-cal"))
+    return notes
 
 
 def parse_location(text: str) -> tuple[float, float, float]:

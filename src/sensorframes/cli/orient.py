@@ -73,7 +73,10 @@ def given_of(args) -> Given:
 class OrientSpec:
     """``orient`` as a table command: the log's settled conventions, how it is oriented, what was decided.
 
-    ``mag_cal_auto``: the calibration is fitted by :meth:`prepare` on a pass over the log.
+    ``mag_cal_auto``: the calibration is fitted by :meth:`prepare` on a pass over the log (or the raw
+    magnetometer kept, with a note, when the evidence refuses every model); ``mag_cal_file``: the path of
+    ``--mag-cal FILE``, whose calibration :meth:`prepare` scores on the log (a warning when it does not help);
+    ``evidence_rate``: the sample rate (Hz) the gyroscope's evidence uses, None when not known.
     ``time_step``: the median step (the time column's unit) the sample rate was read from; the pass
     then checks every step of the log against it (:meth:`time_watch`).
     """
@@ -83,6 +86,8 @@ class OrientSpec:
     notes: tuple[settle.Note, ...] = ()
     mag_cal_auto: bool = False
     time_step: float | None = None
+    mag_cal_file: str | None = None
+    evidence_rate: float | None = None
 
     def time_watch(self, label: str) -> TimeWatch | None:
         """What checks the whole log's time steps during the pass, when the rate was read from them."""
@@ -131,13 +136,18 @@ class OrientSpec:
     def chunk(self, columns: dict, state: OrientState | None):
         return orient_block(self.conventions, self.settings, columns, state, self.outputs)
 
-    def prepare(self, source: LogSource) -> tuple[OrientSpec, list[str]]:
-        """What must be known before the first chunk: ``--mag-cal auto`` fitted on a pass over the log."""
-        if not self.mag_cal_auto:
+    def prepare(self, source: LogSource) -> tuple[OrientSpec, list[settle.Note]]:
+        """What must be known before the first chunk, on a pass over the log: ``--mag-cal auto`` fitted and
+        kept on the evidence (or not), ``--mag-cal FILE`` scored; their typed notes."""
+        if self.mag_cal_auto:
+            cal, notes = magnetic.auto(source.reader, self.conventions, self.evidence_rate)
+        elif self.mag_cal_file is not None:
+            cal = self.settings.mag_cal
+            notes = magnetic.score(source.reader, self.conventions, cal, self.evidence_rate, self.mag_cal_file)
+        else:
             return self, []
-        cal, lines = magnetic.auto(source.reader, self.conventions.mag)
         return dataclasses.replace(self, settings=dataclasses.replace(self.settings, mag_cal=cal),
-                                   mag_cal_auto=False), lines
+                                   mag_cal_auto=False, mag_cal_file=None), notes
 
     def summary_lines(self, state: OrientState | None) -> list[str]:
         state = state or OrientState()
@@ -321,6 +331,8 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     conv = settle_conventions(facts, given, sample, label=source.label, fused=method.fused,
                               mag_units_needed=args.mag_cal is not None)
     rate, rate_line, step = _rate(args, conv, sample, method, source.label)
+    if mag_cal is not None:  # in the log's units (a file saved in others is converted, never applied as it is)
+        mag_cal = mag_cal.to_units(conv.mag.units.value)
     north, north_lines = _north(args, conv)
     lines: list[str] = []
     if mag_cal is not None:
@@ -331,4 +343,6 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     settings = OrientSettings(frame=args.frame, method=method, continuous=args.continuous, rate_hz=rate,
                               lpf=args.lpf, mag_cal=mag_cal, **north)
     notes = conv.notes + tuple(settle.info(line) for line in lines + north_lines)
-    return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto", time_step=step)
+    evidence_rate = (rate or args.rate or magnetic.sample_rate(conv, sample)) if args.mag_cal is not None else None
+    return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto", time_step=step,
+                      mag_cal_file=args.mag_cal if mag_cal is not None else None, evidence_rate=evidence_rate)

@@ -166,6 +166,14 @@ def _calibrate_parser(sub) -> None:
     for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
                      ("--mag-units", {"choices": MAGNETIC_FIELD.units})):
         k.add_argument(flag, help=f"as for orient ({flag})", **kw)
+    # the evidence a fit is judged on: the other sensors, the time (rate) and where and when (field model)
+    for flag, kw in (("--gyro", {"metavar": "X,Y,Z"}), ("--time", {"metavar": "NAME"}),
+                     ("--accel-units", {"choices": ACCELERATION.units}),
+                     ("--gyro-units", {"choices": ANGULAR_RATE.units}),
+                     ("--mag-axes", {"metavar": "X,Y,Z"}), ("--time-units", {"choices": TIME.units}),
+                     ("--location", {"metavar": "LAT,LON[,ALT_KM]"}),
+                     ("--date", {"metavar": "YYYY-MM-DD"})):
+        k.add_argument(flag, help=f"as for orient ({flag}): evidence the fit is judged on", **kw)
     k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
     k.add_argument("-q", "--quiet", action="store_true", help="no report")
     k.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)

@@ -45,7 +45,7 @@ def _seconds(conv: LogConventions, values) -> np.ndarray | None:
 
 def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
     """Every chunk of the log oriented by ``spec``, gathered into a :class:`ReportData`."""
-    spec, lines = spec.prepare(source)
+    spec, prepared = spec.prepare(source)
     chunks = source.reader.chunks(spec.numeric, spec.passthrough)
     parts: dict[str, list] = {}
     box: dict = {}
@@ -62,12 +62,12 @@ def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
         else:
             columns[name] = np.concatenate([np.asarray(v) for v in values])
     conv = spec.conventions
-    summary = tuple(n.message for n in spec.notes if not n.is_warning) + tuple(lines)
-    summary += tuple(spec.summary_lines(box.get("state")))
+    notes = spec.notes + tuple(prepared)
+    summary = tuple(n.message for n in notes if not n.is_warning) + tuple(spec.summary_lines(box.get("state")))
     return ReportData.from_columns(
         columns, log=label, layout=conv.layout, frame=spec.settings.frame, method=spec.settings.method.value,
         time=_seconds(conv, columns.get(time_name)), findings=findings_of(conv), summary=summary,
-        notes=tuple(n for n in spec.notes if n.is_warning))
+        notes=tuple(n for n in notes if n.is_warning))
 
 
 def run_report(spec: OrientSpec, source: LogSource, label: str, output) -> str:

@@ -38,7 +38,7 @@ class TableCommand(Protocol):
     notes: tuple
 
     def describe(self) -> str: ...
-    def prepare(self, source: LogSource) -> tuple[TableCommand, list[str]]: ...
+    def prepare(self, source: LogSource) -> tuple[TableCommand, list]: ...  # and its typed notes (settle.Note)
     def chunk(self, columns: dict, state): ...
     def summary_lines(self, state) -> list[str]: ...
     def time_watch(self, label: str): ...  # checks the time steps during the pass (None: not needed)
@@ -111,7 +111,8 @@ def process_file(spec: TableCommand, source: LogSource, sink: AtomicOutput, *, o
     raises there when interrupted). The caller commits or aborts ``sink``.
     """
     summary = Summary(files=1)
-    spec, summary.notes = spec.prepare(source)
+    spec, prepared = spec.prepare(source)
+    summary.notes = list(prepared)  # typed notes first (settle.Note: warnings printed apart), then lines
     report = report or ErrorReport(None)
     reader = source.reader
     written = 0
