@@ -37,7 +37,8 @@ TRIALS = ("01_undisturbed_slow_rotation_A", "02_undisturbed_slow_rotation_B", "0
           "04_undisturbed_slow_rotation_with_breaks_A", "06_undisturbed_fast_rotation_A",
           "07_undisturbed_fast_rotation_B", "09_undisturbed_fast_rotation_with_breaks_B",
           "12_undisturbed_slow_translation_C", "16_undisturbed_fast_translation_B", "21_undisturbed_fast_combined",
-          "28_disturbed_stationary_magnet_A", "32_disturbed_attached_magnet_1cm")
+          "28_disturbed_stationary_magnet_A", "32_disturbed_attached_magnet_1cm", "33_disturbed_attached_magnet_2cm",
+          "34_disturbed_attached_magnet_3cm", "36_disturbed_attached_magnet_5cm")
 FLAGS = ["--axes", "ENU", "--accel-sign", "acceleration", "--accel-units", "m/s^2", "--gyro-units", "rad/s",
          "--mag-units", "uT", "--mag-axes", "x,y,z", "--time-units", "s"]
 # device axes ENU at identity, read in the NED frame: s' = M s and v_ned = M v_enu
@@ -61,9 +62,9 @@ def write_csv(path: Path, d: dict, mag: np.ndarray) -> None:
     np.savetxt(path, cols, delimiter=",", header="time,ax,ay,az,gx,gy,gz,mx,my,mz", comments="", fmt="%.9g")
 
 
-def orient(log: Path, out: Path, method: str, auto: bool) -> tuple[int, str]:
+def orient(log: Path, out: Path, method: str, auto: bool, extra: tuple = ()) -> tuple[int, str]:
     err = io.StringIO()
-    args = ["orient", str(log), "-o", str(out), "--overwrite", "--method", method, *FLAGS]
+    args = ["orient", str(log), "-o", str(out), "--overwrite", "--method", method, *FLAGS, *extra]
     with contextlib.redirect_stderr(err):
         code = main(args + (["--mag-cal", "auto"] if auto else []))
     return code, err.getvalue()
@@ -97,7 +98,7 @@ def outcome(text: str) -> str:
     return "?"
 
 
-def trial_rows(source: Path, trial: str, work: Path) -> list[tuple]:
+def trial_rows(source: Path, trial: str, work: Path, extra: tuple = ()) -> list[tuple]:
     d = load(source, trial)
     good, bad = work / "good.csv", work / "bad.csv"
     write_csv(good, d, d["imu_mag"])
@@ -107,7 +108,7 @@ def trial_rows(source: Path, trial: str, work: Path) -> list[tuple]:
         figures, codes, kept = [], [], []
         for log, auto in ((good, False), (good, True), (bad, False), (bad, True)):
             out = work / "out.csv"
-            code, text = orient(log, out, method, auto)
+            code, text = orient(log, out, method, auto, extra)
             codes.append(code)
             figures.append(error_deg(out, d) if code == 0 else float("nan"))
             if auto:
@@ -120,13 +121,17 @@ def main_(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("data", type=Path, help="folder of BROAD .mat files, or a bare git directory of the benchmark")
     p.add_argument("trials", nargs="*", default=list(TRIALS))
+    p.add_argument("--location", metavar="LAT,LON", help="where the recordings were made, for the field model's "
+                   "evidence (orient --location; the date is then today's)")
     a = p.parse_args(argv)
+    extra = ("--location", a.location) if a.location else ()
     print("; ".join(f"{k}: {v}" for k, v in machine().items() if k in ("cpu", "nproc", "python", "numpy")))
-    print(f"{'trial':44} {'method':11} {'raw':>6} {'auto':>6} {'d.raw':>6} {'d.auto':>6}  exit  auto kept (good, distorted)")
+    print(f"{'trial':44} {'method':11} {'raw':>6} {'auto':>6} {'d.raw':>6} {'d.auto':>6}  exit  "
+          "auto kept (good, distorted)")
     worst = 0.0
     with tempfile.TemporaryDirectory() as tmp:
         for trial in a.trials:
-            for trial_, method, raw, auto, draw, dauto, codes, kept in trial_rows(a.data, trial, Path(tmp)):
+            for trial_, method, raw, auto, draw, dauto, codes, kept in trial_rows(a.data, trial, Path(tmp), extra):
                 worst = max(worst, auto - raw)
                 print(f"{trial_:44} {method:11} {raw:6.2f} {auto:6.2f} {draw:6.2f} {dauto:6.2f}  "
                       f"{','.join(map(str, codes))}  {kept[0]}, {kept[1]}", flush=True)

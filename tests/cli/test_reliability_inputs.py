@@ -14,6 +14,7 @@ import warnings
 import zipfile
 from pathlib import Path
 
+import maglog
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -244,14 +245,22 @@ def test_a_pipe_separated_log_is_read(tmp_path, capsys):
 # -- 12: output bytes independent of the block size ----------------------------------------------------------
 
 
-def test_mag_cal_auto_output_does_not_depend_on_the_block_size(tmp_path, capsys):
-    log = sphere_log(tmp_path / "log.csv", n=3000)
+@pytest.mark.parametrize("segment, kept_rows", [(10_000, 200_000), (300, 1_000)])
+def test_mag_cal_auto_output_does_not_depend_on_the_block_size(tmp_path, capsys, monkeypatch, segment, kept_rows):
+    # a distorted simulated sensor (the calibration is kept); small segments make the pass drop some
+    from sensorframes.cli import magnetic
+
+    monkeypatch.setattr(magnetic, "SEGMENT_ROWS", segment)
+    monkeypatch.setattr(magnetic, "EVIDENCE_ROWS", kept_rows)
+    sim = maglog.simulate(seconds=30.0, seed=2)
+    log = maglog.write_log(tmp_path / "log.csv", sim, maglog.distort(sim["mag"]))
     outs = []
     for block in ("4096", "65536", "1000000"):
         out = tmp_path / f"o{block}.csv"
-        code, _, err = run_cli(["orient", log, "-q", "-o", out, "--mag-cal", "auto", "--mag-units", "uT",
-                                "--block-size", block, *ORIENT_FLAGS], capsys)
+        code, _, err = run_cli(["orient", log, "-o", out, "--mag-cal", "auto", "--block-size", block,
+                                *maglog.FLAGS], capsys)
         assert code == 0, err
+        assert "kept on the evidence" in err
         outs.append(out.read_bytes())
     assert outs[0] == outs[1] == outs[2]
 

@@ -38,12 +38,13 @@ def contents(folder: Path) -> dict[str, bytes]:
 
 
 def sphere_log(path: Path, n: int = 2000, seed: int = 0) -> Path:
-    """A plain log whose magnetometer turns through every direction (hard iron (10, -5, 3) uT): calibratable."""
+    """A plain log whose magnetometer turns through every direction (hard iron (10, -5, 3) uT): calibratable
+    (the accelerometer shakes, never at rest, so the roundness of |m| is the only evidence there is)."""
     rng = np.random.default_rng(seed)
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     mag = 48.0 * d + np.array([10.0, -5.0, 3.0])
-    acc = np.tile([0.0, 0.0, 1.0], (n, 1)) + 0.01 * rng.normal(size=(n, 3))
+    acc = np.tile([0.0, 0.0, 1.0], (n, 1)) + 0.1 * rng.normal(size=(n, 3))
     rows = [",".join(f"{v:.6f}" for v in (*a, *m)) for a, m in zip(acc, mag)]
     path.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(rows) + "\n")
     return path
