@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import maglog
 import numpy as np
 import pytest
 from logtools import run_cli
@@ -150,9 +151,14 @@ def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.parametrize("command", ["inspect", "calibrate"])
-def test_inspect_and_calibrate_read_standard_input(command):
-    args = [sys.executable, "-m", "sensorframes.cli", command, "-"] + (["-q"] if command == "calibrate" else [])
-    with open(EXCERPT, "rb") as fh:
+def test_inspect_and_calibrate_read_standard_input(command, tmp_path):
+    args = [sys.executable, "-m", "sensorframes.cli", command, "-"]
+    log = EXCERPT
+    if command == "calibrate":  # a distorted simulated sensor, whose calibration its evidence keeps
+        sim = maglog.simulate(seconds=20.0)
+        log = maglog.write_log(tmp_path / "log.csv", sim, maglog.distort(sim["mag"]))
+        args += ["-q", *maglog.CAL_FLAGS]
+    with open(log, "rb") as fh:
         done = subprocess.run(args, stdin=fh, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     if command == "inspect":
