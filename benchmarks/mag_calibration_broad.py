@@ -11,8 +11,8 @@ gyroscope, magnetometer; sensor axes ENU at identity) and oriented by the comman
 :data:`SOFT_IRON`), next to the distorted magnetometer raw. The error of a row is the angle of the
 rotation between the estimate and the optical reference (the benchmark's total error, written here
 from its definition), RMS over the movement rows, in degrees. Printed: one row per trial and method,
-the exit codes, and whether auto kept a calibration (and which model). Cost: about 10 s a trial on one
-core of an AMD EPYC.
+the exit codes, and whether auto kept a calibration (and which model). Cost: 15 trials in about 11 minutes
+(2 cores of an AMD EPYC, shared with other work); ``--location LAT,LON`` adds the field model's evidence.
 """
 
 from __future__ import annotations
