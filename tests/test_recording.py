@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import builtins
 import csv
+import datetime
 import subprocess
 import sys
 from pathlib import Path
@@ -72,6 +73,39 @@ def test_recording_orient_equals_the_command_line(tmp_path, capsys, method, fram
     df = table.to_pandas() if _has("pandas") else None
     if df is not None:
         assert list(df.columns) == list(cli) and len(df) == len(q)
+
+
+def test_recording_orient_takes_true_north_from_the_logs_place_and_date_as_the_command_line(tmp_path, capsys):
+    pytest.importorskip("pyulog")
+    pytest.importorskip("ppigrf")
+    log = DATA / "layouts" / "px4_new.ulg"  # one GPS place (Zurich) and its date, 2024-06-01: IGRF-14's years
+    out = tmp_path / "o.csv"
+    code, _, err = run_cli(["orient", log, "-o", out], capsys)
+    assert code == 0, err
+    cli = csv_columns(out)
+    table = sf.read_log(log).orient()
+    assert list(table.columns) == list(cli)
+    # the model called at the GPS fix the ULog holds
+    wanted = sf.geomag.igrf_field(47.3769, 8.5417, 0.0, datetime.date(2024, 6, 1)).declination
+    np.testing.assert_allclose(table["declination"], wanted, atol=1e-9)
+    np.testing.assert_allclose(table["true_heading"], cli["true_heading"], atol=1e-9)
+
+
+@pytest.mark.parametrize("method, frame", [("vqf", "android"), ("vqf-offline", "ned")])
+def test_recording_orient_adds_acceleration_and_vqf_state_as_the_command_line(tmp_path, capsys, method, frame):
+    out = tmp_path / "o.csv"
+    code, _, err = run_cli(["orient", EXCERPT, "--method", method, "--frame", frame, "--linear-acceleration",
+                            "--vqf-state", "-o", out], capsys)
+    assert code == 0, err
+    cli = csv_columns(out)
+    table = sf.read_log(EXCERPT).orient(method=method, frame=frame, linear_acceleration=True, vqf_state=True)
+    assert list(table.columns) == list(cli) and list(cli)[-1] == "valid"
+    for name in ("lin_ax", "lin_az", "earth_ay", "gyro_bias_z", "gyro_bias_sigma"):
+        np.testing.assert_allclose(table[name], cli[name], atol=1e-9, rtol=0, err_msg=name)
+    for name in ("rest_detected", "mag_dist_detected"):
+        np.testing.assert_array_equal(table[name], cli[name].astype(bool))
+    with pytest.raises(ValueError, match="needs gyro-aided fusion"):
+        sf.read_log(EXCERPT).orient(method="ecompass", linear_acceleration=True)
 
 
 def test_recording_orient_is_vqf_called_directly_on_the_readings():
@@ -148,6 +182,27 @@ def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
     code, _, err = run_cli(["orient", folder, "--accel-sign", "acceleration", "-o", tmp_path / "o.csv"], capsys)
     assert code == 0, err
     assert len(calls) == 1
+
+
+@pytest.mark.parametrize("entry", ["orient", "read_log"])
+def test_a_ulog_is_parsed_once(tmp_path, capsys, monkeypatch, entry):
+    pyulog = pytest.importorskip("pyulog")
+    made = []
+    real = pyulog.ULog
+
+    class Counting(real):
+        def __init__(self, *args, **kwargs):
+            made.append(args)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(pyulog, "ULog", Counting)
+    log = DATA / "layouts" / "px4_new.ulg"
+    if entry == "orient":
+        code, _, err = run_cli(["orient", log, "-o", tmp_path / "o.csv"], capsys)
+        assert code == 0, err
+    else:
+        assert sf.read_log(log).accel.shape[1] == 3
+    assert len(made) == 1
 
 
 @pytest.mark.parametrize("command", ["inspect", "calibrate"])
