@@ -102,3 +102,19 @@ def run_cli_plain(args) -> int:
     from sensorframes import cli
 
     return cli.main([str(a) for a in args])
+
+
+def test_report_mag_cal_auto_says_why_the_raw_magnetometer_is_shown():
+    # the x-io excerpt's one determined fit is refused by its evidence: the page says so, with the figures
+    from sensorframes.cli.main import build_parser
+    from sensorframes.cli.orient import orient_spec
+    from sensorframes.cli.report import report_data
+    from sensorframes.readers.log import LogSource
+    from sensorframes.readers.read import Reader
+
+    args = build_parser().parse_args(["report", str(EXCERPT), "--mag-cal", "auto", "-o", "unused.html"])
+    with Reader(EXCERPT) as reader:
+        source = LogSource(reader, str(EXCERPT))
+        data = report_data(orient_spec(args, source), source, "excerpt")
+    said = [line for line in data.summary if "kept no calibration" in line]
+    assert len(said) == 1 and "model 4 does not help: dip_scatter" in said[0]
