@@ -25,7 +25,7 @@ def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
     magnetic disturbance flag when VQF fuses a magnetometer)."""
     if spec.settings.method.fused and spec.conventions.mag is not None:
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, vqf_state=True))
-    spec, lines = spec.prepare(source)
+    spec, prepared = spec.prepare(source)
     chunks = source.reader.chunks(spec.numeric, spec.passthrough)
     if spec.whole_file:
         chunks = iter([whole(chunks, OFFLINE_MAX_ROWS, "--method vqf-offline")])
@@ -34,10 +34,10 @@ def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
     box: dict = {}
     for chunk, out, _table, _ in computed(spec, chunks, 1, None, box):
         builder.add(chunk.columns, out)
-    summary = tuple(n.message for n in spec.notes if not n.is_warning) + tuple(lines)
-    summary += tuple(spec.summary_lines(box.get("state")))
+    notes = spec.notes + tuple(prepared)  # the calibration's typed notes (--mag-cal) after the settled ones
+    summary = tuple(n.message for n in notes if not n.is_warning) + tuple(spec.summary_lines(box.get("state")))
     heading = heading_finding(spec.conventions, s.method.value, s.declination, s.position_columns, s.date)
-    return builder.data(log=label, summary=summary, notes=tuple(n for n in spec.notes if n.is_warning),
+    return builder.data(log=label, summary=summary, notes=tuple(n for n in notes if n.is_warning),
                         findings=(heading,))
 
 
