@@ -42,8 +42,11 @@ def fixed_rate(time, unit: str | None, column: str) -> tuple[float, StepStatisti
     if stats.steps < 2 or not np.isfinite(stats.median):
         raise ValueError(f"time column {column!r}: too few or non-finite time stamps to tell the sample rate")
     if stats.non_increasing:
-        raise ValueError(f"time column {column!r} is not strictly increasing; the sample rate cannot be read "
-                         "from it")
+        t = np.asarray(time)[:SAMPLE_ROWS]
+        k = int(np.flatnonzero(~(t[1:] > t[:-1]))[0])  # the first step that does not increase
+        how = "goes backwards" if t[k + 1] < t[k] else "does not increase"
+        raise ValueError(f"time column {column!r} is not strictly increasing (it {how} at data row {k + 2}, "
+                         f"{t[k + 1]} after {t[k]}); the sample rate cannot be read from it")
     if not stats.fixed_rate:
         raise ValueError(f"time column {column!r} is irregular: {100 * stats.irregular_share:.1f}% of the steps "
                          f"differ from the median step {TIME.readable(stats.median, unit)} by more than 50%; the "

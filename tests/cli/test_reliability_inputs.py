@@ -435,7 +435,8 @@ def test_a_dask_task_whose_time_goes_backwards_names_its_file(tmp_path, capsys):
     code, _, err = run_cli(["orient", logs, "--engine", "dask", "--workers", "1", "-o", tmp_path / "out", "--lpf",
                             "0.5", "--time-units", "s", "--accel-units", "g", *ORIENT_FLAGS], capsys)
     assert code == 1, err
-    assert "b.parquet:251" in one_line(err) and "backwards" in err
+    # the task settles its own file (its rate from its own stamps), so the step back is met there
+    assert "b.parquet" in one_line(err) and "goes backwards at data row 251" in err
     assert not (tmp_path / "out").exists()
 
 
