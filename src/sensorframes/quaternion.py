@@ -186,52 +186,78 @@ def matrix_from_quaternion(q: ArrayLike) -> np.ndarray:
     return R.reshape(lead + (3, 3))
 
 
-def _normalize_block(q: np.ndarray) -> np.ndarray:
-    """:func:`quat_normalize` of a block (m, 4), in place, with one pass of fast in-place ufuncs.
+_QBLOCK = 16384
+"""Samples per block of :func:`quaternion_from_matrix`: its element rows and scratch (~3 MB) stay in
+the last-level cache, and each NumPy call covers enough samples to make its fixed cost negligible."""
+
+
+def _normalize_rows(Q: np.ndarray, n2: np.ndarray, out: np.ndarray) -> None:
+    """``out`` (m, 4) = :func:`quat_normalize` of the quaternions in the rows of ``Q`` (4, m); ``n2`` is scratch.
 
     Rows whose squared norm is outside the range where the squares are exact (including zero and
     non-finite rows) go through :func:`quat_normalize`.
     """
-    lo, hi = SAFE_SQUARED[q.dtype.char]
-    q0 = q[:, 0]
-    n2 = q0 * q0
+    lo, hi = SAFE_SQUARED[Q.dtype.char]
+    np.multiply(Q[0], Q[0], out=n2)
     for c in (1, 2, 3):
-        n2 += q[:, c] * q[:, c]
-    ok = n2 > lo
-    ok &= n2 < hi
-    odd = None if ok.all() else ~ok
-    rows = q[odd] if odd is not None else None
+        n2 += Q[c] * Q[c]
+    if not (n2.min() > lo and n2.max() < hi):  # NaN fails both
+        odd = ~((n2 > lo) & (n2 < hi))
+        Q[:, odd] = quat_normalize(Q[:, odd].T).T
+        n2[odd] = 1.0
     np.sqrt(n2, out=n2)
     np.divide(1.0, n2, out=n2)
-    np.copysign(n2, q0 + 0.0, out=n2)  # q0 >= 0 (+0.0: -0.0 keeps the sign +)
-    q *= n2[:, None]
-    if odd is not None:
-        q[odd] = quat_normalize(rows)
-    return q
+    np.copysign(n2, Q[0] + 0.0, out=n2)  # q0 >= 0 (+0.0: -0.0 keeps the sign +)
+    Q *= n2
+    np.copyto(out, Q.T)
 
 
-def _shepperd_block(R: np.ndarray) -> np.ndarray:
-    """Unnormalised quaternions (m, 4) of a block of matrices (m, 3, 3) (Shepperd's method)."""
-    r00, r01, r02 = R[:, 0, 0], R[:, 0, 1], R[:, 0, 2]
-    r10, r11, r12 = R[:, 1, 0], R[:, 1, 1], R[:, 1, 2]
-    r20, r21, r22 = R[:, 2, 0], R[:, 2, 1], R[:, 2, 2]
-    p, m = 1 + r00, 1 - r00
-    t0, t1, t2, t3 = p + r11, p - r11, m + r11, m - r11  # 4 q0², 4 q1², 4 q2², 4 q3²
+def _shepperd_rows(e: np.ndarray, s: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """Unit quaternions ``out`` (m, 4) of the matrices whose elements are the rows of ``e`` (9, m).
+
+    Shepperd's method: the four rows of ``4 q qᵀ`` are linear in R; the one with the largest diagonal
+    term 4 q_c² (the first of equal ones, by a two-round tournament) is normalised. The row is picked
+    by one-hot masks (a product by 1 or 0 and a sum of zeros are exact). ``s`` is float scratch
+    (20, m), ``b`` boolean scratch (4, m).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = e
+    t0, t1, t2, t3, d1, d2, d3, s1, s2, s3, u, v = s[:12]
+    Q, masks = s[12:16], s[16:20]
+    np.add(r00, 1.0, out=u)  # 1 + r00
+    np.add(u, r11, out=t0)  # 4 q0², 4 q1², 4 q2², 4 q3²
     t0 += r22
+    np.subtract(u, r11, out=t1)
     t1 -= r22
+    np.subtract(1.0, r00, out=u)  # 1 - r00
+    np.add(u, r11, out=t2)
     t2 -= r22
+    np.subtract(u, r11, out=t3)
     t3 += r22
-    d1, d2, d3 = r12 - r21, r20 - r02, r01 - r10  # 4 q0 q1, 4 q0 q2, 4 q0 q3
-    s1, s2, s3 = r01 + r10, r20 + r02, r12 + r21  # 4 q1 q2, 4 q1 q3, 4 q2 q3
-    # the row of the largest diagonal term (first of equal ones), by a two-round tournament
-    c01 = t1 > t0
-    c23 = t3 > t2
-    c = np.where(c23, t3, t2) > np.where(c01, t1, t0)
+    for target, (x, y), sign in ((d1, (r12, r21), -1), (d2, (r20, r02), -1), (d3, (r01, r10), -1),
+                                 (s1, (r01, r10), 1), (s2, (r20, r02), 1), (s3, (r12, r21), 1)):
+        (np.add if sign > 0 else np.subtract)(x, y, out=target)  # 4 q0 q1.. (d), 4 q1 q2.. (s)
+    c01, c23, c, bm = b
+    np.greater(t1, t0, out=c01)
+    np.greater(t3, t2, out=c23)
+    np.maximum(t2, t3, out=u)  # a NaN here comes from a non-finite matrix, which gives NaN anyway
+    np.maximum(t0, t1, out=v)
+    np.greater(u, v, out=c)  # rows 2-3 win
+    np.logical_or(c, c01, out=bm)
+    np.logical_not(bm, out=bm)  # row 0: not c, not c01
+    np.copyto(masks[0], bm)
+    np.greater(c01, c, out=bm)  # row 1: c01, not c
+    np.copyto(masks[1], bm)
+    np.greater(c, c23, out=bm)  # row 2: c, not c23
+    np.copyto(masks[2], bm)
+    np.logical_and(c, c23, out=bm)
+    np.copyto(masks[3], bm)
     rows = ((t0, d1, d2, d3), (d1, t1, s1, s2), (d2, s1, t2, s3), (d3, s2, s3, t3))
-    q = np.empty((R.shape[0], 4), dtype=R.dtype)
     for n in range(4):
-        q[:, n] = np.where(c, np.where(c23, rows[3][n], rows[2][n]), np.where(c01, rows[1][n], rows[0][n]))
-    return q
+        np.multiply(rows[0][n], masks[0], out=Q[n])
+        for k in (1, 2, 3):
+            np.multiply(rows[k][n], masks[k], out=u)
+            Q[n] += u
+    _normalize_rows(Q, u, out)
 
 
 def quaternion_from_matrix(R: ArrayLike) -> np.ndarray:
@@ -258,15 +284,25 @@ def quaternion_from_matrix(R: ArrayLike) -> np.ndarray:
     """
     R = _arrays.as_matrices(R, "R")
     lead = R.shape[:-2]
-    flat = R.reshape(-1, 3, 3)
+    flat = R.reshape(-1, 9)
     n = flat.shape[0]
     q = np.empty((n, 4), dtype=R.dtype)
-    with np.errstate(invalid="ignore", over="ignore"):
-        for lo in range(0, n, _arrays.BLOCK):
+    ok = np.empty(n, dtype=bool)
+    size = min(n, _QBLOCK)
+    e = np.empty((9, size), dtype=R.dtype)  # row 3r + c: element (r, c) of each matrix of the block
+    s = np.empty((20, size), dtype=R.dtype)
+    b = np.empty((4, size), dtype=bool)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        for lo in range(0, n, _QBLOCK):
+            m = min(n, lo + _QBLOCK) - lo
+            eb, sb, bb = (e, s, b) if m == size else (e[:, :m], s[:, :m], b[:, :m])
+            np.copyto(eb, flat[lo:lo + m].T)  # one transposing read of the block, for both steps
+            # not a rotation (farther than ROTATION_TOL): no quaternion
+            _arrays._near_rotation_block(eb, sb[:4], ROTATION_TOL, ok[lo:lo + m])
             # every row of the tournament holds each element of R (as t, d or s): a non-finite
             # element makes the chosen row non-finite, which the normalisation turns into NaN
-            q[lo : lo + _arrays.BLOCK] = _normalize_block(_shepperd_block(flat[lo : lo + _arrays.BLOCK]))
-    q[~_arrays.near_rotation(flat, ROTATION_TOL)] = np.nan  # not a rotation: no quaternion
+            _shepperd_rows(eb, sb, bb, q[lo:lo + m])
+    q[~ok] = np.nan
     return q.reshape(lead + (4,))
 
 
