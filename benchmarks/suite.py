@@ -1,20 +1,21 @@
 """The benchmark: every operation of issue 5 on the same data, side by side, with its targets.
 
 Method. For each operation, size N and dtype, the same input arrays go to this project, to each
-peer and to one ``np.copy`` of the operation's inputs (the memory bound), one after the other:
-each runs once as a warm-up, then ``--repeats`` (>= 5) times, and the fastest repeat is reported,
-the one least disturbed by other work on the machine (calls faster than ~20 ms are looped and
-averaged inside each repeat). Each contender's repeats run back
-to back, the steady state of a program that calls it in a loop: on the 2-core virtual machine of
-the README's AVX2 column, ``ecompass`` of 1e6 samples (72 MB of fresh output) took a median 64 ms
-back to back, 82-91 ms right after a peer's Python loop and 190 ms after an idle second. Per-sample peers
-(``imufusion.compass``, ``ahrs``' ``ecompass``) are Python loops whose cost is strictly linear in N:
-they are timed on the first ``--loop-cap`` samples and scaled to N (the table says so). Peak extra
-memory of a batch call is measured with ``tracemalloc`` (NumPy reports its allocations to it) in a
-separate, untimed call, and given as a multiple of the output size. N = 1e7 (``--full``) times this
-project and the copy only, in 3 rounds, to show that the time stays linear in N; the peers are
-timed up to 1e6, and in float64 only (SciPy and the per-sample loops compute in float64 whatever
-they are given). ``--full`` also runs the command line on 2e6-row files (:mod:`benchmarks.cli`).
+peer and to one ``np.copy`` of the operation's inputs (the memory bound), one after the other: each
+runs once as a warm-up, then ``--repeats`` (>= 5) times, and the fastest repeat is reported, the
+one least disturbed by other work on the machine (calls faster than ~20 ms are looped and averaged
+inside each repeat; a warm-up of a second or more counts as the first repeat). Each contender's
+repeats run back to back, the steady state of a program that calls it in a loop: on the 2-core
+virtual machine of the README's AVX2 column, ``ecompass`` of 1e6 samples (72 MB of fresh output)
+took a median 64 ms back to back, 82-91 ms right after a peer's Python loop and 190 ms after an
+idle second. Per-sample peers (``imufusion.compass``, ``ahrs``' ``ecompass``) are Python loops
+whose cost is strictly linear in N: they are timed on the first ``--loop-cap`` samples and scaled
+to N (the table says so). Peak extra memory of a batch call is measured with ``tracemalloc`` (NumPy
+reports its allocations to it) in a separate, untimed call, and given as a multiple of the output
+size. N = 1e7 (``--full``) times this project and the copy only, in 2 rounds, to show that the time
+stays linear in N; the peers are timed up to 1e6, and in float64 only (SciPy and the per-sample
+loops compute in float64 whatever they are given). ``--full`` also runs the command line on 2e6-row
+files (:mod:`benchmarks.cli`).
 
 SciPy equivalents (global->sensor matrix ``R`` of this project is SciPy's active ``R.T``):
 NED ``from_euler("ZYX", [yaw, pitch, roll])``, Android ``"ZYX"`` with ``[-yaw, -roll, -pitch]``,
@@ -102,24 +103,32 @@ clock = CLOCKS["wall"]
 out the time other processes hold the CPU (on a shared machine; the batch calls are single-threaded)."""
 
 
-def _calls_per_sample(fn, min_time: float) -> int:
+LONG_CALL = 1.0
+"""Seconds from which a warm-up call counts as the first repeat: such a call has nothing left to
+warm (its own first touch of memory dominates every repeat alike), and on a machine that other
+work shares each extra call of it costs seconds (``--full``: N = 1e7, SciPy at 1e6)."""
+
+
+def _warm_up(fn, min_time: float) -> tuple[int, float]:
+    """(calls per repeat, seconds of the warm-up call)."""
     t0 = clock()
-    fn()  # warm-up
+    fn()
     one = clock() - t0
-    return 1 if one >= min_time else max(1, int(min_time / max(one, 1e-7)))
+    return (1 if one >= min_time else max(1, int(min_time / max(one, 1e-7)))), one
 
 
 def side_by_side(fns: dict, repeats: int, min_time: float = 0.02) -> dict:
     """Seconds per call of each of ``fns`` (name -> callable), one after the other: the fastest repeat.
 
     Each callable runs once as a warm-up, then ``repeats`` times back to back (looped ``number``
-    times in each repeat if one call is shorter than ``min_time``).
+    times in each repeat if one call is shorter than ``min_time``); a warm-up of ``LONG_CALL`` or
+    more counts as the first repeat.
     """
     out = {}
     for k, fn in fns.items():
-        number = _calls_per_sample(fn, min_time)
-        samples = []
-        for _ in range(repeats):
+        number, one = _warm_up(fn, min_time)
+        samples = [one] if one >= LONG_CALL else []
+        while len(samples) < repeats:
             t0 = clock()
             for _ in range(number):
                 fn()
@@ -210,8 +219,8 @@ def run_batch(sizes, dtypes, repeats: int, loop_cap: int, rng, with_memory: bool
             if n > TARGET_N and np.dtype(dtype) != np.float64:
                 continue  # N = 1e7 once (float64), to show the growth stays linear
             memory = with_memory and np.dtype(dtype) == np.float64 and n == max(sizes)
-            # N = 1e7 only shows that the time grows linearly: 3 rounds are enough there
-            rows += Case(n, dtype, repeats if n <= TARGET_N else min(repeats, 3), loop_cap, rng, memory).run()
+            # N = 1e7 only shows that the time grows linearly: 2 rounds are enough there
+            rows += Case(n, dtype, repeats if n <= TARGET_N else min(repeats, 2), loop_cap, rng, memory).run()
             gc.collect()
     return rows
 
@@ -417,7 +426,7 @@ def main(argv=None) -> int:
             from .cli import run_cli
 
             _header(environment.machine(), "# the command line, one subprocess a run")
-            rows += run_cli(args.cli_rows, max(1, min(args.repeats, 3)), rng, args.cli_args.split())
+            rows += run_cli(args.cli_rows, max(1, min(args.repeats, 2)), rng, args.cli_args.split())
         else:
             print("# command line not available (sensorframes.cli missing)", flush=True)
     targets = evaluate(rows) + logs.evaluate(rows, target)
