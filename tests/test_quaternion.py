@@ -34,6 +34,29 @@ def test_quaternion_from_matrix_matches_scipy_up_to_sign():
     np.testing.assert_allclose(q, ref, atol=1e-14)
 
 
+def test_quaternion_from_matrix_across_blocks_with_bad_samples():
+    """Over more than one block (16384 samples) and a partial one: SciPy's quaternion up to sign,
+    NaN exactly at the samples that are not rotations (scaled, zero, reflected, non-finite), placed
+    at the blocks' edges."""
+    n = 2 * 16384 + 5
+    R = random_rotations(n, seed=7)
+    bad = np.array([0, 16383, 16384, 16385, n - 1])
+    R[bad[0]] *= 1.5
+    R[bad[1]] = 0.0
+    R[bad[2]] = -R[bad[2]]
+    R[bad[3], 1, 2] = np.nan
+    R[bad[4], 0, 0] = np.inf
+    for dtype, tol in ((np.float64, 1e-14), (np.float32, 2e-6)):
+        q = sf.quaternion_from_matrix(R.astype(dtype))
+        assert q.dtype == dtype
+        good = np.ones(n, dtype=bool)
+        good[bad] = False
+        assert np.isnan(q[bad]).all() and np.isfinite(q[good]).all()
+        ref = Rotation.from_matrix(R[good].transpose(0, 2, 1)).as_quat()[:, [3, 0, 1, 2]]
+        ref *= np.where(ref[:, :1] < 0, -1, 1)
+        np.testing.assert_allclose(q[good], ref, atol=tol)
+
+
 def test_quaternion_from_matrix_each_shepperd_branch():
     """Rotations of ~180 degrees about x, y, z and of 0 exercise the four branches."""
     for q in ([1.0, 0, 0, 0], [0.01, 1.0, 0, 0], [0.01, 0, 1.0, 0], [0.01, 0, 0, 1.0], [0.0, 0.6, 0.0, 0.8]):
