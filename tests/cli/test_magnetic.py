@@ -216,6 +216,9 @@ def test_a_calibration_file_that_does_not_help_is_applied_with_a_warning(tmp_pat
     assert code == 0, err
     assert "warning: the calibration" in err and "does not help on this log (applied as asked)" in err
     assert "dip_scatter" in err and "(worse)" in err
+    pytest.importorskip("plotly")
+    code, _, err = run(["report", logs[0], "--mag-cal", wrong, "-o", tmp_path / "w.html", "-q", *flags], capsys)
+    assert code == 0 and err.count("warning: the calibration") == 1  # report says it as orient does, once
     assert run(["orient", logs[0], "-o", tmp_path / "plain.csv", "-q", *flags], capsys)[0] == 0
     applied = columns(tmp_path / "w.csv")["compass"]
     assert np.max(np.abs(wrapped(applied, columns(tmp_path / "plain.csv")["compass"]))) > 5.0  # still applied

@@ -353,7 +353,8 @@ def run_report(args) -> int:
         source = LogSource(reader, "bundled sample" if demo else label)
         spec = table_spec(args, source)
         _print_warnings(args, spec)
-        written = report(spec, source, source.label, out)
+        written, warnings = report(spec, source, source.label, out)
+    _print_warnings(args, spec, warnings)
     if not args.quiet:
         print(written)
     return 0

@@ -16,6 +16,7 @@ from ..orientation import OFFLINE_MAX_ROWS
 from ..readers.log import LogSource
 from ..report import ReportBuilder, ReportData, write
 from ..report.build import heading_finding
+from ..settle import Note
 from .orient import OrientSpec
 from .run import computed, whole
 
@@ -41,6 +42,8 @@ def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
                         findings=(heading,))
 
 
-def run_report(spec: OrientSpec, source: LogSource, label: str, output) -> str:
-    """Write the page of ``source`` to ``output``; returns its path."""
-    return str(write(report_data(spec, source, label), output))
+def run_report(spec: OrientSpec, source: LogSource, label: str, output) -> tuple[str, tuple[Note, ...]]:
+    """Write the page of ``source`` to ``output``; returns its path and the warnings found while the
+    log was read (``--mag-cal FILE`` failing its evidence), beyond the settled ones (``spec.notes``)."""
+    data = report_data(spec, source, label)
+    return str(write(data, output)), tuple(n for n in data.notes if n not in spec.notes)
