@@ -142,6 +142,24 @@ def test_caution_zone_warns_but_returns_value():
     assert [type(w.message) for w in caught] == [geomag.CautionZoneWarning]
 
 
+def test_a_caller_of_the_dip_alone_is_not_warned_of_the_declination():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        f, _ = geomag.field_at([86.0, 80.5], [140.0, -70.0], 0.0, 2025.5, declination_warnings=False)
+        said = geomag.field_at([86.0, 80.5], [140.0, -70.0], 0.0, 2025.5)[0]
+    # the same values; only the default call warns (blackout, then caution)
+    np.testing.assert_array_equal(f.inclination, said.inclination)
+    assert [type(w.message) for w in caught] == [geomag.BlackoutZoneWarning, geomag.CautionZoneWarning]
+
+
+def test_orient_in_the_blackout_zone_refuses_in_one_line(tmp_path, capsys):
+    from logtools import run_cli
+
+    code, _, err = run_cli(["orient", "--location", "86,150", "--date", "2026-03-01", "-o", tmp_path / "o.csv"],
+                           capsys)
+    assert code == 2 and err.count("\n") == 1 and "blackout zone" in err and "--declination" in err
+
+
 def test_no_warning_at_mid_latitudes():
     with warnings.catch_warnings():
         warnings.simplefilter("error")

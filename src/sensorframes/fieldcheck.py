@@ -73,7 +73,7 @@ def model_field(lat: float, lon: float, date: datetime.date | None) -> tuple[flo
     from . import geomag
 
     try:
-        fld, model = geomag.field_at(lat, lon, 0.0, date or datetime.date.today())
+        fld, model = geomag.field_at(lat, lon, 0.0, date or datetime.date.today(), declination_warnings=False)
     except (ImportError, ValueError):
         return None
     return float(fld.inclination), float(fld.total) / 1e3, model

@@ -402,9 +402,18 @@ def model_for(date: Any) -> str:
                      f"WMM2025 {WMM_VALID_FROM:g}-{WMM_VALID_TO:g}); no model is extrapolated")
 
 
-def field_at(lat: Any, lon: Any, alt_km: Any, date: Any) -> tuple[GeomagField, str]:
-    """(the field, the model's name) at positions on one date, from the model that covers it (:func:`model_for`)."""
+def field_at(lat: Any, lon: Any, alt_km: Any, date: Any, *,
+             declination_warnings: bool = True) -> tuple[GeomagField, str]:
+    """(the field, the model's name) at positions on one date, from the model that covers it (:func:`model_for`).
+
+    ``declination_warnings=False`` for a caller that reads only the dip and the intensities, which
+    the blackout and caution zones (:class:`BlackoutZoneWarning`, :class:`CautionZoneWarning`: a weak
+    horizontal field) leave well defined."""
     name = model_for(date)
-    if name == WMM2025:
-        return _evaluate(lat, lon, alt_km, date, stacklevel=3), name
-    return igrf_field(lat, lon, alt_km, date), name
+    with warnings.catch_warnings():
+        if not declination_warnings:
+            warnings.simplefilter("ignore", BlackoutZoneWarning)
+            warnings.simplefilter("ignore", CautionZoneWarning)
+        if name == WMM2025:
+            return _evaluate(lat, lon, alt_km, date, stacklevel=3), name
+        return igrf_field(lat, lon, alt_km, date), name

@@ -217,8 +217,8 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
         return None, "not given: northern magnetic hemisphere assumed (give --location LAT,LON)"
     lat, lon = location
     try:
-        incl = float(geomag.field(lat, lon, 0.0, datetime.date.today()).inclination)
-    except ImportError:
+        incl = float(geomag.field_at(lat, lon, 0.0, datetime.date.today(), declination_warnings=False)[0].inclination)
+    except (ImportError, ValueError):
         if abs(lat) >= 30:
             return ("north" if lat > 0 else "south"), f"{source} latitude {lat:.4g} (far from the magnetic equator)"
         return None, (f"{source} latitude {lat:.4g} is near the magnetic equator and the geomag extra is not "

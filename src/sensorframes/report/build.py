@@ -80,7 +80,7 @@ def _model_field(conv: LogConventions) -> tuple[float | None, float | None]:
 
     lat, lon, alt = conv.position.value
     try:
-        f, _ = field_at(lat, lon, alt, conv.date.value)
+        f, _ = field_at(lat, lon, alt, conv.date.value, declination_warnings=False)
     except ValueError:  # a date or place the models do not cover
         return None, None
     return float(f.total) / 1000.0, float(f.inclination)
