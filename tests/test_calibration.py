@@ -202,6 +202,21 @@ def test_a_patch_of_directions_is_refused_or_fitted_well_never_garbage(rng):
         calibrate_magnetometer(data, model=4, min_coverage=0.5)
 
 
+def test_a_small_cap_determines_the_sphere_to_its_noise_or_is_refused():
+    """A 25-degree cap of directions (8% of the cells) with 0.3 uT of noise: the sphere's largest standard
+    error is about 1.7% of the spread, within model 4's 3% (not the 1% of models 7 and 10), and the fit
+    lands within 0.5 uT of the known offset and field. A 20-degree cap with 0.5 uT of noise is refused."""
+    rng = np.random.default_rng(20240611)
+    u = unit_directions(40000, rng)
+    cap = u[u[:, 2] > np.cos(np.radians(25.0))][:2000]
+    cal = calibrate_magnetometer(raw_readings(cap, soft=np.eye(3), rng=rng, noise=0.3), model=4)
+    np.testing.assert_allclose(cal.offset, V_TRUE, atol=0.5)
+    assert abs(cal.field - B_TRUE) < 0.5 and cal.coverage < 0.1
+    small = u[u[:, 2] > np.cos(np.radians(20.0))][:2000]
+    with pytest.raises(ValueError, match=r"standard error is .* \(at most 3%\)"):
+        calibrate_magnetometer(raw_readings(small, soft=np.eye(3), rng=rng, noise=0.5), model=4)
+
+
 def test_refuses_a_surface_that_is_not_an_ellipsoid(rng):
     t, a = rng.uniform(-1.2, 1.2, 2000), rng.uniform(0, 2 * np.pi, 2000)
     hyperboloid = np.stack([np.cosh(t) * np.cos(a), np.cosh(t) * np.sin(a), np.sinh(t)], axis=1) * 40.0

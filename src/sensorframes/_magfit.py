@@ -45,10 +45,12 @@ RECORD_HINT = (
 _HUBER_K = 1.345  # Huber tuning constant (95% efficiency for Gaussian noise)
 _SQRT2 = np.sqrt(2.0)
 # Determinability: the normal matrix (scaled to unit diagonal) must have reciprocal condition >= 1e-3, and
-# every parameter a standard error <= 1% (normalised units: the samples' RMS spread is 1). Synthetic caps:
-# a full sphere gives ~0.4 (model 10), a hemisphere ~3e-3, a 60-degree cap (25% of directions) ~5e-5.
+# every parameter a standard error <= MAX_STANDARD_ERROR[model] (normalised units: the samples' RMS spread
+# is 1). Synthetic caps: a full sphere gives ~0.4 (model 10), a hemisphere ~3e-3, a 60-degree cap (25% of
+# directions) ~5e-5. The sphere (model 4) may have 3%: with 1% it refused 26 distorted sensors of the
+# coverage benchmark that 3% calibrates with no log ending worse than raw (docs/calibration.md).
 MIN_NORMAL_CONDITION = 1e-6
-MAX_STANDARD_ERROR = 0.01
+MAX_STANDARD_ERROR = {10: 0.01, 7: 0.01, 4: 0.03}
 MIN_SAMPLES_PER_PARAMETER = 10  # at least 10 * model finite samples
 COVERAGE_TILT_BANDS = 12  # equal-area bands in cos(tilt) (the z component of the unit field direction)
 COVERAGE_AZIMUTH_SECTORS = 24  # 15-degree azimuth sectors: 288 equal-area cells
@@ -245,11 +247,12 @@ def check_determined(hess: np.ndarray, sigma: float, weights: np.ndarray, model:
     # standard errors of the parameters (normalised units: the data's RMS spread is 1)
     cov = np.linalg.inv(hess) * sigma**2 * weights.sum() / max(weights.size - hess.shape[0], 1)
     se = float(np.sqrt(np.max(np.diag(cov))))
-    if se > MAX_STANDARD_ERROR:
+    if se > MAX_STANDARD_ERROR[model]:
         raise not_determined(
             model,
-            f"a parameter's standard error is {se:.1%} of the readings' spread, from too few samples, too "
-            "few orientations, or readings the model does not fit (disturbances; a larger model?)",
+            f"a parameter's standard error is {se:.1%} of the readings' spread (at most "
+            f"{MAX_STANDARD_ERROR[model]:.0%}), from too few samples, too few orientations, or readings the "
+            "model does not fit (disturbances; a larger model?)",
         )
 
 

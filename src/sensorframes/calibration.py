@@ -39,8 +39,8 @@ recovered within 1 degree of heading by model 10 at every coverage from 20% (wor
 4 from 5% (83-100% of the fits; the rest within 1.3); with the disturbance, model 10 is within 1 degree in 48%
 of the fits at 30-40% coverage and 84% at 50-70%. With the evidence, "auto" ended worse than the raw readings
 (by more than 0.15 degrees) in 1 of the 504 logs without a coverage floor, and in none with 20% for models 7
-and 10; higher floors refused useful calibrations (50%: the share within 1 degree fell from 61% to 50%), and
-any floor for model 4 more (10%: 34 more distorted sensors left raw), hence :data:`MIN_COVERAGE`. With the
+and 10; higher floors refused useful calibrations (50%: the share within 1 degree fell from 62% to 52%), and
+any floor for model 4 more (10%: 58 more distorted sensors left raw), hence :data:`MIN_COVERAGE`. With the
 magnetometer alone the same rule ended worse than raw in 3 of the 504 logs: pass ``accel`` and ``gyro``.
 
 Units
