@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import os
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -165,7 +166,10 @@ def python_names(exc: Unsettled) -> Unsettled:
     def name(flag: str) -> str:
         return flag.lstrip("-").replace("-", "_") + "="
 
-    missing = [Missing(m.what, m.why, name(m.flag), m.choices) for m in exc.missing]
+    def named(text: str) -> str:  # a flag the reason mentions ("give --location LAT,LON") too
+        return re.sub(r"--([a-z][a-z-]*)", lambda found: name(found.group(1)), text)
+
+    missing = [Missing(m.what, named(m.why), name(m.flag), m.choices) for m in exc.missing]
     return Unsettled(missing, exc.path, "a recording")
 
 
