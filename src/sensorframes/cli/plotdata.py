@@ -25,6 +25,7 @@ import sensorframes as sf
 from ..errors import DataError
 from ..readers.layouts import time_column, time_unit
 from ..readers.read import Reader
+from ..report.decimate import first_per_group, run_picks
 from ..units import TIME
 
 PLOT_COLUMNS = ("roll", "pitch", "yaw", "compass", "tilt", "inclination", "true_heading")
@@ -87,27 +88,14 @@ def _drawable(v: np.ndarray) -> np.ndarray:
         return np.abs(v) <= PLOT_LIMIT
 
 
-def _firsts(group: np.ndarray, hit: np.ndarray) -> np.ndarray:
-    """Positions of the first ``hit`` of each group (``group`` non-decreasing)."""
-    where = np.flatnonzero(hit)
-    _, first = np.unique(group[where], return_index=True)
-    return where[first]
-
-
 def _envelope(row: np.ndarray, keys: list[np.ndarray], k: int) -> np.ndarray:
-    """Sorted positions keeping, per run ``row // k``, its first row and each key's minimum, maximum and
-    first NaN (first occurrences)."""
+    """Sorted positions keeping, per run ``row // k``, its first row and each key's minimum, maximum
+    (:func:`~sensorframes.report.decimate.run_picks`, the report's rule) and first NaN (each line's own gaps)."""
+    keep = run_picks(row, keys, np.zeros(row.shape, dtype=bool), k)
     group = row // k
-    starts = np.flatnonzero(np.diff(group, prepend=-1))
-    keep = [starts]
     for key in keys:
-        gap = np.isnan(key)
-        keep.append(_firsts(group, gap))
-        for fill, reduce in ((np.inf, np.minimum), (-np.inf, np.maximum)):
-            v = np.where(gap, fill, key)
-            best = reduce.reduceat(v, starts)
-            keep.append(_firsts(group, (v == np.repeat(best, np.diff(np.append(starts, v.size)))) & ~gap))
-    return np.unique(np.concatenate(keep))
+        keep[first_per_group(np.isnan(key), group)] = True
+    return np.flatnonzero(keep)
 
 
 class _Kept:
