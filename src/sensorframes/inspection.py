@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _arrays
-from ._inspection_common import STRONG, Finding, jsonable, remap_axes, remap_matrix
+from ._inspection_common import STRONG, Finding, jsonable, remap_axes, remap_matrix, remap_string
 from ._inspection_gyro import GyroFinding, infer_gyroscope
 from ._inspection_orientation import OrientationFinding, infer_orientation
 from ._inspection_sensors import AccelFinding, MagFinding, infer_accelerometer, infer_magnetometer
@@ -41,6 +41,7 @@ __all__ = [
     "inspect_arrays",
     "remap_axes",
     "remap_matrix",
+    "remap_string",
 ]
 
 ASSUMED_CAP = 0.6  # confidence of a fact that also rests on an assumption (never a flag)
