@@ -139,6 +139,12 @@ class Recording:
         unit = self.conventions.time_unit.value if self.conventions.time_unit else None
         return fixed_rate(self.time, unit, self.conventions.time)[0]
 
+    def method_of(self, method: str | None) -> Method:
+        """``method`` as a :class:`~sensorframes.orientation.Method`; None: VQF with a gyroscope, else the eCompass."""
+        if method is not None:
+            return Method(method)
+        return Method.VQF if self.conventions.gyro is not None else Method.ECOMPASS
+
     def orient(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
                rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
                declination: float | None = None, date: datetime.date | None = None,
@@ -163,7 +169,7 @@ class Recording:
             detection (:data:`~sensorframes.orientation.VQF_STATE_COLUMNS`); fused methods only.
         """
         conv = self.conventions
-        chosen = Method(method) if method is not None else (Method.VQF if conv.gyro is not None else Method.ECOMPASS)
+        chosen = self.method_of(method)
         if chosen.fused and conv.gyro is None:
             raise ValueError(f"method {chosen.value!r} needs a gyroscope; this recording has none")
         if chosen is Method.VQF_OFFLINE and len(self) > OFFLINE_MAX_ROWS:
@@ -195,7 +201,7 @@ class Recording:
         from .report.build import recording_report  # the report layer, imported only when a report is asked for
 
         conv = self.conventions
-        fused = (Method(method).fused if method is not None else conv.gyro is not None)
+        fused = self.method_of(method).fused
         table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
                             mag_cal=mag_cal, declination=declination, date=date,
                             vqf_state=fused and conv.mag is not None)  # VQF's disturbance flag, drawn
