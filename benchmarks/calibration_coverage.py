@@ -12,13 +12,13 @@ near iron (an extra 8-20 uT fixed in the world), a disturbance no whole-log cali
 Each model (4, 7, 10) is fitted explicitly on every log; recorded are its coverage, its heading error
 (RMS over the samples of the heading of the calibrated noise-free reading in the true orientation: what
 the calibration itself costs, the noise aside), and whether the evidence
-(:func:`sensorframes.calibration_evidence.score_calibration`) says it helps, with the accelerometer,
+(:func:`sensorframes.calibration.evidence.score_calibration`) says it helps, with the accelerometer,
 gyroscope and field model, and with the magnetometer alone. Printed: per model, disturbance and coverage
 band, the share of fits within 1 degree and the worst; then, for candidate coverage floors, the heading
 error ``model="auto"`` ends with (the first model determined, covered and helping, else the raw
 readings): its mean and median, the share within 1 degree, the logs where it is worse than raw by more
 than 0.15 degrees, and the distorted sensors left raw; then those worse-than-raw logs for the floors in
-use (:data:`sensorframes.calibration.MIN_COVERAGE`). Cost: about 3 minutes of one core at ``--trials 6``.
+use (:data:`sensorframes.calibration.magnetometer.MIN_COVERAGE`). Cost: about 3 minutes of one core at ``--trials 6``.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ import argparse
 import numpy as np
 
 import sensorframes as sf
-from sensorframes.calibration import MIN_COVERAGE
-from sensorframes.calibration_evidence import score_calibration
+from sensorframes.calibration.evidence import score_calibration
+from sensorframes.calibration.magnetometer import MIN_COVERAGE
 
 RATE = 100.0
 FIELD_UT, DIP = 48.0, 66.0

@@ -1,6 +1,6 @@
 """``python -m benchmarks.fastmath``: the error of the vectorised atan2 and of the kernels built on it.
 
-1. ``sensorframes._fastmath.atan2`` against ``np.arctan2`` (this platform's libm) and against the
+1. ``sensorframes.kernels.fastmath.atan2`` against ``np.arctan2`` (this platform's libm) and against the
    exact value (``np.arctan2`` in ``np.longdouble``, 64-bit mantissa, where the platform has it),
    float64 and float32, over ``-n`` random pairs drawn four ways (every magnitude from 1e-20 to
    1e20 and sign; |y| within 1e-7 of |x|, the octant boundary; y/x uniform in [-1, 1]; y/x within
@@ -24,8 +24,9 @@ import argparse
 import numpy as np
 
 import sensorframes as sf
-from sensorframes import _euler_kernels, _fastmath
 from sensorframes._arrays import RAD
+from sensorframes.kernels import euler as _euler_kernels
+from sensorframes.kernels import fastmath as _fastmath
 
 from . import environment
 

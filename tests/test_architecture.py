@@ -72,7 +72,7 @@ def imports(name: str) -> list[tuple[int, str, list[str]]]:
     return out
 
 
-LAZY_UPWARD = {("sensorframes.recording", "sensorframes.report.build"): "report"}
+LAZY_UPWARD = {("sensorframes.log.recording", "sensorframes.report.build"): "report"}
 """The one upward import of the core besides the facade's: ``Recording.report`` reaches the report
 layer inside that method only (as ``read_log`` reaches the readers)."""
 
@@ -171,7 +171,7 @@ def test_small_modules_and_functions(path):
 
 
 def test_import_sensorframes_loads_numpy_only():
-    code = ("import sys, sensorframes, sensorframes.units, sensorframes.recording; "
+    code = ("import sys, sensorframes, sensorframes.units, sensorframes.log.recording; "
             "print(sorted({m.split('.')[0] for m in sys.modules} & "
             "{'pyarrow', 'matplotlib', 'dask', 'distributed', 'tqdm', 'scipy', 'vqf', 'imufusion', 'pandas', "
             "'plotly'}))")
@@ -187,8 +187,8 @@ def test_the_rules_can_fail(tmp_path):
     assert resolve("sensorframes.cli", ast.parse("from .main import main").body[0]) == "sensorframes.cli.main"
     assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
         "sensorframes.errors"
-    assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.recording")
-    recording = [line for line, target, _ in imports("sensorframes.recording")
+    assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.log.recording")
+    recording = [line for line, target, _ in imports("sensorframes.log.recording")
                  if target.startswith("sensorframes.report")]
-    assert recording and enclosing_functions("sensorframes.recording", recording[0]) == ["report"]
-    assert enclosing_functions("sensorframes.recording", 1) == []  # a module-level import is not excused
+    assert recording and enclosing_functions("sensorframes.log.recording", recording[0]) == ["report"]
+    assert enclosing_functions("sensorframes.log.recording", 1) == []  # a module-level import is not excused

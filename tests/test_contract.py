@@ -203,9 +203,11 @@ def test_chunk_size_independence(q, parts):
 def _entry_points():
     """(name, call(wrap, n)) for every public function that takes arrays; ``wrap`` makes one argument masked
     or complex, ``n`` is the number of samples (0 to 5)."""
-    from sensorframes import calibration, conventions, inspection
+    from sensorframes import conventions
+    from sensorframes.calibration import magnetometer as calibration
     from sensorframes.conventions import android, windows
     from sensorframes.conventions import scipy as sfs
+    from sensorframes.inspection import inspect as inspection
 
     def v(n, k=3, value=1.0):
         return np.full((n, k), value)

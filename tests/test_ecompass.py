@@ -12,7 +12,7 @@ import pytest
 from conftest import xio_recording
 
 import sensorframes as sf
-from sensorframes import _fastmath
+from sensorframes.kernels import fastmath as _fastmath
 
 FRAMES = [sf.NED, sf.ANDROID, sf.WIN8]
 IDS = [f.name for f in FRAMES]

@@ -6,19 +6,21 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
-from . import calibration_evidence, errors, geomag, inspection, units
+from . import ecompass, errors, geomag, quaternion, units
 from .acceleration import LinearAcceleration, linear_acceleration
-from .calibration import CalibrationRefused, MagCalibration, calibrate_magnetometer
-from .calibration_evidence import CalibrationEvidence, score_calibration
+from .calibration.evidence import CalibrationEvidence, Verdict, score_calibration
+from .calibration.magnetometer import CalibrationRefused, MagCalibration, calibrate_magnetometer
 from .conventions import android, windows
 from .conventions.scipy import from_scipy, to_scipy
 from .conversion import convert_matrix, convert_quaternion, convert_vector
 from .euler import Angles
 from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
-from .fusion import FusionResult, FusionStream, fuse
 from .geomag import declination
-from .inspection import Inspection, inspect_arrays
+from .inspection.inspect import Inspection, inspect_arrays
+from .log.recording import OrientationTable, Recording
+from .log.settle import Origin
+from .orient.fusion import FusionResult, FusionStream, fuse
 from .quaternion import (
     matrix_from_quaternion,
     quat_conj_multiply,
@@ -29,7 +31,6 @@ from .quaternion import (
     rotvec_from_matrix,
     rotvec_from_quaternion,
 )
-from .recording import OrientationTable, Recording
 from .rotation import is_rotation, orthonormalize
 
 __version__ = "0.1.0"
@@ -51,7 +52,6 @@ __all__ = [
     "units",
     "Inspection",
     "inspect_arrays",
-    "inspection",
     "FusionResult",
     "FusionStream",
     "CalibrationEvidence",
@@ -59,7 +59,10 @@ __all__ = [
     "LinearAcceleration",
     "MagCalibration",
     "calibrate_magnetometer",
-    "calibration_evidence",
+    "Verdict",
+    "Origin",
+    "ecompass",
+    "quaternion",
     "linear_acceleration",
     "score_calibration",
     "declination",
@@ -92,3 +95,8 @@ __all__ = [
     "to_scipy",
     "windows",
 ]
+
+
+def __dir__() -> list[str]:
+    """The public API (``__all__``), not every submodule the imports above have loaded."""
+    return sorted(__all__)

@@ -16,7 +16,7 @@ frame's global axes seen from the sensor):
   ``[N, E, D]``, for the ENU frames ``[E, N, -D]`` (``frames.earth_axes``).
 
 Readings may be in any consistent units; only the free-fall test compares ``|a|`` with ``g``.
-The inclination's atan is the vectorised one of :mod:`sensorframes._fastmath` (no scalar libm
+The inclination's atan is the vectorised one of :mod:`sensorframes.kernels.fastmath` (no scalar libm
 call): within 3.1e-14 degrees of the value in extended precision over 1e6 random readings, where
 libm's ``arctan2`` on the same float64 steps is within 2.4e-14 (``python -m benchmarks.fastmath``).
 Every function is vectorised over any leading shape and keeps float32 as float32. The batch
@@ -36,7 +36,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _arrays, _fastmath
+from . import _arrays
+from .kernels import fastmath as _fastmath
 
 if TYPE_CHECKING:
     from .frames import Frame
@@ -106,7 +107,7 @@ def _ecompass_block(
     signs (D' = sD D, ...), which turns ``E x D`` into ``±(E' x D')``. The inclination
     ``atan2(m.D, |D x m|)`` has a non-negative second argument and ``|m|`` at hand, so it is the
     half angle ``2 atan((m.D) / (|m| + |D x m|))``, whose argument is in [-1, 1]: the atan of
-    :func:`sensorframes._fastmath.atan_core`, no libm call.
+    :func:`sensorframes.kernels.fastmath.atan_core`, no libm call.
     """
     (cn, sn), (ce, se), (cd, sd) = columns
     north, east, down = W[cn::3], W[ce::3], W[cd::3]

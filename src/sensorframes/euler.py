@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _angles, _arrays
-from . import _euler_kernels as _kernels
+from .kernels import euler as _kernels
 from .quaternion import matrix_from_quaternion
 
 if TYPE_CHECKING:

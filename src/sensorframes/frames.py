@@ -20,9 +20,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import ecompass as _ecompass
-from . import euler, fusion
+from . import euler
 from ._axes import earth_axes
-from .fusion import REQUIRED, AccelUnits, GyroUnits, Method
+from .orient import fusion
+from .orient.fusion import REQUIRED, AccelUnits, GyroUnits, Method
 
 AccelerometerSign = Literal["gravity", "acceleration"]
 @dataclasses.dataclass(frozen=True)

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from . import _arrays
 from ._arrays import ROTATION_TOL
-from ._quaternion_kernels import OFF_DIAGONAL, SAFE_SQUARED
+from .kernels.quaternion import OFF_DIAGONAL, SAFE_SQUARED
 
 
 def _nan_where(out: np.ndarray, bad: np.ndarray, trailing: int) -> np.ndarray:

@@ -168,9 +168,9 @@ def test_auto_falls_back_to_the_raw_magnetometer_with_a_note(tmp_path, capsys):
 
 
 def test_the_fallback_is_a_typed_note_and_no_calibration():
-    from sensorframes import settle
     from sensorframes.cli.main import build_parser
     from sensorframes.cli.orient import orient_spec
+    from sensorframes.log import settle
     from sensorframes.readers.log import LogSource
     from sensorframes.readers.read import Reader
 

@@ -16,7 +16,7 @@ from logtools import run_cli
 import sensorframes as sf
 from sensorframes import cli
 from sensorframes.cli import commands
-from sensorframes.recording import SAMPLE_ROWS, fixed_rate
+from sensorframes.log.recording import SAMPLE_ROWS, fixed_rate
 from sensorframes.timebase import seconds_since_first
 
 vqf = pytest.importorskip("vqf")

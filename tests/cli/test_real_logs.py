@@ -150,7 +150,7 @@ def test_iphone_sensor_logger_without_magnetometer_is_6_axis(tmp_path, capsys):
     assert np.max(np.abs(t["tilt"][-100:] - tilt[-100:])) < 1.0
     rec = sf.read_log(folder)
     assert rec.conventions.date.value.isoformat() == "2024-06-01"  # from the first epoch stamp
-    assert rec.conventions.accel.sign.origin is sf.settle.Origin.METADATA
+    assert rec.conventions.accel.sign.origin is sf.Origin.METADATA
 
 
 def test_sensor_logger_sign_from_metadata_else_orientation_else_refused(tmp_path, capsys):

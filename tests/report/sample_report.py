@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 import sensorframes as sf
+from sensorframes.log.settle import info
 from sensorframes.report import Finding, ReportData
-from sensorframes.settle import info
 
 SAMPLE = files("sensorframes") / "data" / "xio_sample.csv"
 EXCERPT = Path(__file__).resolve().parents[1] / "data" / "xio_sensor_data_excerpt.csv"

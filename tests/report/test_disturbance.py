@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from logtools import run_cli
 
-from sensorframes.orientation import VQF_STATE_COLUMNS
+from sensorframes.orient.block import VQF_STATE_COLUMNS
 from sensorframes.report.build import DISTURBED, ReportBuilder
 
 pytest.importorskip("plotly")

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import sensorframes as sf
+from sensorframes.log.settle import Origin, Settled, warning
 from sensorframes.report import Finding, ReportData, angles, decimate, replay
-from sensorframes.settle import Origin, Settled, warning
 
 
 def orientation(n: int = 10, frame=sf.NED, **extra) -> ReportData:

@@ -19,10 +19,10 @@ import sys
 import sensorframes as sf
 
 from ..errors import DataError, UsageError
-from ..log_conventions import settle_conventions
+from ..log.conventions import settle_conventions
+from ..log.settle import Unsettled
 from ..readers.log import LogSource, sensor_columns
 from ..readers.read import Reader
-from ..settle import Unsettled
 from . import interrupts, magnetic
 from .orient import given_of
 from .write import check_output, write_atomically

@@ -14,9 +14,9 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
-from .. import settle
 from ..errors import DataError, UsageError
-from ..orientation import HEADING_COLUMNS, ORIENT_COLUMNS
+from ..log import settle
+from ..orient.block import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
 from ..readers.read import MAX_LINE_BYTES, Reader
 from . import interrupts

@@ -16,7 +16,7 @@ import sensorframes as sf
 from sensorframes import conventions as registry
 
 from ..errors import UsageError
-from ..orientation import ANGLE_COLUMNS
+from ..orient.block import ANGLE_COLUMNS
 from ..readers.layouts import TIME_NAMES, time_column
 
 REPRESENTATIONS = ("quaternion", "matrix", "euler")

@@ -4,7 +4,7 @@ The log's columns come from its format or layout (:meth:`~sensorframes.readers.l
 or from flags; one sample of its first rows (:meth:`~sensorframes.readers.log.LogSource.sample`) is
 handed to :func:`sensorframes.inspect_arrays`. The magnetic hemisphere, which the accelerometer sign
 rests on, comes from ``--location``, the log's own location (GPS columns, a Sensor Logger
-``Location.csv``) as :func:`sensorframes.log_conventions.place_of` finds it; otherwise north is
+``Location.csv``) as :func:`sensorframes.log.conventions.place_of` finds it; otherwise north is
 assumed and said (``orient`` never assumes it).
 """
 
@@ -18,14 +18,15 @@ import numpy as np
 import sensorframes as sf
 
 from ..errors import DataError, UsageError
-from ..log_conventions import Given, date_of, field_notes, hemisphere_of, place_of
+from ..inspection import inspect as inspection
+from ..log.conventions import Given, date_of, field_notes, hemisphere_of, place_of
+from ..log.settle import Origin, Settled
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
-from ..settle import Origin, Settled
 from .magnetic import parse_location
 from .orient import split_names
 
-STRONG = sf.inspection.STRONG
+STRONG = inspection.STRONG
 
 
 @dataclasses.dataclass
@@ -92,7 +93,7 @@ def find_columns(source: LogSource, given: Given, quat: str | None = None):
 
 def _sign_with_axes(a, accel: np.ndarray, mag: np.ndarray, mag_axes: str, hemisphere: str | None) -> None:
     """Redo the accelerometer sign with the magnetometer in the accelerometer's axes as documented."""
-    found = sf.inspection.infer_accelerometer(accel, sf.inspection.remap_axes(mag, mag_axes),
+    found = inspection.infer_accelerometer(accel, inspection.remap_axes(mag, mag_axes),
                                               hemisphere=hemisphere)
     a.sign, a.sign_confidence = found.sign, found.sign_confidence
     a.evidence["sign"] = dict(found.evidence.get("sign", {}), mag_axes_documented=mag_axes)

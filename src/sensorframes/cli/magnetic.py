@@ -24,12 +24,12 @@ import numpy as np
 
 import sensorframes as sf
 
-from .. import settle
-from ..calibration import MIN_COVERAGE, RefusalCause
-from ..calibration_evidence import PART_S, Verdict
+from ..calibration.evidence import PART_S, Verdict
+from ..calibration.magnetometer import MIN_COVERAGE, RefusalCause
 from ..errors import DataError, UsageError
+from ..log import settle
+from ..log.recording import fixed_rate
 from ..readers.read import Reader
-from ..recording import fixed_rate
 
 SEGMENT_ROWS = 10_000
 """The pass behind a calibration keeps whole segments of this many consecutive rows (the gyroscope's
@@ -89,7 +89,7 @@ def _segments(reader: Reader, names: tuple[str, ...], on_error: str) -> tuple[np
 
 def read_rows(reader: Reader, conv, *, accel: bool = True, gyro: bool = True,
               on_error: str = "skip") -> EvidenceRows:
-    """One pass over the log (``conv`` its :class:`~sensorframes.log_conventions.LogConventions`): its
+    """One pass over the log (``conv`` its :class:`~sensorframes.log.conventions.LogConventions`): its
     magnetometer, and its accelerometer and gyroscope (when asked for and their units are settled) turned
     into the magnetometer's raw axes (the inverse of its arrangement, a signed permutation)."""
     mag_cols = tuple(conv.mag.columns)

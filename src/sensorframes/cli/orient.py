@@ -1,9 +1,9 @@
 """``orient``: the arguments as given conventions, the log settled once, and the table command it runs.
 
-Arguments -> :class:`~sensorframes.log_conventions.Given` (:func:`given_of`) -> one sample of the
+Arguments -> :class:`~sensorframes.log.conventions.Given` (:func:`given_of`) -> one sample of the
 log, read once (:meth:`~sensorframes.readers.log.LogSource.sample`) -> settled once
-(:func:`~sensorframes.log_conventions.settle_conventions`) -> an :class:`OrientSpec`, whose
-:meth:`~OrientSpec.chunk` is :func:`sensorframes.orientation.orient_block`, the very function
+(:func:`~sensorframes.log.conventions.settle_conventions`) -> an :class:`OrientSpec`, whose
+:meth:`~OrientSpec.chunk` is :func:`sensorframes.orient.block.orient_block`, the very function
 :meth:`sensorframes.Recording.orient` runs.
 """
 
@@ -13,12 +13,13 @@ import dataclasses
 
 import numpy as np
 
-from .. import settle
 from ..errors import DataError, UsageError
 from ..frames import ANDROID, DIRECTION_NAMES, Frame
 from ..frames import frame as frame_named
-from ..log_conventions import Given, LogConventions, check_arrangement, check_axes, settle_conventions
-from ..orientation import (
+from ..log import settle
+from ..log.conventions import Given, LogConventions, check_arrangement, check_axes, settle_conventions
+from ..log.recording import fixed_rate
+from ..orient.block import (
     ACCELERATION_COLUMNS,
     HEADING_COLUMNS,
     ORIENT_COLUMNS,
@@ -30,7 +31,6 @@ from ..orientation import (
 )
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
-from ..recording import fixed_rate
 from ..units import ANGULAR_RATE, TIME, convert
 from . import magnetic
 from .timecheck import TimeWatch

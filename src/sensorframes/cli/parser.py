@@ -7,7 +7,7 @@ import argparse
 
 import sensorframes as sf
 
-from ..orientation import OFFLINE_MAX_ROWS
+from ..orient.block import OFFLINE_MAX_ROWS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 from . import commands

@@ -20,9 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-import sensorframes as sf
-
 from ..errors import DataError
+from ..inspection.timing import infer_time
 from ..readers.layouts import time_column, time_unit
 from ..readers.read import Reader
 from ..report.decimate import first_per_group, run_picks
@@ -41,7 +40,7 @@ WHOLE_ROWS = 20_000
 DRAWN_RUNS = 2000
 """The most runs of rows a plot keeps (each at most a few rows): twice a 9-inch figure's 900 pixels at 100 dpi."""
 TIME_SAMPLE_ROWS = 200_000
-"""The first time stamps the time's unit and base are told from (as a run's sample, :mod:`sensorframes.settle`)."""
+"""The first time stamps the time's unit and base are told from (as a run's sample, :mod:`sensorframes.log.settle`)."""
 
 
 @dataclasses.dataclass
@@ -56,7 +55,7 @@ class OrientationFile:
         time column.
     time_column : the time column's name, or None.
     time_unit : "s", "ms", "us" or "ns" (None: unknown or no time column); ``time_unit_from`` says
-        how it was known: "column name" (``Time (s)``, ``time_ns``) or "data" (``sf.inspection.infer_time``).
+        how it was known: "column name" (``Time (s)``, ``time_ns``) or "data" (``inspection.timing.infer_time``).
     time_base : "epoch", "since start" or "offset" (e.g. since boot), as ``infer_time`` tells it, or None.
     start_epoch_s : the first time stamp as Unix seconds when the base is the epoch, else None.
     columns : (m,) float arrays (degrees) of the present :data:`PLOT_COLUMNS`, NaN on invalid rows.
@@ -145,7 +144,7 @@ def _time_base(raw: np.ndarray, sample: np.ndarray, origin, name: str):
     unit, source = time_unit(name), "column name"
     base = None
     if np.isfinite(sample).sum() >= 3:
-        found = sf.inspection.infer_time(sample[np.isfinite(sample)], unit_hint=unit)
+        found = infer_time(sample[np.isfinite(sample)], unit_hint=unit)
         base = found.base
         if unit is None and found.unit is not None:
             unit, source = found.unit, "data"
@@ -169,7 +168,7 @@ def load_orientation(path: str | os.PathLike) -> OrientationFile:
     at most :data:`DRAWN_RUNS` runs of rows are kept (see the module). The time column is a name of
     :data:`~sensorframes.readers.layouts.TIME_NAMES` (matched case-insensitively) in any unit and
     base: seconds, ms, us or ns, since the epoch, since boot or since the start; its unit from its
-    name, else from its first :data:`TIME_SAMPLE_ROWS` values (:func:`sensorframes.inspection.infer_time`).
+    name, else from its first :data:`TIME_SAMPLE_ROWS` values (:func:`sensorframes.inspection.inspect.infer_time`).
     Rows whose ``valid`` flag is false (or 0) and angles that are not finite or beyond :data:`PLOT_LIMIT`
     are NaN. Raises :class:`UsageError` for a missing file and :class:`DataError` naming the file and
     the columns found when no orientation column is present, or for a malformed row.

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..log.settle import Note
 from ..readers.log import LogSource
 from ..report import ReportBuilder, ReportData, write
 from ..report.build import heading_finding
-from ..settle import Note
 from .orient import OrientSpec
 from .run import computed, spec_chunks
 

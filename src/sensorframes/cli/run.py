@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import DataError
-from ..orientation import OFFLINE_MAX_ROWS
+from ..orient.block import OFFLINE_MAX_ROWS
 from ..readers.log import LogSource
 from ..readers.read import Chunk
 from .summary import Summary

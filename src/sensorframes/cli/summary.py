@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from .. import settle
+from ..log import settle
 
 MAX_OTHER_NOTES = 20
 """A merged run's summary names at most this many differing notes of the files after the first (every warning

@@ -1,7 +1,7 @@
 """The whole log's time steps, checked during the pass against the rate read from its first rows.
 
 The sample rate a filter runs at (``--method vqf``, ``--lpf``) is read from the first
-:data:`~sensorframes.recording.SAMPLE_ROWS` time stamps (:func:`sensorframes.recording.fixed_rate`);
+:data:`~sensorframes.log.recording.SAMPLE_ROWS` time stamps (:func:`sensorframes.log.recording.fixed_rate`);
 the whole log is checked as it is read, chunk by chunk in input order: time that goes backwards
 or stands still is bad data at its line (exit 1), and the steps after those first rows further
 than :data:`~sensorframes.timebase.IRREGULAR_TOLERANCE` from the median step are counted (the
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DataError
-from ..recording import SAMPLE_ROWS
+from ..log.recording import SAMPLE_ROWS
 from ..timebase import IRREGULAR_SHARE, IRREGULAR_TOLERANCE, as_numbers
 from ..units import TIME
 

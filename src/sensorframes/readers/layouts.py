@@ -13,7 +13,7 @@ import re
 from collections.abc import Sequence
 
 from ..errors import UsageError
-from ..log_conventions import LayoutFacts
+from ..log.conventions import LayoutFacts
 from ..units import QUANTITIES, parse_unit
 
 TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s", "time_ms", "time_us", "time_ns", "timestamp_us",

@@ -3,10 +3,10 @@ and :func:`read_log`, which reads any layout the command line reads into a
 :class:`~sensorframes.Recording`.
 
 The command line and :func:`read_log` share this path, so they settle a log the same way: the
-:class:`~sensorframes.log_conventions.LayoutFacts` of the reader (a merged Sensor Logger export or a
+:class:`~sensorframes.log.conventions.LayoutFacts` of the reader (a merged Sensor Logger export or a
 ULog knows its own columns and units) or of the header (:func:`.layouts.header_facts`), the first
-:data:`~sensorframes.recording.SAMPLE_ROWS` rows read once (:meth:`LogSource.sample`), and
-:func:`~sensorframes.log_conventions.settle_conventions`.
+:data:`~sensorframes.log.recording.SAMPLE_ROWS` rows read once (:meth:`LogSource.sample`), and
+:func:`~sensorframes.log.conventions.settle_conventions`.
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import DataError, UsageError
-from ..log_conventions import Given, LayoutFacts, Sample, settle_conventions
-from ..recording import SAMPLE_ROWS, Recording
-from ..settle import Missing, Note, Unsettled, info
+from ..log.conventions import Given, LayoutFacts, Sample, settle_conventions
+from ..log.recording import SAMPLE_ROWS, Recording
+from ..log.settle import Missing, Note, Unsettled, info
 from .layouts import header_facts
 from .read import Reader
 
@@ -195,7 +195,7 @@ def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: 
     accel, gyro, mag : column names (three each, or ``"X,Y,Z"``) when the layout is not recognised.
     time : the time column's name.
     axes : the sensor axes' letters (e.g. ``"NWU"``; a phone is ``"ENU"``).
-    accel_sign : ``"gravity"`` or ``"acceleration"`` (see :data:`sensorframes.log_conventions.SIGNS`).
+    accel_sign : ``"gravity"`` or ``"acceleration"`` (see :data:`sensorframes.log.conventions.SIGNS`).
     accel_units, gyro_units, mag_units, time_units : units, names of :mod:`sensorframes.units`.
     mag_axes : the magnetometer's signed permutation into the accelerometer's axes (``"y,x,-z"``).
     location : (latitude, longitude[, altitude km]) in degrees: the magnetic hemisphere, so the
@@ -203,8 +203,8 @@ def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: 
     date : the day of the recording (``datetime.date`` or ``"YYYY-MM-DD"``), for WMM's declination.
 
     What neither these, the layout nor the log's metadata say is taken from the data when the
-    evidence is strong (:mod:`sensorframes.settle`); otherwise
-    :class:`~sensorframes.settle.Unsettled` names every keyword still needed. Needs pyarrow (and
+    evidence is strong (:mod:`sensorframes.log.settle`); otherwise
+    :class:`~sensorframes.log.settle.Unsettled` names every keyword still needed. Needs pyarrow (and
     pyulog for ULog files).
     """
     when = datetime.date.fromisoformat(date) if isinstance(date, str) else date

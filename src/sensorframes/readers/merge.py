@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, UsageError
-from ..log_conventions import LayoutFacts
-from ..settle import Told
+from ..log.conventions import LayoutFacts
+from ..log.settle import Told
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
@@ -131,7 +131,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     """A Sensor Logger export merged into one table: ``(pyarrow.Table, notes, meta, facts)``.
 
     ``raw``: the zip file already open (read from it, not opened again); ``facts`` the
-    :class:`~sensorframes.log_conventions.LayoutFacts` of the export (its columns, units, axes).
+    :class:`~sensorframes.log.conventions.LayoutFacts` of the export (its columns, units, axes).
 
     Columns: ``time`` (int64 ns since the epoch, exact), ``seconds_elapsed``, ``TotalAcceleration
     x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``

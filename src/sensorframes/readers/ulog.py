@@ -29,7 +29,7 @@ import os
 import numpy as np
 
 from ..errors import DataError, UsageError
-from ..log_conventions import LayoutFacts
+from ..log.conventions import LayoutFacts
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
 MAG = tuple(f"magnetometer_ga[{k}]" for k in range(3))
@@ -106,7 +106,7 @@ def read_ulog(path: str | os.PathLike, raw=None):
     """A ULog file as ``(pyarrow.Table, notes, meta, facts)``: ``timestamp`` (int64 us),
     ``gyro_rad[0..2]``, ``accelerometer_m_s2[0..2]``, ``magnetometer_ga[0..2]`` (when the log has a
     magnetometer), ``q[0..3]`` (when it has ``vehicle_attitude``); parsed once, from ``raw`` (the file
-    already open) when given; ``facts`` its :class:`~sensorframes.log_conventions.LayoutFacts` (FRD
+    already open) when given; ``facts`` its :class:`~sensorframes.log.conventions.LayoutFacts` (FRD
     body axes, m/s^2, rad/s, gauss, us; location and date from the GPS topic)."""
     try:
         from pyulog import ULog

@@ -7,7 +7,7 @@ a page, saves it and shows it in Jupyter. This package is never imported by ``im
 plotly is imported only when a page is rendered.
 """
 
-from ..settle import Note
+from ..log.settle import Note
 from .build import ReportBuilder
 from .data import SOURCES, Decimation, Finding, ReportData
 from .html import Report, render, write

@@ -2,7 +2,7 @@
 builder behind ``sensorframes report`` and :meth:`sensorframes.Recording.report`.
 
 Each chunk gives its raw columns (the log's, as read) and its orientation columns (what
-:func:`sensorframes.orientation.orient_block` returned for it). :class:`ReportBuilder` turns them into
+:func:`sensorframes.orient.block.orient_block` returned for it). :class:`ReportBuilder` turns them into
 the page's rows: the angles, the quaternion, seconds since the log's first time stamp, the
 magnetometer in uT in the output frame's sensor axes (raw, and calibrated when a calibration is
 given); a :class:`~sensorframes.report.decimate.RowKeeper` keeps them bounded as they stream.
@@ -17,12 +17,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._inspection_common import norms
-from ..fieldcheck import model_field
 from ..frames import frame as frame_named
-from ..log_conventions import LogConventions
-from ..orientation import ANGLE_COLUMNS, HEADING_COLUMNS, mag_reading
-from ..settle import Origin, warning
+from ..inspection.common import norms
+from ..log.conventions import LogConventions
+from ..log.fieldcheck import model_field
+from ..log.settle import Origin, warning
+from ..orient.block import ANGLE_COLUMNS, HEADING_COLUMNS, mag_reading
 from ..timebase import as_numbers
 from ..units import TIME
 from .data import ANGLE_NAMES, QUATERNION_NAMES, Decimation, Finding, ReportData

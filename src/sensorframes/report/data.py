@@ -14,10 +14,10 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..frames import FRAMES
-from ..settle import Note, Origin, Settled
+from ..log.settle import Note, Origin, Settled
 
 SOURCES = tuple(o.value for o in Origin)
-"""Where a :class:`Finding` comes from (:class:`sensorframes.settle.Origin`): a command-line flag or
+"""Where a :class:`Finding` comes from (:class:`sensorframes.log.settle.Origin`): a command-line flag or
 argument, the recognised layout, the file's own metadata, the numbers of the log, or a documented rule."""
 ANGLE_NAMES = ("roll", "pitch", "yaw", "compass", "tilt", "inclination")
 """The orientation columns of ``sensorframes orient``, in degrees, each an (n,) field of ReportData."""
@@ -33,7 +33,7 @@ class Finding:
     ----------
     item : what the fact is about, e.g. ``"accelerometer sign"``, ``"magnetometer units"``, ``"heading"``.
     value : the fact, e.g. ``"acceleration-positive"``, ``"uT"``, ``"magnetic north"``.
-    source : a :class:`sensorframes.settle.Origin` (its value, one of :data:`SOURCES`, is accepted too).
+    source : a :class:`sensorframes.log.settle.Origin` (its value, one of :data:`SOURCES`, is accepted too).
     confidence : in [0, 1] (inspection's margin score, not a probability), or None where it does not
         apply (a flag, a layout's documented convention).
     evidence : a sentence telling why, e.g. ``"median cos(a, m) -0.935; WMM inclination 66.4 deg"``.
@@ -58,7 +58,7 @@ class Finding:
 
     @classmethod
     def from_settled(cls, item: str, fact: Settled) -> Finding:
-        """The finding of a settled fact (``sensorframes.settle.Settled``): its value (an enum's value),
+        """The finding of a settled fact (``sensorframes.log.settle.Settled``): its value (an enum's value),
         origin, confidence and why."""
         value = getattr(fact.value, "value", fact.value)
         return cls(item, str(value), fact.origin, fact.confidence, fact.why)
@@ -149,7 +149,7 @@ class ReportData:
         What was read and inferred (accelerometer, magnetometer, heading, time, ...), in page order.
     summary : tuple of str
         The run's summary lines (``orient``'s own), shown as they are.
-    notes : tuple of sensorframes.settle.Note
+    notes : tuple of sensorframes.log.settle.Note
         Sentences to show beside the findings (what a run decided or doubts; info or warning).
     row : (n,) int64 or None
         Each row's number in the log (0 for the first), increasing; None when the rows are the log's

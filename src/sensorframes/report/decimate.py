@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .._inspection_common import sample_index
+from ..inspection.common import sample_index
 
 
 def bucket_size(n: int, buckets: int) -> int:
