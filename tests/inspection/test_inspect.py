@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import sensorframes as sf
+from sensorframes.cli.vocabulary import flag
 from sensorframes.inspection import inspect as si
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,6 +29,11 @@ SAMPLE = ROOT / "src" / "sensorframes" / "data" / "xio_sample.csv"
 EXCERPT = ROOT / "tests" / "data" / "xio_sensor_data_excerpt.csv"
 G0 = 9.80665
 UP_NED = np.array([0.0, 0.0, -1.0])
+
+
+def flags_of(found) -> list[str]:
+    """The answers as the command line's flags, value after flag (as `sensorframes inspect` prints them)."""
+    return [word for parameter, value in found.answers() for word in (flag(parameter), value)]
 
 
 def _rodrigues(r: np.ndarray) -> np.ndarray:
@@ -323,7 +329,7 @@ def test_inspect_arrays_finds_every_convention():
     q = _quaternions(s["R"], "ENU", "earth->sensor", "xyzw")
     found = si.inspect_arrays(t, s["accel"] * G0, s["gyro"], _raw_mag(s["mag"], "y,x,-z") * 1000, q,
                               hemisphere="north")
-    assert found.flags() == ["--accel-units", "m/s^2", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
+    assert flags_of(found) == ["--accel-units", "m/s^2", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
                              "--mag-units", "nT", "--mag-axes", "y,x,-z", "--time-units", "ns"]
     out = json.loads(json.dumps(found.to_dict(), allow_nan=False))
     assert out["rows"] == len(t) and out["rate_hz"] == pytest.approx(100.0)
@@ -341,7 +347,7 @@ def test_inspect_arrays_skips_missing_values():
         column[::97] = np.nan
     t[0] = t[500] = np.nan
     found = si.inspect_arrays(t, a, g, m, q, hemisphere="north")
-    assert found.flags() == ["--accel-units", "g", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
+    assert flags_of(found) == ["--accel-units", "g", "--accel-sign", "acceleration", "--gyro-units", "rad/s",
                              "--mag-units", "uT", "--mag-axes", "x,y,z", "--time-units", "s"]
     assert found.orientation.earth == "NED"
 
@@ -351,7 +357,7 @@ def test_inspect_arrays_static_log_without_magnetometer():
     found = si.inspect_arrays(s["t"], s["accel"], np.degrees(s["gyro"]))
     assert found.accelerometer.units == "g" and found.accelerometer.sign is None
     assert found.gyroscope.units is None and found.magnetometer is None and found.orientation is None
-    assert found.flags() == ["--accel-units", "g", "--time-units", "s"]
+    assert flags_of(found) == ["--accel-units", "g", "--time-units", "s"]
 
 
 def test_inspect_arrays_without_established_mag_axes_keeps_the_sign_an_assumption():
@@ -359,7 +365,7 @@ def test_inspect_arrays_without_established_mag_axes_keeps_the_sign_an_assumptio
     found = si.inspect_arrays(accel=s["accel"], mag=s["mag"], hemisphere="north")
     assert found.accelerometer.sign == "acceleration"
     assert found.accelerometer.evidence["sign"]["mag_axes_assumed"] is True
-    assert "--accel-sign" not in found.flags()
+    assert "--accel-sign" not in flags_of(found)
     with pytest.raises(ValueError, match="differ in length"):
         si.inspect_arrays(accel=s["accel"], mag=s["mag"][:-1])
 
@@ -386,10 +392,10 @@ def test_real_excerpt_5_hz():
     assert found.gyroscope.units == "deg/s"
     # 0.2 s steps are 5 Hz in s or 5 kHz in ms: only the gyroscope (assumed rad/s or deg/s) settles it
     assert found.time.unit == "s" and found.time.confidence < si.STRONG
-    assert found.flags() == ["--accel-units", "g", "--accel-sign", "acceleration", "--mag-units", "uT",
+    assert flags_of(found) == ["--accel-units", "g", "--accel-sign", "acceleration", "--mag-units", "uT",
                              "--mag-axes", "x,y,z"]
     hinted = si.inspect_arrays(d["t"], d["accel"], d["gyro"], d["mag"], hemisphere="north", time_unit="s")
-    assert "--gyro-units" in hinted.flags() and "--time-units" in hinted.flags()
+    assert "--gyro-units" in flags_of(hinted) and "--time-units" in flags_of(hinted)
 
 
 @pytest.mark.parametrize("text", ["x,y,z", "y,x,-z", "-z,x,-y", "+y,-x,z"])

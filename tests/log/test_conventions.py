@@ -47,9 +47,9 @@ def test_plain_layout_refuses_what_nothing_says_all_at_once(axes):
     with pytest.raises(Unsettled) as exc:
         settle(header)
     assert isinstance(exc.value, DataError)
-    assert {m.flag for m in exc.value.missing} == {"--axes", "--accel-sign", "--accel-units", "--mag-axes",
-                                                   "--gyro-units"}
-    assert "--mag-units" not in str(exc.value)  # the orientation reads only the field's direction
+    assert {m.parameter for m in exc.value.missing} == {"axes", "accel_sign", "accel_units", "mag_axes",
+                                                        "gyro_units"}
+    assert "mag_units" not in str(exc.value)  # the orientation reads only the field's direction
     assert "a phone is ENU" in str(exc.value)
     conv = settle(header, axes=axes, accel_sign="gravity", accel_units="g", mag_units="uT",
                   mag_axes="x,y,z", fused=False)
@@ -61,7 +61,7 @@ def test_plain_layout_refuses_what_nothing_says_all_at_once(axes):
 def test_plain_layout_gyroscope_units_are_never_assumed():
     names = ["t", "ax", "ay", "az", "mx", "my", "mz", "gx", "gy", "gz"]
     given = dict(axes="NED", accel_sign="gravity", accel_units="g", mag_units="uT", mag_axes="x,y,z")
-    with pytest.raises(Unsettled, match="--gyro-units"):
+    with pytest.raises(Unsettled, match="gyro_units="):
         settle(names, **given)  # fusion needs the units
     assert settle(names, gyro_units="rad/s", **given).gyro.units.value == "rad/s"
     # the eCompass does not read it: not settled, and not guessed; a flag settles it (for a calibration's evidence)
@@ -81,7 +81,7 @@ def test_named_columns_and_mixed_header_units():
     with pytest.raises(UsageError, match="different units"):
         header_facts(["Accelerometer X (g)", "Accelerometer Y (g)", "Accelerometer Z (m/s^2)",
                       "Magnetometer X (uT)", "Magnetometer Y (uT)", "Magnetometer Z (uT)"])
-    with pytest.raises(ValueError, match="--accel-units"):
+    with pytest.raises(ValueError, match="accel_units="):
         settle(XIO_HEADER, accel_units="furlong")
 
 

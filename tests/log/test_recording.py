@@ -289,8 +289,8 @@ def test_what_nothing_settles_is_refused_naming_every_keyword():
     with pytest.raises(Unsettled) as exc:
         sf.read_log(path, time_units="s")
     text = str(exc.value)
-    flags = {m.flag for m in exc.value.missing}
-    assert "axes=" in flags and flags <= {"axes=", "accel_sign=", "accel_units=", "gyro_units=", "mag_axes="}
+    names = {m.parameter for m in exc.value.missing}
+    assert "axes" in names and names <= {"axes", "accel_sign", "accel_units", "gyro_units", "mag_axes"}
     assert "accel_sign=" in text and "--accel-sign" not in text
     assert "location=" in text and "--" not in text  # the reasons' own advice too ("give location= LAT,LON")
 

@@ -59,5 +59,5 @@ def test_blocks_give_the_whole_runs_columns(frame):
 
 def test_the_ecompass_refuses_both():
     for flag in ("linear_acceleration", "vqf_state"):
-        with pytest.raises(ValueError, match=f"{flag}=True.*needs gyro-aided fusion"):
+        with pytest.raises(ValueError, match=f"{flag}=.*needs gyro-aided fusion"):
             OrientSettings(method=Method.ECOMPASS, **{flag: True})

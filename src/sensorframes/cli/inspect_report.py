@@ -17,6 +17,7 @@ import json
 import math
 
 from .inspect import STRONG, Findings
+from .vocabulary import flag
 
 
 def _part(finding, columns, header_unit: str | None = None) -> dict | None:
@@ -42,7 +43,7 @@ def flags_of(f: Findings) -> list[str]:
             out += ["--gyro", ",".join(c.gyro)]
         if c.time:
             out += ["--time", c.time]
-    return out + f.inspection.flags()
+    return out + [word for parameter, value in f.inspection.answers() for word in (flag(parameter), value)]
 
 
 def to_json(f: Findings, label: str) -> str:

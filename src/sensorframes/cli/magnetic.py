@@ -206,11 +206,11 @@ def auto(reader: Reader, conv, rate_hz: float | None) -> tuple[sf.MagCalibration
         cal = sf.calibrate_magnetometer(rows.mag, "auto", units=units, **evidence_inputs(rows, rate_hz, model))
     except sf.CalibrationRefused as exc:
         return None, [settle.info(f"magnetometer:    raw (--mag-cal auto kept no calibration, on {rows.kept} of "
-                                  f"{rows.read} rows: {refusals(exc)})", "--mag-cal")]
+                                  f"{rows.read} rows: {refusals(exc)})", "mag_cal")]
     lines = [f"magnetometer:    calibrated (--mag-cal auto: model {cal.model} kept on the evidence, fitted on "
              f"{rows.kept} of {rows.read} rows; field {cal.field:.2f} {units}, fit error {cal.fit_error:.2f}%, "
              f"coverage {100 * cal.coverage:.0f}%; {model_why})"]
-    return cal, [settle.info(line, "--mag-cal") for line in lines + figure_lines(cal.evidence)]
+    return cal, [settle.info(line, "mag_cal") for line in lines + figure_lines(cal.evidence)]
 
 
 def refusals(refused: sf.CalibrationRefused, full: bool = False) -> str:
@@ -234,10 +234,10 @@ def score(reader: Reader, conv, cal: sf.MagCalibration, rate_hz: float | None, p
     model, _ = field_model(conv)
     evidence = sf.score_calibration(cal, rows.mag, units=conv.mag.units.value,
                                     **evidence_inputs(rows, rate_hz, model))
-    notes = [settle.info(line, "--mag-cal") for line in figure_lines(evidence)]
+    notes = [settle.info(line, "mag_cal") for line in figure_lines(evidence)]
     if not evidence.helps:
         notes.insert(0, settle.warning(f"the calibration {path} does not help on this log (applied as asked): "
-                                       f"{evidence.why}", "--mag-cal"))
+                                       f"{evidence.why}", "mag_cal"))
     return notes
 
 

@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import DataError, UsageError
-from . import commands, interrupts
+from . import commands, interrupts, vocabulary
 from .messages import one_line
 from .parser import build_parser
 
@@ -240,7 +240,8 @@ def _dispatch(args, prog: str) -> int:
     """Run the command; every failure is one line on stderr and an exit code."""
     try:
         _check_stop()  # a signal that came while importing
-        code = RUNNERS[args.command](args)
+        with vocabulary.flags_spoken():  # the core's messages name this interface's flags
+            code = RUNNERS[args.command](args)
     except BaseException as exc:  # noqa: BLE001 - every way out is one line and an exit code
         return _report_failure(exc, prog)
     stopped = _STOP["signal"]

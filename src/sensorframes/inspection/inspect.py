@@ -3,7 +3,7 @@
 Every answer comes with its evidence and a confidence; what the data cannot settle is None (with the
 reason in the evidence), never a guess. ``confidence`` is a margin score in [0, 1], not a
 probability: 1 when the evidence is far from every decision boundary, 0 when it sits on one or is
-missing. Facts at or above 0.8 (``STRONG``) become command-line flags (`Inspection.flags`); facts
+missing. Facts at or above 0.8 (``STRONG``) become given values (`Inspection.answers`); facts
 that rest on an assumption (the magnetic hemisphere, the magnetometer's axes) stay below it.
 
 NumPy only. Large logs are sampled (at most 50,000 rows per statistic; the time column is read whole),
@@ -76,35 +76,36 @@ class Inspection:
             out[name] = None if part is None else part.to_dict()
         return out
 
-    def flags(self, threshold: float = STRONG) -> list[str]:
-        """``sensorframes orient`` flags for the facts found with confidence >= ``threshold``.
+    def answers(self, threshold: float = STRONG) -> list[tuple[str, str]]:
+        """The facts found with confidence >= ``threshold``, as (parameter, value) pairs: the keywords of
+        :func:`sensorframes.read_log` (and the command line's flags of the same names) that state them.
 
-        E.g. ``["--accel-units", "g", "--accel-sign", "acceleration", "--gyro-units", "deg/s",
-        "--mag-units", "uT", "--mag-axes", "x,y,z", "--time-units", "s"]``.
+        E.g. ``[("accel_units", "g"), ("accel_sign", "acceleration"), ("gyro_units", "deg/s"),
+        ("mag_units", "uT"), ("mag_axes", "x,y,z"), ("time_units", "s")]``.
 
         Parameters
         ----------
         threshold : float
-            Confidence in [0, 1] a fact needs to become a flag; default ``STRONG`` (0.8). Facts
+            Confidence in [0, 1] a fact needs to be given; default ``STRONG`` (0.8). Facts
             resting on an assumption (hemisphere, magnetometer axes) are capped below it.
 
         Returns
         -------
-        list of str
-            Flag, value, flag, value, ...: in this order ``--accel-units``, ``--accel-sign``,
-            ``--gyro-units``, ``--mag-units``, ``--mag-axes``, ``--time-units``, each only where
-            its answer is known and confident enough; empty when nothing is.
+        list of (str, str)
+            In this order ``accel_units``, ``accel_sign``, ``gyro_units``, ``mag_units``, ``mag_axes``,
+            ``time_units``, each only where its answer is known and confident enough; empty when
+            nothing is.
         """
-        out: list[str] = []
+        out: list[tuple[str, str]] = []
         a, g, m, t = self.accelerometer, self.gyroscope, self.magnetometer, self.time
-        for finding, answer, confidence, flag in ((a, "units", "units_confidence", "--accel-units"),
-                                                  (a, "sign", "sign_confidence", "--accel-sign"),
-                                                  (g, "units", "confidence", "--gyro-units"),
-                                                  (m, "units", "units_confidence", "--mag-units"),
-                                                  (m, "remap", "remap_confidence", "--mag-axes"),
-                                                  (t, "unit", "confidence", "--time-units")):
+        for finding, answer, confidence, parameter in ((a, "units", "units_confidence", "accel_units"),
+                                                       (a, "sign", "sign_confidence", "accel_sign"),
+                                                       (g, "units", "confidence", "gyro_units"),
+                                                       (m, "units", "units_confidence", "mag_units"),
+                                                       (m, "remap", "remap_confidence", "mag_axes"),
+                                                       (t, "unit", "confidence", "time_units")):
             if finding is not None and getattr(finding, answer) and getattr(finding, confidence) >= threshold:
-                out += [flag, getattr(finding, answer)]
+                out.append((parameter, getattr(finding, answer)))
         return out
 
 

@@ -5,7 +5,7 @@ Three inputs meet here: what the caller gives (:class:`Given`: command-line flag
 from a reader), and what the data show (an :class:`~sensorframes.inspection.inspect.Inspection` of a sample of
 rows). :func:`settle_conventions` applies the rule of :mod:`sensorframes.log.settle` to each fact and
 returns :class:`LogConventions`, or raises :class:`~sensorframes.log.settle.Unsettled` naming every
-flag still needed. NumPy only.
+parameter still needed (:func:`~sensorframes.log.settle.spell` names each as the interface does). NumPy only.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from ..inspection import inspect as inspection
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 from . import fieldcheck
 from .fieldcheck import model_field
-from .settle import CONTRADICTS, Missing, Note, Origin, Settled, Settler, Told, info, warning
+from .settle import CONTRADICTS, Missing, Note, Origin, Settled, Settler, Told, info, spell, warning
 
 SIGNS = ("gravity", "acceleration")
 """Accelerometer sign conventions, as ``Frame.accelerometer``: gravity-positive (a still sensor reads +1 g
@@ -207,9 +207,9 @@ def check_arrangement(text: str) -> str:
     return ",".join(p.strip().lower().lstrip("+") for p in text.split(","))
 
 
-def _choice(given: str | None, known, flag: str) -> str | None:
+def _choice(given: str | None, known, parameter: str) -> str | None:
     if given is not None and given not in known:
-        raise ValueError(f"{flag}: {given!r} not known; give {flag} {'|'.join(known)}")
+        raise ValueError(f"{spell(parameter)}: {given!r} not known; give {spell(parameter)} {'|'.join(known)}")
     return given
 
 
@@ -229,7 +229,7 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
     """("north" | "south" | None, how it was told) for a (lat, lon) in degrees: from the WMM inclination
     there (the geomag extra), else the latitude's sign where |latitude| >= 30."""
     if location is None:
-        return None, "not given: northern magnetic hemisphere assumed (give --location LAT,LON)"
+        return None, f"not given: northern magnetic hemisphere assumed (give {spell('location')} LAT,LON)"
     lat, lon = location
     found = model_field(lat, lon, None)
     if found is None:
@@ -246,7 +246,7 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
 def place_of(given: Given, facts: LayoutFacts, sample: Sample | None) -> tuple[Settled | None, tuple | None]:
     """Where the log was recorded: (a settled (lat, lon, alt km) or None, the per-row GPS columns or None)."""
     if given.location is not None:
-        return Settled(tuple(given.location), Origin.FLAG, "--location"), facts.position
+        return Settled(tuple(given.location), Origin.FLAG, spell("location")), facts.position
     if facts.location is not None:
         lat, lon = facts.location[:2]
         why = facts.from_metadata.get("location", "the log's own location")
@@ -281,20 +281,20 @@ NOTHING = inspection.Inspection(0, None)
 """The inspection of no data: every fact undetermined."""
 
 AXES_CHOICES = "LETTERS (the device's x, y, z as earth directions when at rest: a phone is ENU, x-io NWU)"
-"""What ``--axes`` takes, as refusals name it."""
+"""What the ``axes`` parameter takes, as refusals name it."""
 
 
 def _axes(settler: Settler, given: Given, facts: LayoutFacts, needed: bool) -> Settled | None:
     """The sensor axes: a flag, else a layout that states them; never assumed (missing when needed)."""
     if given.axes is not None:
-        return Settled(check_axes(given.axes), Origin.FLAG, "--axes")
+        return Settled(check_axes(given.axes), Origin.FLAG, spell("axes"))
     if facts.axes is not None:
         origin = Origin.METADATA if "axes" in facts.from_metadata else Origin.LAYOUT
         return Settled(facts.axes, origin, facts.from_metadata.get("axes", f"the {facts.name} layout"))
     if needed:
         why = ("the columns are named by flags" if facts.name == "columns"
                else f"the {facts.name} layout names the columns, not the device's axes")
-        settler.missing.append(Missing("sensor axes", why, "--axes", AXES_CHOICES))
+        settler.missing.append(Missing("sensor axes", why, "axes", AXES_CHOICES))
     return None
 
 
@@ -309,7 +309,7 @@ def _told_sign(settler: Settler, facts: LayoutFacts, dip: Told | None) -> Told |
     for other in told:
         if other.value != best.value and other.confidence >= CONTRADICTS:
             settler.notes.append(warning(f"accelerometer sign: {best.why} says {best.value}, but {other.why} says "
-                                         f"{other.value} (confidence {other.confidence:.2f})", "--accel-sign"))
+                                         f"{other.value} (confidence {other.confidence:.2f})", "accel_sign"))
     return best
 
 
@@ -322,10 +322,10 @@ def _with_why(fact: Settled | None, facts: LayoutFacts, key: str) -> Settled | N
 
 def date_of(given: Given, facts: LayoutFacts, sample: Sample | None, time_unit: Settled | None,
             insp: inspection.Inspection) -> Settled | None:
-    """The day of the recording: ``--date``, else the metadata's, else the first value of a date-time
+    """The day of the recording: the given ``date``, else the metadata's, else the first value of a date-time
     column, else the first stamp of an epoch time base (UTC)."""
     if given.date is not None:
-        return Settled(given.date, Origin.FLAG, "--date")
+        return Settled(given.date, Origin.FLAG, spell("date"))
     if facts.date is not None:
         return Settled(facts.date, Origin.METADATA, facts.from_metadata.get("date", "the log's metadata"))
     if sample is not None and facts.date_column in sample.columns:
@@ -372,11 +372,11 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
     axes_needed : the sensor axes matter (they always do for an orientation); they come from a flag
         or a layout that states them, never from a default.
     """
-    for value, known, flag in ((given.accel_units, ACCELERATION.units, "--accel-units"),
-                               (given.mag_units, MAGNETIC_FIELD.units, "--mag-units"),
-                               (given.gyro_units, ANGULAR_RATE.units, "--gyro-units"),
-                               (given.accel_sign, SIGNS, "--accel-sign")):
-        _choice(value, known, flag)
+    for value, known, parameter in ((given.accel_units, ACCELERATION.units, "accel_units"),
+                                    (given.mag_units, MAGNETIC_FIELD.units, "mag_units"),
+                                    (given.gyro_units, ANGULAR_RATE.units, "gyro_units"),
+                                    (given.accel_sign, SIGNS, "accel_sign")):
+        _choice(value, known, parameter)
     cols = _columns(facts, given, fused)
     settler = Settler(facts.notes)
     axes = _axes(settler, given, facts, axes_needed)
@@ -394,7 +394,7 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
                                                              hemisphere=hemisphere), hemisphere_why)
     told_sign = _told_sign(settler, facts, told_sign)
     header = {s: u for s, u in facts.units.items() if getattr(given, s, None) is None}
-    a_units = settler.settle("accelerometer units", "--accel-units", "|".join(ACCELERATION.units),
+    a_units = settler.settle("accelerometer units", "accel_units", "|".join(ACCELERATION.units),
                              given=given.accel_units, implied=header.get("accel"), told=told_a_units)
     m_units = arrangement = None
     if cols["mag"]:
@@ -402,18 +402,18 @@ def settle_conventions(facts: LayoutFacts, given: Given, sample: Sample | None, 
         m_units = _mag_units(settler, given, header, told_m_units, mag_units_needed)
         arrangement = _arrangement(settler, given, given_arrangement, implied_arrangement, told_arrangement)
     meta_sign = "accel_sign" in facts.from_metadata
-    sign = settler.settle("accelerometer sign", "--accel-sign", "|".join(SIGNS), given=given.accel_sign,
+    sign = settler.settle("accelerometer sign", "accel_sign", "|".join(SIGNS), given=given.accel_sign,
                           implied=facts.accel_sign if given.axes is None or meta_sign else None,
                           implied_origin=Origin.METADATA if meta_sign else Origin.LAYOUT, told=told_sign)
     g_units = None
     if cols["all_gyro"]:  # read by fusion: required; else (the eCompass does not read it) settled by a flag or
         # the layout, never guessed, for what else reads it (a magnetometer calibration's gyroscope evidence)
         fused_gyro = bool(cols["gyro"])
-        g_units = settler.settle("gyroscope units", "--gyro-units", "|".join(ANGULAR_RATE.units),
+        g_units = settler.settle("gyroscope units", "gyro_units", "|".join(ANGULAR_RATE.units),
                                  given=given.gyro_units, implied=header.get("gyro"),
                                  told=_told_gyro(insp) if fused_gyro else None, required=fused_gyro)
     t = insp.time
-    t_unit = settler.settle("time units", "--time-units", "s|ms|us|ns", given=given.time_units,
+    t_unit = settler.settle("time units", "time_units", "s|ms|us|ns", given=given.time_units,
                             implied=facts.time_unit,
                             told=Told(t.unit, t.confidence, t.evidence.get("reason", "")) if t is not None else None,
                             required=False) if cols["time"] else None
@@ -448,27 +448,27 @@ def field_notes(sample: Sample, cols: dict, sign: str, arrangement: str, units: 
     where = f"at ({place.value[0]:.4g}, {place.value[1]:.4g}; {place.why})"
     if found.suspect:
         return [warning(f"magnetometer: {found.describe()} {where}: {found.why}; the heading rests on a disturbed, "
-                        "uncalibrated or misarranged magnetometer (--mag-cal auto, --mag-axes)", "--mag-cal")]
+                        f"uncalibrated or misarranged magnetometer ({spell('mag_cal')} auto, {spell('mag_axes')})", "mag_cal")]
     return [info(f"magnetometer: {found.describe()} {where}: consistent with the Earth's field")]
 
 
 def _arrangement(settler: Settler, given: Given, given_arrangement, implied_arrangement,
                  told: Told | None) -> Settled | None:
-    """The magnetometer's axes arrangement: a flag, the layout, strong evidence; with ``--axes`` (which
+    """The magnetometer's axes arrangement: a flag, the layout, strong evidence; with ``axes`` (which
     labels every sensor) the accelerometer's own unless the data say otherwise."""
     if given_arrangement is None and implied_arrangement is None and given.axes is not None and not (
             told and told.value is not None and told.confidence >= inspection.STRONG):
-        settler.notes.append(info("magnetometer axes: the accelerometer's (--axes labels every sensor; "
-                                  "--mag-axes for one that is not aligned)", "--mag-axes"))
-        return Settled("x,y,z", Origin.FLAG, "--axes labels every sensor; --mag-axes for one that is not aligned")
-    return settler.settle("magnetometer axes", "--mag-axes", "x,y,z (aligned) or e.g. y,x,-z",
+        every = f"{spell('axes')} labels every sensor; {spell('mag_axes')} for one that is not aligned"
+        settler.notes.append(info(f"magnetometer axes: the accelerometer's ({every})", "mag_axes"))
+        return Settled("x,y,z", Origin.FLAG, every)
+    return settler.settle("magnetometer axes", "mag_axes", "x,y,z (aligned) or e.g. y,x,-z",
                           given=given_arrangement, implied=implied_arrangement, told=told)
 
 
 def _mag_units(settler: Settler, given: Given, header: dict, told: Told | None, needed: bool) -> Settled:
     """The magnetometer's units; when nothing tells them and nothing needs them, ``"unknown"``."""
     trial = Settler()
-    units = trial.settle("magnetometer units", "--mag-units", "|".join(MAGNETIC_FIELD.units), given=given.mag_units,
+    units = trial.settle("magnetometer units", "mag_units", "|".join(MAGNETIC_FIELD.units), given=given.mag_units,
                          implied=header.get("mag"), told=told)
     settler.notes += trial.notes
     if units is not None:
@@ -477,5 +477,5 @@ def _mag_units(settler: Settler, given: Given, header: dict, told: Told | None, 
         settler.missing += trial.missing
         return Settled("unknown", Origin.RULE)
     settler.notes.append(info("magnetometer units: not known from the header or the data; the orientation does "
-                              "not depend on them (--mag-units to state them)", "--mag-units"))
+                              f"not depend on them ({spell('mag_units')} to state them)", "mag_units"))
     return Settled("unknown", Origin.RULE, "the orientation reads only the field's direction")

@@ -28,6 +28,7 @@ from ..conversion import convert_vector
 from ..euler import Angles
 from ..frames import Frame
 from ..log.conventions import LogConventions
+from ..log.settle import spell
 from ..quaternion import matrix_from_quaternion, quaternion_from_matrix
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, convert
 
@@ -93,7 +94,7 @@ class OrientSettings:
     def __post_init__(self) -> None:
         for name, words in (("linear_acceleration", "the linear acceleration"), ("vqf_state", "VQF's state")):
             if getattr(self, name) and not self.method.fused:
-                raise ValueError(f"{words} (--{name.replace('_', '-')}, {name}=True) needs gyro-aided fusion "
+                raise ValueError(f"{words} ({spell(name)}) needs gyro-aided fusion "
                                  f"(method vqf or vqf-offline), not {self.method.value}: the eCompass has no "
                                  "filter state and takes its vertical from the accelerometer itself")
 
@@ -134,7 +135,7 @@ def _stack(block: Mapping[str, object], names) -> np.ndarray:
 
 def _axes(conv: LogConventions) -> str:
     if conv.axes is None:
-        raise ValueError("the sensor axes of this log are not known: give --axes (axes= to read_log)")
+        raise ValueError(f"the sensor axes of this log are not known: give {spell('axes')}")
     return conv.axes.value
 
 

@@ -13,9 +13,10 @@ import csv
 import numpy as np
 
 from ..errors import UsageError
+from ..log.settle import spell
 
 DELIMITERS = {",": ",", ";": ";", "\t": "\t", "tab": "\t", "\\t": "\t", "|": "|"}
-"""``--delimiter`` spellings and the character each one means."""
+"""The ``delimiter`` parameter's spellings and the character each one means."""
 
 
 def delimiter_of(text: str, given: str | None = None) -> str:
@@ -23,7 +24,7 @@ def delimiter_of(text: str, given: str | None = None) -> str:
     tab, ``|`` that splits the header line ``text`` into the most fields (``,`` on a tie)."""
     if given is not None:
         if given not in DELIMITERS:
-            raise UsageError(f"--delimiter must be one of , ; tab |, got {given!r}")
+            raise UsageError(f"{spell('delimiter')} must be one of , ; tab |, got {given!r}")
         return DELIMITERS[given]
     counts = {}
     for d in (",", ";", "\t", "|"):
@@ -38,7 +39,7 @@ def delimiter_hint(names) -> str:
     """Advice for a header read as one column: its fields may be separated by another character."""
     if len(names) != 1:
         return ""
-    return " (one column only: if its fields are separated by another character than , ; tab |, give --delimiter)"
+    return f" (one column only: if its fields are separated by another character than , ; tab |, give {spell('delimiter')})"
 
 
 def _trimmed_strings(arr):

@@ -13,6 +13,7 @@ import re
 from collections.abc import Sequence
 
 from ..errors import UsageError
+from ..log.settle import spell
 from ..log.conventions import LayoutFacts
 from ..units import QUANTITIES, parse_unit
 
@@ -106,7 +107,7 @@ LAYOUTS: tuple[Layout, ...] = (
            accel_sign=None, units={},
            description="phyphox: 'Time (s)', 'Acceleration x (m/s^2)', 'Gyroscope x (rad/s)', 'Magnetic field x "
                        f"(µT)' (capitalisation varies); {_PHONE}; units read from the names; sign told by the data "
-                       "or --accel-sign"),
+                       "or the accel_sign parameter"),
     Layout("sensorlog", r"(?P<sensor>accelerometerAcceleration|gyroRotation|magnetometer)(?P<axis>[XYZ])"
                         r"(?:\((?P<unit>[^)]*)\))?",
            {"accelerometeracceleration": "accel", "gyrorotation": "gyro", "magnetometer": "mag"}, axes="ENU",
@@ -135,12 +136,12 @@ LAYOUTS: tuple[Layout, ...] = (
             "gyroscope": "gyro", "mag": "mag", "magn": "mag", "magnetometer": "mag"},
            axes=None, accel_sign=None, units={}, mag_axes=None,
            description="accel_x,accel_y,accel_z,gyro_x,...,mag_x,... (acc_/gyr_/magn_ too, optional '(unit)'): "
-                       "the output frame's axes unless --axes; units, sign and magnetometer axes told by the data "
-                       "or by flags"),
+                       "the output frame's axes unless the axes parameter; units, sign and magnetometer axes told by "
+                       "the data or by parameters"),
     Layout("plain", r"(?i:(?P<sensor>[agm])(?P<axis>[xyz]))", {"a": "accel", "g": "gyro", "m": "mag"},
            axes=None, accel_sign=None, units={}, mag_axes=None,
-           description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes unless --axes; "
-                       "units, sign and magnetometer axes told by the data or by flags"),
+           description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes unless the axes "
+                       "parameter; units, sign and magnetometer axes told by the data or by parameters"),
 )
 """The layouts recognised, in order of preference."""
 
@@ -210,7 +211,7 @@ def position_columns(names: Sequence[str]) -> tuple[str, str] | None:
 
 def _one_unit(units: tuple[str, ...], sensor: str, label: str) -> str | None:
     """The unit all of a sensor's columns name (None: none names one); mixed or unknown units are refused."""
-    flag = {"accel": "--accel-units", "gyro": "--gyro-units", "mag": "--mag-units"}[sensor]
+    flag = spell(f"{sensor}_units")
     quantity = QUANTITIES[sensor]
     if not any(units):
         return None
@@ -234,7 +235,8 @@ def header_facts(names: Sequence[str], label: str = "input", *, named: bool = Fa
         hit = recognise(names, require)
     except AmbiguousColumns as exc:
         if not named:
-            raise UsageError(f"{label}: {exc}; name the columns with --accel X,Y,Z --mag X,Y,Z") from None
+            raise UsageError(f"{label}: {exc}; name the columns with {spell('accel')} X,Y,Z "
+                             f"{spell('mag')} X,Y,Z") from None
         hit = None
     time = time_column(names)
     common = dict(time=time, time_unit=time_unit(time), position=position_columns(names),

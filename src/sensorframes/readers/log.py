@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import os
-import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,7 +21,7 @@ import numpy as np
 from ..errors import DataError, UsageError
 from ..log.conventions import Given, LayoutFacts, Sample, settle_conventions
 from ..log.recording import SAMPLE_ROWS, Recording
-from ..log.settle import Missing, Note, Unsettled, info
+from ..log.settle import Note, info
 from .layouts import header_facts
 from .read import Reader
 
@@ -161,18 +160,6 @@ class LogSource:
         return self._read(numeric, time, None, (facts.date_column,) if facts.date_column else ())
 
 
-def python_names(exc: Unsettled) -> Unsettled:
-    """The same refusal naming :func:`read_log`'s keywords (``accel_sign=``) instead of flags."""
-    def name(flag: str) -> str:
-        return flag.lstrip("-").replace("-", "_") + "="
-
-    def named(text: str) -> str:  # a flag the reason mentions ("give --location LAT,LON") too
-        return re.sub(r"--([a-z][a-z-]*)", lambda found: name(found.group(1)), text)
-
-    missing = [Missing(m.what, named(m.why), name(m.flag), m.choices) for m in exc.missing]
-    return Unsettled(missing, exc.path, "a recording")
-
-
 def _names(value, n: int, keyword: str) -> tuple[str, ...] | None:
     if value is None:
         return None
@@ -219,10 +206,7 @@ def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: 
             raise UsageError(f"{path}: no accelerometer columns recognised; columns found: "
                              f"{', '.join(repr(n) for n in source.names)}; name them with accel=, gyro=, mag=")
         sample = source.sample(facts, given)
-        try:
-            conv = settle_conventions(facts, given, sample, label=str(path), fused=True)
-        except Unsettled as exc:
-            raise python_names(exc) from None
+        conv = settle_conventions(facts, given, sample, label=str(path), fused=True, what="a recording")
         data = source.read_all(facts, given)
     notes: tuple[Note, ...] = ()
     if source.skipped:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import DataError, UsageError
 from ..log.conventions import LayoutFacts
-from ..log.settle import Told
+from ..log.settle import Told, spell
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
@@ -124,7 +124,7 @@ def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.nd
         raise DataError("Sensor Logger's Accelerometer.csv excludes gravity; the orientation needs "
                         "TotalAcceleration.csv (Android) or Gravity.csv (iOS) as well", label)
     raise UsageError(f"{label}: a folder or zip, but not a Sensor Logger export (no TotalAcceleration.csv or "
-                     "Accelerometer.csv); folders of Parquet files need --engine dask")
+                     f"Accelerometer.csv); folders of Parquet files need {spell('engine')} dask")
 
 
 def read_sensor_logger(path: str | os.PathLike, raw=None):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..frames import FRAMES
+from ..log.settle import spell
 from . import figures
 from .data import Finding, ReportData
 from .decimate import bucket_size
@@ -113,7 +114,7 @@ def _notes(data: ReportData) -> str:
     if not data.notes:
         return ""
     items = "".join(f"<li class=\"{n.level.value}\">{html.escape(n.message)}"
-                    + (f" (<code>{html.escape(n.flag)}</code>)" if n.flag else "") + "</li>" for n in data.notes)
+                    + (f" (<code>{html.escape(spell(n.parameter))}</code>)" if n.parameter else "") + "</li>" for n in data.notes)
     return f"<ul class=\"notes\">{items}</ul>"
 
 
