@@ -6,6 +6,11 @@ are global->sensor (``v_sensor = R @ v_global``), quaternions are scalar first w
 every angle is in degrees.
 """
 
+import datetime
+import os
+import textwrap
+from collections.abc import Sequence
+
 from . import ecompass, errors, geomag, quaternion, units
 from .acceleration import LinearAcceleration, linear_acceleration
 from .calibration.evidence import CalibrationEvidence, Verdict, score_calibration
@@ -18,6 +23,7 @@ from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
 from .geomag import declination
 from .inspection.inspect import Inspection, inspect_arrays
+from .log.given import keywords_doc
 from .log.recording import OrientationTable, Recording
 from .log.settle import Origin
 from .orient.fusion import FusionResult, FusionStream, fuse
@@ -36,12 +42,37 @@ from .rotation import is_rotation, orthonormalize
 __version__ = "0.1.0"
 
 
-def read_log(path, **given) -> Recording:
-    """Read a sensor log into a :class:`Recording` (see :func:`sensorframes.readers.log.read_log` for
-    the keywords). Imports the readers (pyarrow, and pyulog for ULog files) only when called."""
-    from .readers.log import read_log as read
+def read_log(path: str | os.PathLike, *, accel: str | Sequence[str] | None = None,
+             gyro: str | Sequence[str] | None = None, mag: str | Sequence[str] | None = None,
+             time: str | None = None, axes: str | None = None, accel_sign: str | None = None,
+             accel_units: str | None = None, gyro_units: str | None = None, mag_units: str | None = None,
+             mag_axes: str | None = None, time_units: str | None = None,
+             location: str | Sequence[float] | None = None, date: str | datetime.date | None = None,
+             delimiter: str | None = None) -> Recording:
+    """Read a sensor log of any layout the command line reads into a :class:`Recording`.
 
-    return read(path, **given)
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV (``,``, ``;``, tab), CSV.gz or Parquet file, a Sensor Logger folder or zip, a PX4 ULog.
+{given}
+    delimiter : {{",", ";", "tab", "|"}}, optional
+        The CSV field delimiter (default: sniffed from the header line).
+
+    What neither these, the layout nor the log's metadata say is taken from the data when the
+    evidence is strong (:mod:`sensorframes.log.settle`); otherwise
+    :class:`~sensorframes.log.settle.Unsettled` names every keyword still needed. A value that
+    cannot be meant (a latitude of 95, axes that are not right-handed) is refused, naming its
+    keyword, with ValueError. Imports the readers (pyarrow, and pyulog for ULog files) only when called.
+    """
+    stated = {name: value for name, value in locals().items() if name not in ("path", "delimiter")}
+    from .log.given import given_facts
+    from .readers.log import read_recording
+
+    return read_recording(path, given_facts(stated), delimiter)
+
+
+read_log.__doc__ = read_log.__doc__.format(given=textwrap.indent(keywords_doc(), "    "))
 
 
 __all__ = [

@@ -180,7 +180,7 @@ def test_the_fallback_is_a_typed_note_and_no_calibration():
         spec, notes = orient_spec(args, source).prepare(source)
     assert spec.settings.mag_cal is None and not spec.mag_cal_auto
     assert len(notes) == 1 and isinstance(notes[0], settle.Note) and notes[0].level is settle.Level.INFO
-    assert notes[0].flag == "--mag-cal" and "kept no calibration" in notes[0].message
+    assert notes[0].parameter == "mag_cal" and "kept no calibration" in notes[0].message
 
 
 def test_auto_keeps_a_calibration_that_undoes_a_known_distortion(tmp_path, capsys, logs):

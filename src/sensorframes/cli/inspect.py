@@ -23,8 +23,7 @@ from ..log.conventions import Given, date_of, field_notes, hemisphere_of, place_
 from ..log.settle import Origin, Settled
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
-from .magnetic import parse_location
-from .orient import split_names
+from .orient import given_of, split_names
 
 STRONG = inspection.STRONG
 
@@ -60,9 +59,8 @@ class Findings:
 
 
 def given_of_inspect(args) -> Given:
-    location = parse_location(args.location) if args.location else None
-    return Given(accel=split_names(args.accel, 3, "--accel"), gyro=split_names(args.gyro, 3, "--gyro"),
-                 mag=split_names(args.mag, 3, "--mag"), time=args.time, location=location)
+    """What ``inspect``'s flags state: the columns and the place (the core's one validation)."""
+    return given_of(args)
 
 
 def find_columns(source: LogSource, given: Given, quat: str | None = None):

@@ -28,6 +28,7 @@ from ..calibration.evidence import PART_S, Verdict
 from ..calibration.magnetometer import MIN_COVERAGE, RefusalCause
 from ..errors import DataError, UsageError
 from ..log import settle
+from ..log.given import date_of, location_of
 from ..log.recording import fixed_rate
 from ..readers.read import Reader
 
@@ -242,27 +243,19 @@ def score(reader: Reader, conv, cal: sf.MagCalibration, rate_hz: float | None, p
 
 
 def parse_location(text: str) -> tuple[float, float, float]:
-    """``--location LAT,LON[,ALT_KM]`` as floats."""
+    """``--location LAT,LON[,ALT_KM]`` as floats (:func:`sensorframes.log.given.location_of`)."""
     try:
-        parts = [float(v) for v in text.split(",")]
-    except ValueError:
-        parts = []
-    if len(parts) not in (2, 3) or not all(np.isfinite(parts)):
-        raise UsageError(f"--location takes LAT,LON[,ALT_KM] in degrees (and km), got {text!r}")
-    if not (-90 <= parts[0] <= 90 and -180 <= parts[1] <= 360):
-        raise UsageError(f"--location {text!r}: latitude must be in [-90, 90], longitude in [-180, 360]")
-    low, high = sf.geomag.ALT_RANGE_KM
-    if len(parts) == 3 and not low <= parts[2] <= high:
-        raise UsageError(f"--location {text!r}: the altitude must be in [{low:g}, {high:g}] km above the WGS-84 "
-                         "ellipsoid (the range WMM2025 is specified for)")
-    return parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0
+        return location_of(text)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def parse_date(text: str) -> datetime.date:
+    """``--date YYYY-MM-DD`` (:func:`sensorframes.log.given.date_of`)."""
     try:
-        return datetime.date.fromisoformat(text)
-    except ValueError:
-        raise UsageError(f"--date takes YYYY-MM-DD, got {text!r}") from None
+        return date_of(text)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def model_declination(lat, lon, alt_km, date) -> tuple[np.ndarray, str]:

@@ -17,7 +17,8 @@ from ..errors import DataError, UsageError
 from ..frames import ANDROID, DIRECTION_NAMES, Frame
 from ..frames import frame as frame_named
 from ..log import settle
-from ..log.conventions import Given, LogConventions, check_arrangement, check_axes, settle_conventions
+from ..log.conventions import Given, LogConventions, settle_conventions
+from ..log.given import GIVEN_FACTS, given_facts
 from ..log.recording import fixed_rate
 from ..orient.block import (
     ACCELERATION_COLUMNS,
@@ -52,25 +53,13 @@ def split_names(cols: str | None, n: int, flag: str) -> tuple[str, ...] | None:
 
 
 def given_of(args) -> Given:
-    """What the flags of ``orient`` (or ``inspect``, ``calibrate``) state about the log."""
-    def arg(name):
-        return getattr(args, name, None)
-
+    """What the flags of ``orient`` (or ``inspect``, ``calibrate``) state about the log, checked by the
+    core's one validation (:func:`sensorframes.log.given.given_facts`); a bad value is bad usage (exit 2)."""
+    values = {f.name: getattr(args, f.name, None) or None for f in GIVEN_FACTS}
     try:
-        axes = check_axes(arg("axes")) if arg("axes") else None
-    except ValueError as exc:  # a bad --axes is bad usage (exit 2), not bad data
-        raise UsageError(f"--axes: {exc}") from None
-    try:
-        arrangement = check_arrangement(arg("mag_axes")) if arg("mag_axes") else None
+        return given_facts(values)
     except ValueError as exc:
-        raise UsageError(f"--mag-axes: {exc}") from None
-    location = magnetic.parse_location(arg("location")) if arg("location") else None
-    date = magnetic.parse_date(arg("date")) if arg("date") else None
-    return Given(accel=split_names(arg("accel"), 3, "--accel"), gyro=split_names(arg("gyro"), 3, "--gyro"),
-                 mag=split_names(arg("mag"), 3, "--mag"), time=arg("time"), axes=axes,
-                 accel_sign=arg("accel_sign"), accel_units=arg("accel_units"), gyro_units=arg("gyro_units"),
-                 mag_units=arg("mag_units"), mag_axes=arrangement, time_units=arg("time_units"),
-                 location=location, date=date)
+        raise UsageError(str(exc)) from None
 
 
 @dataclasses.dataclass(frozen=True)

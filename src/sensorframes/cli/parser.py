@@ -9,11 +9,11 @@ import sensorframes as sf
 
 from ..orient.block import OFFLINE_MAX_ROWS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
-from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
 from . import commands
 from .convert import REPRESENTATIONS, convention_names
 from .orient import METHODS
 from .run import default_threads
+from .vocabulary import add_given, flag
 
 PROG = commands.PROG
 
@@ -120,9 +120,8 @@ Exit codes: 0 ok (whatever was found), 1 bad data, 2 bad usage.
 
 def _log_flags(p: argparse.ArgumentParser) -> None:
     """Flags of the log's conventions (issue 12): magnetometer axes, time unit, CSV delimiter."""
-    p.add_argument("--mag-axes", metavar="X,Y,Z", help="magnetometer axes in the accelerometer's: a signed "
-                   "permutation such as y,x,-z (mx', my', mz' = my, mx, -mz); x,y,z when aligned")
-    p.add_argument("--time-units", choices=TIME.units, help="unit of the time column")
+    add_given(p, "mag_axes")
+    add_given(p, "time_units")
     p.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
 
 
@@ -137,12 +136,12 @@ def _inspect_parser(sub) -> None:
                    "Logger folder or zip; - for stdin); the bundled x-io sample if absent")
     i.add_argument("--json", action="store_true", help="print one JSON object")
     i.add_argument("--quat", metavar="A,B,C,D", help="quaternion columns, in file order")
-    i.add_argument("--location", metavar="LAT,LON", help="where the log was recorded (deg): settles the "
-                   "magnetic hemisphere, hence the accelerometer sign")
-    i.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
-    i.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
-    i.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names")
-    i.add_argument("--time", metavar="NAME", help="time column name")
+    add_given(i, "location", metavar="LAT,LON", help="where the log was recorded (deg): settles the magnetic "
+              "hemisphere, hence the accelerometer sign")
+    add_given(i, "accel")
+    add_given(i, "mag")
+    add_given(i, "gyro", help="gyroscope column names")
+    add_given(i, "time", help="time column name")
     i.add_argument("--delimiter", metavar="CHAR", help="CSV field delimiter: , ; tab | (default: sniffed)")
     i.add_argument("--rows", type=int, default=200_000, help=argparse.SUPPRESS)
 
@@ -164,17 +163,11 @@ def _calibrate_parser(sub) -> None:
     k.add_argument("--model", type=int, choices=(4, 7, 10),
                    help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
                         "data determine, trying 10, 7, 4)")
-    for flag, kw in (("--axes", {}), ("--accel", {"metavar": "X,Y,Z"}), ("--mag", {"metavar": "X,Y,Z"}),
-                     ("--mag-units", {"choices": MAGNETIC_FIELD.units})):
-        k.add_argument(flag, help=f"as for orient ({flag})", **kw)
+    for name in ("axes", "accel", "mag", "mag_units"):
+        add_given(k, name, help=f"as for orient ({flag(name)})")
     # the evidence a fit is judged on: the other sensors, the time (rate) and where and when (field model)
-    for flag, kw in (("--gyro", {"metavar": "X,Y,Z"}), ("--time", {"metavar": "NAME"}),
-                     ("--accel-units", {"choices": ACCELERATION.units}),
-                     ("--gyro-units", {"choices": ANGULAR_RATE.units}),
-                     ("--mag-axes", {"metavar": "X,Y,Z"}), ("--time-units", {"choices": TIME.units}),
-                     ("--location", {"metavar": "LAT,LON[,ALT_KM]"}),
-                     ("--date", {"metavar": "YYYY-MM-DD"})):
-        k.add_argument(flag, help=f"as for orient ({flag}): evidence the fit is judged on", **kw)
+    for name in ("gyro", "time", "accel_units", "gyro_units", "mag_axes", "time_units", "location", "date"):
+        add_given(k, name, help=f"as for orient ({flag(name)}): evidence the fit is judged on")
     k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
     k.add_argument("-q", "--quiet", action="store_true", help="no report")
     k.add_argument("--block-size", type=int, default=BLOCK_BYTES, help=argparse.SUPPRESS)
@@ -186,21 +179,13 @@ def _orient_options(o: argparse.ArgumentParser) -> None:
     o.add_argument("input", nargs="?", metavar="INPUT",
                    help="sensor log (.csv, .csv.gz, .parquet; - for stdin); the bundled x-io sample if absent")
     o.add_argument("--frame", default="ned", choices=tuple(sf.FRAMES), help="output frame (default ned)")
-    o.add_argument("--axes", help="input sensor axes as three letters: the device's x, y, z as earth directions at "
-                   "rest, e.g. ENU (a phone), NWU (x-io), NED; needed when the layout does not state them")
-    o.add_argument("--accel-sign", choices=("gravity", "acceleration"),
-                   help="input accelerometer sign: gravity-positive or acceleration-positive (specific force)")
-    o.add_argument("--accel-units", choices=ACCELERATION.units, help="accelerometer units")
-    o.add_argument("--mag-units", choices=MAGNETIC_FIELD.units, help="magnetometer units")
-    o.add_argument("--accel", metavar="X,Y,Z", help="accelerometer column names")
-    o.add_argument("--mag", metavar="X,Y,Z", help="magnetometer column names")
-    o.add_argument("--gyro", metavar="X,Y,Z", help="gyroscope column names (passed through)")
-    o.add_argument("--time", metavar="NAME", help="time column name (passed through)")
+    for name in ("axes", "accel_sign", "accel_units", "mag_units", "accel", "mag", "gyro", "time"):
+        add_given(o, name)
     o.add_argument("--method", choices=METHODS,
                    help="ecompass (accelerometer + magnetometer per sample; the default without gyroscope), "
                         "vqf (gyro-aided fusion, streaming; the default with gyroscope columns) or vqf-offline "
                         f"(whole file, forward-backward; at most {OFFLINE_MAX_ROWS:,} rows)")
-    o.add_argument("--gyro-units", choices=ANGULAR_RATE.units, help="gyroscope units (the x-io layout: deg/s)")
+    add_given(o, "gyro_units")
     o.add_argument("--rate", type=float, metavar="HZ",
                    help="sample rate for fusion and --lpf (default: read from the time column)")
     o.add_argument("--lpf", type=float, metavar="COEF",
@@ -210,10 +195,8 @@ def _orient_options(o: argparse.ArgumentParser) -> None:
                         "this log first (auto)")
     o.add_argument("--declination", type=float, metavar="DEG",
                    help="magnetic declination, east positive: adds declination and true_heading columns")
-    o.add_argument("--location", metavar="LAT,LON[,ALT_KM]",
-                   help="where the log was recorded: the WMM2025 declination there on --date gives true_heading")
-    o.add_argument("--date", metavar="YYYY-MM-DD", help="when the log was recorded (with --location or "
-                   "latitude/longitude columns)")
+    add_given(o, "location")
+    add_given(o, "date")
 
 
 def _orient_outputs(o: argparse.ArgumentParser) -> None:

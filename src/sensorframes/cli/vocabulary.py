@@ -8,10 +8,12 @@ the facts a user can state about a log are made here from their one declaration
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 from collections.abc import Iterator
 
 from ..log import settle
+from ..log.given import FACTS
 
 
 def flag(parameter: str) -> str:
@@ -24,3 +26,14 @@ def flags_spoken() -> Iterator[None]:
     """Within the block, the core's messages name flags (``--accel-sign``), not Python keywords."""
     with settle.spelling(flag):
         yield
+
+
+def add_given(parser: argparse.ArgumentParser, name: str, *, help: str | None = None,
+              metavar: str | None = None) -> None:
+    """The flag of the given fact ``name``, its form and choices from its declaration; its help the
+    declared meaning (``help``: a command's own words for it)."""
+    fact = FACTS[name]
+    kw: dict = {"choices": fact.choices} if fact.choices is not None else {}
+    if metavar or fact.metavar:
+        kw["metavar"] = metavar or fact.metavar
+    parser.add_argument(flag(name), help=fact.describe(flag) if help is None else help, **kw)

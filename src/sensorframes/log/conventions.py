@@ -448,7 +448,8 @@ def field_notes(sample: Sample, cols: dict, sign: str, arrangement: str, units: 
     where = f"at ({place.value[0]:.4g}, {place.value[1]:.4g}; {place.why})"
     if found.suspect:
         return [warning(f"magnetometer: {found.describe()} {where}: {found.why}; the heading rests on a disturbed, "
-                        f"uncalibrated or misarranged magnetometer ({spell('mag_cal')} auto, {spell('mag_axes')})", "mag_cal")]
+                        f"uncalibrated or misarranged magnetometer ({spell('mag_cal')} auto, {spell('mag_axes')})",
+                        "mag_cal")]
     return [info(f"magnetometer: {found.describe()} {where}: consistent with the Earth's field")]
 
 

@@ -39,7 +39,8 @@ def delimiter_hint(names) -> str:
     """Advice for a header read as one column: its fields may be separated by another character."""
     if len(names) != 1:
         return ""
-    return f" (one column only: if its fields are separated by another character than , ; tab |, give {spell('delimiter')})"
+    return (" (one column only: if its fields are separated by another character than , ; tab |, give "
+            f"{spell('delimiter')})")
 
 
 def _trimmed_strings(arr):

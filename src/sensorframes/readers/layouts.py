@@ -13,8 +13,8 @@ import re
 from collections.abc import Sequence
 
 from ..errors import UsageError
-from ..log.settle import spell
 from ..log.conventions import LayoutFacts
+from ..log.settle import spell
 from ..units import QUANTITIES, parse_unit
 
 TIME_NAMES = ("Time (s)", "time", "t", "timestamp", "time_s", "time_ms", "time_us", "time_ns", "timestamp_us",

@@ -1,8 +1,8 @@
 """A log opened once: what its header or format says, one sample of its first rows, and its passes;
-and :func:`read_log`, which reads any layout the command line reads into a
+and :func:`read_recording` (behind :func:`sensorframes.read_log`), which reads any layout the command line reads into a
 :class:`~sensorframes.Recording`.
 
-The command line and :func:`read_log` share this path, so they settle a log the same way: the
+The command line and :func:`read_recording` share this path, so they settle a log the same way: the
 :class:`~sensorframes.log.conventions.LayoutFacts` of the reader (a merged Sensor Logger export or a
 ULog knows its own columns and units) or of the header (:func:`.layouts.header_facts`), the first
 :data:`~sensorframes.log.recording.SAMPLE_ROWS` rows read once (:meth:`LogSource.sample`), and
@@ -12,7 +12,6 @@ ULog knows its own columns and units) or of the header (:func:`.layouts.header_f
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import os
 from collections.abc import Sequence
 
@@ -160,45 +159,12 @@ class LogSource:
         return self._read(numeric, time, None, (facts.date_column,) if facts.date_column else ())
 
 
-def _names(value, n: int, keyword: str) -> tuple[str, ...] | None:
-    if value is None:
-        return None
-    names = tuple(c.strip() for c in value.split(",")) if isinstance(value, str) else tuple(value)
-    if len(names) != n:
-        raise ValueError(f"{keyword} takes {n} column names, got {len(names)}: {value!r}")
-    return names
-
-
-def read_log(path: str | os.PathLike, *, accel=None, gyro=None, mag=None, time: str | None = None,
-             axes: str | None = None, accel_sign: str | None = None, accel_units: str | None = None,
-             gyro_units: str | None = None, mag_units: str | None = None, mag_axes: str | None = None,
-             time_units: str | None = None, location: tuple[float, ...] | None = None,
-             date: datetime.date | str | None = None, delimiter: str | None = None) -> Recording:
-    """Read a sensor log of any layout the command line reads into a :class:`~sensorframes.Recording`.
-
-    Parameters
-    ----------
-    path : a CSV (``,``, ``;``, tab), CSV.gz or Parquet file, a Sensor Logger folder or zip, a PX4 ULog.
-    accel, gyro, mag : column names (three each, or ``"X,Y,Z"``) when the layout is not recognised.
-    time : the time column's name.
-    axes : the sensor axes' letters (e.g. ``"NWU"``; a phone is ``"ENU"``).
-    accel_sign : ``"gravity"`` or ``"acceleration"`` (see :data:`sensorframes.log.conventions.SIGNS`).
-    accel_units, gyro_units, mag_units, time_units : units, names of :mod:`sensorframes.units`.
-    mag_axes : the magnetometer's signed permutation into the accelerometer's axes (``"y,x,-z"``).
-    location : (latitude, longitude[, altitude km]) in degrees: the magnetic hemisphere, so the
-        accelerometer's sign from the dip.
-    date : the day of the recording (``datetime.date`` or ``"YYYY-MM-DD"``), for WMM's declination.
-
-    What neither these, the layout nor the log's metadata say is taken from the data when the
-    evidence is strong (:mod:`sensorframes.log.settle`); otherwise
-    :class:`~sensorframes.log.settle.Unsettled` names every keyword still needed. Needs pyarrow (and
-    pyulog for ULog files).
-    """
-    when = datetime.date.fromisoformat(date) if isinstance(date, str) else date
-    where = None if location is None else (tuple(float(v) for v in location) + (0.0,))[:3]
-    given = Given(accel=_names(accel, 3, "accel"), gyro=_names(gyro, 3, "gyro"), mag=_names(mag, 3, "mag"),
-                  time=time, axes=axes, accel_sign=accel_sign, accel_units=accel_units, gyro_units=gyro_units,
-                  mag_units=mag_units, mag_axes=mag_axes, time_units=time_units, location=where, date=when)
+def read_recording(path: str | os.PathLike, given: Given, delimiter: str | None = None) -> Recording:
+    """A log of any layout the command line reads, with what the user stated (``given``, checked by
+    :func:`sensorframes.log.given.given_facts`), as a :class:`~sensorframes.Recording`: the facts
+    settled once (:func:`~sensorframes.log.conventions.settle_conventions`; what nothing settles is
+    refused naming every parameter still needed), every row of the columns they name read.
+    :func:`sensorframes.read_log` is this with keywords."""
     with Reader(path, delimiter=delimiter) as reader:
         source = LogSource(reader, str(path))
         facts = source.facts(given, require=("accel",))

@@ -114,7 +114,8 @@ def _notes(data: ReportData) -> str:
     if not data.notes:
         return ""
     items = "".join(f"<li class=\"{n.level.value}\">{html.escape(n.message)}"
-                    + (f" (<code>{html.escape(spell(n.parameter))}</code>)" if n.parameter else "") + "</li>" for n in data.notes)
+                    + (f" (<code>{html.escape(spell(n.parameter))}</code>)" if n.parameter else "") + "</li>"
+                    for n in data.notes)
     return f"<ul class=\"notes\">{items}</ul>"
 
 
