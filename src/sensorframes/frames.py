@@ -23,7 +23,7 @@ from . import ecompass as _ecompass
 from . import euler
 from ._axes import earth_axes
 from .orient import fusion
-from .orient.fusion import REQUIRED, AccelUnits, GyroUnits, Method
+from .orient.fusion import REQUIRED, AccelUnits, FusedMethod, GyroUnits
 
 AccelerometerSign = Literal["gravity", "acceleration"]
 @dataclasses.dataclass(frozen=True)
@@ -367,7 +367,7 @@ class Frame:
 
     # -- gyro-aided fusion (fusion.py) -----------------------------------------------------------
     def fuse(self, gyro: ArrayLike, accel: ArrayLike, mag: ArrayLike | None = None, *, rate_hz: float,
-             gyro_units: GyroUnits = REQUIRED, accel_units: AccelUnits = REQUIRED, method: Method = "vqf",
+             gyro_units: GyroUnits = REQUIRED, accel_units: AccelUnits = REQUIRED, method: FusedMethod = "vqf",
              offline: bool = False, params: dict[str, Any] | None = None) -> fusion.FusionResult:
         """Gyro-aided orientation (VQF or imufusion) in this frame's conventions; see :func:`fusion.fuse`.
 

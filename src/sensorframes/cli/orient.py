@@ -19,7 +19,7 @@ from ..frames import frame as frame_named
 from ..log import settle
 from ..log.conventions import Given, LogConventions, settle_conventions
 from ..log.given import GIVEN_FACTS, given_facts
-from ..log.recording import fixed_rate
+from ..orient import plan
 from ..orient.block import (
     ACCELERATION_COLUMNS,
     HEADING_COLUMNS,
@@ -30,15 +30,14 @@ from ..orient.block import (
     OrientState,
     orient_block,
 )
+from ..orient.plan import Asked, North, NorthKind, Rate
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from ..units import ANGULAR_RATE, TIME, convert
 from . import magnetic
 from .timecheck import TimeWatch
 
-METHODS = tuple(m.value for m in Method)
-"""``--method`` choices."""
-MAX_RATE_HZ = 1e6
+MAX_RATE_HZ = plan.MAX_RATE_HZ
 """The highest ``--rate`` accepted (an IMU samples at a few kHz at most)."""
 
 
@@ -124,7 +123,7 @@ class OrientSpec:
 
     @property
     def whole_file(self) -> bool:
-        return self.settings.method is Method.VQF_OFFLINE
+        return self.settings.method.engine.offline
 
     def describe(self) -> str:
         return f"{self.conventions.describe()} -> frame {self.settings.frame}"
@@ -155,15 +154,16 @@ class OrientSpec:
             return ["method:          ecompass (accelerometer + magnetometer per sample; no gyroscope)"
                     + (f", low-pass filtered (lpf {s.lpf:g})" if s.lpf else "")]
         if self.conventions.mag is None:
-            lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 6-axis: no magnetometer; tilt from "
+            lines = [f"method:          {s.method.value} ({s.method.engine.words}, 6-axis: no magnetometer; tilt from "
                      "gravity, yaw and compass relative to the heading at the first sample, drifting with the "
                      "gyroscope's bias)"]
         else:
-            lines = [f"method:          {s.method.value} (VQF gyro-aided fusion, 9-axis; yaw from magnetic north)"]
+            lines = [f"method:          {s.method.value} ({s.method.engine.words}, 9-axis; yaw from magnetic north)"]
         lines += filter_lines(state, self.conventions.gyro.units.value, s.frame)
         if s.linear_acceleration:
             lines.append(acceleration_line(frame_named(s.frame), self.conventions.mag is not None))
-        lines += disturbance_lines(state, s.rate_hz)
+        if s.method.engine.disturbance_flag:
+            lines += disturbance_lines(state, s.rate_hz)
         if state.skipped:
             lines.append(f"not fused:       {state.skipped} rows with a non-finite reading (valid=false)")
         return lines
@@ -227,114 +227,62 @@ def disturbance_lines(state: OrientState, rate_hz: float | None) -> list[str]:
             f"flagged in {share:.1f}% of the {after} samples after it (heading from the gyroscope there)"]
 
 
-def _method(args, gyro: tuple | None) -> Method:
-    if args.method is None:
-        return Method.VQF if gyro else Method.ECOMPASS
-    method = Method(args.method)
-    if method.fused and not gyro:
-        raise UsageError(f"--method {method.value} needs gyroscope columns; name them with --gyro X,Y,Z "
-                         "(or use --method ecompass)")
-    return method
+def rate_line(rate: Rate) -> str:
+    """Where the sample rate came from, for the summary."""
+    if rate.given:
+        return f"{rate.hz:g} Hz (--rate)"
+    stats = rate.steps
+    return (f"{rate.hz:.3f} Hz from {rate.column!r} (median step {TIME.readable(stats.median, rate.unit)}, jitter "
+            f"{100 * stats.jitter:.1f}%, {stats.irregular} irregular steps in the first {stats.steps})")
 
 
-def _check_numbers(args, method: Method) -> None:
-    if args.lpf is not None:
-        if method.fused:
-            raise UsageError("--lpf smooths the eCompass output; it does not apply to --method vqf*")
-        if not 0.0 < args.lpf <= 1.0:
-            raise UsageError(f"--lpf takes a coefficient in (0, 1], got {args.lpf:g}")
-    if args.rate is not None and not (np.isfinite(args.rate) and 0 < args.rate <= MAX_RATE_HZ):
-        raise UsageError(f"--rate takes a sample rate in Hz, above 0 and at most {MAX_RATE_HZ:g}, got {args.rate:g}")
-    if args.declination is not None and not (np.isfinite(args.declination) and -180 <= args.declination <= 180):
-        raise UsageError(f"--declination takes degrees east of true north in [-180, 180], got {args.declination:g}")
-
-
-def _rate(args, conv: LogConventions, sample, method: Method, label: str) -> tuple[float | None, str | None,
-                                                                              float | None]:
-    """(the sample rate the filters need, its summary line, the median time step it was read from):
-    ``--rate``, else from the sample's time stamps (in the time column's unit, never assumed)."""
-    if not (method.fused or args.lpf):
-        return None, None, None
-    if args.rate is not None:
-        return float(args.rate), f"{args.rate:g} Hz (--rate)", None
-    what = f"--method {method.value}{' --lpf' if args.lpf else ''}"
-    if conv.time is None:
-        raise UsageError(f"{what} needs the sample rate and the log has no time column; give --rate HZ "
-                         "(or --time NAME)")
-    if sample is None:
-        raise DataError(f"no row of the time column {conv.time!r} could be read to tell the sample rate; give "
-                        "--rate HZ", label)
-    t = sample.columns[conv.time]
-    if t.dtype == object:
-        raise DataError(f"the time column {conv.time!r} holds text, not numbers; give --rate HZ", label)
-    if conv.time_unit is None:  # never assumed: a column of sample counts read as seconds is 1 Hz
-        raise DataError(f"{what} needs the sample rate, and the unit of the time column {conv.time!r} is not known "
-                        "(neither its name nor its steps tell it: see `sensorframes inspect`); give --time-units "
-                        f"{'|'.join(TIME.units)} or --rate HZ", label)
-    unit = conv.time_unit.value
-    try:
-        rate, stats = fixed_rate(t, unit, conv.time)
-    except ValueError as exc:
-        raise DataError(f"{exc}: give --rate HZ (or resample the log)", label) from None
-    return rate, (f"{rate:.3f} Hz from {conv.time!r} (median step {TIME.readable(stats.median, unit)}, jitter "
-                  f"{100 * stats.jitter:.1f}%, {stats.irregular} irregular steps in the first {stats.steps})"), \
-        stats.median
-
-
-def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
-    """The declination settings (fixed, or per row from GPS columns with a date) and their summary lines."""
-    if conv.mag is None:
-        if args.declination is not None or (conv.position is not None and conv.position.origin is settle.Origin.FLAG
-                                            and conv.date is not None and conv.date.origin is settle.Origin.FLAG):
-            raise UsageError("true_heading needs a magnetometer (magnetic north); this log has none")
-        return {}, ["compass:         no north (no magnetometer): true_heading is not computed"]
-    what, caveat = compass_words(frame_named(args.frame))
+def north_lines(north: North, frame: str) -> list[str]:
+    """How true north is found (:func:`sensorframes.orient.plan.north_of`), for the summary."""
+    if north.kind is NorthKind.NO_MAGNETOMETER:
+        return ["compass:         no north (no magnetometer): true_heading is not computed"]
+    what, caveat = compass_words(frame_named(frame))
     lines = [f"compass:         magnetic north (the horizontal field's direction); {what}"
              + (f", {caveat}" if caveat else "")]
-    if args.declination is not None:
-        lines.append(f"true_heading:    compass + {args.declination:g} deg (--declination): true north")
-        return {"declination": float(args.declination)}, lines
-    date = conv.date.value if conv.date else None
-    flag_place = conv.position is not None and conv.position.origin is settle.Origin.FLAG
-    if flag_place or (conv.position is not None and date is not None and not conv.position_columns):
-        if date is None:
-            lines.append("true_heading:    not computed: --location without --date (the field changes from year "
-                         "to year); give --date YYYY-MM-DD")
-            return {}, lines
-        lat, lon, alt = conv.position.value
-        asked = settle.Origin.FLAG in (conv.position.origin, conv.date.origin)
-        try:
-            d, model = magnetic.model_declination(lat, lon, alt, date)
-        except UsageError as exc:
-            if asked:
-                raise
-            lines.append(f"true_heading:    not computed: {exc}")
-            return {}, lines
-        d = float(d)
-        if not np.isfinite(d):
-            raise UsageError(f"({lat:g}, {lon:g}): the declination is undefined there (too close to a magnetic "
-                             f"pole: {model}'s blackout zone); give --declination DEG")
-        where = "--location" if conv.position.origin is settle.Origin.FLAG else conv.position.why
-        lines.append(f"true_heading:    compass + {d:.2f} deg ({model} at {lat:.6g}, {lon:.6g}, {alt:g} km from "
-                     f"{where}, on {date} from {_said(conv.date)}): true north")
-        return {"declination": d}, lines
-    if conv.position_columns and date is not None:
-        lat, lon = conv.position_columns
-        model = magnetic.model_declination(0.0, 0.0, 0.0, date)[1]
-        lines.append(f"true_heading:    compass + {model} declination at the log's {lat!r}, {lon!r} on {date} "
-                     f"(from {_said(conv.date)}): true north")
-        return {"position_columns": conv.position_columns, "date": date}, lines
-    if conv.position_columns:
-        lines.append(f"true_heading:    not computed: the log has {', '.join(conv.position_columns)} but no date; "
+    kind = north.kind
+    if kind is NorthKind.GIVEN:
+        lines.append(f"true_heading:    compass + {north.declination:g} deg (--declination): true north")
+    elif kind is NorthKind.PLACE_WITHOUT_DATE:
+        lines.append("true_heading:    not computed: --location without --date (the field changes from year "
+                     "to year); give --date YYYY-MM-DD")
+    elif kind is NorthKind.NO_MODEL:
+        lines.append(f"true_heading:    not computed: {north.reason}")
+    elif kind is NorthKind.MODEL:
+        lat, lon, alt = north.place
+        lines.append(f"true_heading:    compass + {north.declination:.2f} deg ({north.model} at {lat:.6g}, {lon:.6g}, "
+                     f"{alt:g} km from {north.place_from}, on {north.date} from {north.date_from}): true north")
+    elif kind is NorthKind.PER_ROW:
+        lat, lon = north.columns
+        lines.append(f"true_heading:    compass + {north.model} declination at the log's {lat!r}, {lon!r} on "
+                     f"{north.date} (from {north.date_from}): true north")
+    elif kind is NorthKind.COLUMNS_WITHOUT_DATE:
+        lines.append(f"true_heading:    not computed: the log has {', '.join(north.columns)} but no date; "
                      "give --date YYYY-MM-DD")
-    elif conv.position is not None and date is None:
+    elif kind is NorthKind.LOG_PLACE_WITHOUT_DATE:
         lines.append("true_heading:    not computed: the log says where it was recorded but not when; give "
                      "--date YYYY-MM-DD (or --declination DEG) for true north")
-    return {}, lines
+    return lines
 
 
-def _said(fact) -> str:
-    return "--date" if fact.origin is settle.Origin.FLAG else fact.why
+def asked_of(args, mag_cal=None) -> Asked:
+    """What ``orient``'s (or ``report``'s) flags ask of the orientation (``mag_cal``: the calibration read
+    from ``--mag-cal FILE``, or ``"auto"``)."""
+    return Asked(frame=args.frame, method=args.method, continuous=args.continuous, rate_hz=args.rate, lpf=args.lpf,
+                 mag_cal=mag_cal, mag_cal_source=args.mag_cal if mag_cal not in (None, "auto") else None,
+                 declination=args.declination, linear_acceleration=getattr(args, "linear_acceleration", False),
+                 vqf_state=getattr(args, "vqf_state", False))
+
+
+def _usage(call, *a, **kw):
+    """``call``, its refusal of a value given being bad usage (exit 2)."""
+    try:
+        return call(*a, **kw)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def unknown_layout(source: LogSource) -> str:
@@ -350,42 +298,39 @@ def unknown_layout(source: LogSource) -> str:
 
 
 def orient_spec(args, source: LogSource) -> OrientSpec:
-    """Settle ``orient``'s log once and build its :class:`OrientSpec` (see the module notes)."""
+    """Settle ``orient``'s log once and plan it (:func:`sensorframes.orient.plan.plan_orientation`) into its
+    :class:`OrientSpec` (see the module notes)."""
     given = given_of(args)
     facts = source.facts(given, require=("accel",))
     cols = sensor_columns(facts, given)
     if "accel" not in cols:
         raise UsageError(unknown_layout(source))
-    method = _method(args, cols.get("gyro"))
-    _check_numbers(args, method)
-    if args.date is not None and given.date is None:
+    method = _usage(plan.method_of, args.method, bool(cols.get("gyro")))
+    # a calibration file not read yet is checked as any calibration is (a log without magnetometer refuses it)
+    _usage(plan.check_asked, asked_of(args, "auto" if args.mag_cal is not None else None), method,
+           magnetometer="mag" in cols, label=source.label)
+    if args.date is not None and given.date is None:  # an empty --date is refused, not ignored
         magnetic.parse_date(args.date)
-    if args.mag_cal is not None and "mag" not in cols:
-        raise UsageError(f"{source.label}: --mag-cal calibrates a magnetometer and this log has none")
-    mag_cal = magnetic.load(args.mag_cal) if args.mag_cal not in (None, "auto") else None
+    mag_cal = magnetic.load(args.mag_cal) if args.mag_cal not in (None, "auto") else args.mag_cal
     try:
         sample = source.sample(facts, given)
     except DataError:  # no row could be read: the flags alone settle it, the pass reports the rows
         sample = None
     conv = settle_conventions(facts, given, sample, label=source.label, fused=method.fused,
                               mag_units_needed=args.mag_cal is not None)
-    rate, rate_line, step = _rate(args, conv, sample, method, source.label)
-    if mag_cal is not None:  # in the log's units (a file saved in others is converted, never applied as it is)
-        mag_cal = mag_cal.to_units(conv.mag.units.value)
-    north, north_lines = _north(args, conv)
+    stamps = sample.columns[conv.time] if sample is not None and conv.time is not None else None
+    planned = _usage(plan.plan_orientation, conv, asked_of(args, mag_cal), stamps=None if sample is None else stamps,
+                     label=source.label)
     lines: list[str] = []
-    if mag_cal is not None:
-        lines.append(f"magnetometer:    calibrated (--mag-cal FILE: model {mag_cal.model}, field "
-                     f"{mag_cal.field:.2f} {mag_cal.units}, fit error {mag_cal.fit_error:.2f}%)")
-    if rate_line:
-        lines.append(f"sample rate:     {rate_line}")
-    try:
-        settings = OrientSettings(frame=args.frame, method=method, continuous=args.continuous, rate_hz=rate,
-                                  lpf=args.lpf, mag_cal=mag_cal, vqf_state=getattr(args, "vqf_state", False),
-                                  linear_acceleration=getattr(args, "linear_acceleration", False), **north)
-    except ValueError as exc:  # --linear-acceleration or --vqf-state without fusion
-        raise UsageError(str(exc)) from None
-    notes = conv.notes + tuple(settle.info(line) for line in lines + north_lines)
-    evidence_rate = (rate or args.rate or magnetic.sample_rate(conv, sample)) if args.mag_cal is not None else None
-    return OrientSpec(conv, settings, notes, mag_cal_auto=args.mag_cal == "auto", time_step=step,
-                      mag_cal_file=args.mag_cal if mag_cal is not None else None, evidence_rate=evidence_rate)
+    cal = planned.mag_cal_given
+    if cal is not None:
+        lines.append(f"magnetometer:    calibrated (--mag-cal FILE: model {cal.model}, field "
+                     f"{cal.field:.2f} {cal.units}, fit error {cal.fit_error:.2f}%)")
+    if planned.rate is not None:
+        lines.append(f"sample rate:     {rate_line(planned.rate)}")
+    north = north_lines(planned.north, planned.settings.frame)
+    notes = conv.notes + tuple(settle.info(line) for line in lines + north)
+    step = planned.rate.steps.median if planned.rate is not None and planned.rate.steps is not None else None
+    return OrientSpec(planned.conventions, planned.settings, notes, mag_cal_auto=planned.mag_cal_auto,
+                      time_step=step, mag_cal_file=args.mag_cal if cal is not None else None,
+                      evidence_rate=planned.evidence_rate)

@@ -8,10 +8,10 @@ import argparse
 import sensorframes as sf
 
 from ..orient.block import OFFLINE_MAX_ROWS
+from ..orient.engines import METHODS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from . import commands
 from .convert import REPRESENTATIONS, convention_names
-from .orient import METHODS
 from .run import default_threads
 from .vocabulary import add_given, flag
 
@@ -183,8 +183,9 @@ def _orient_options(o: argparse.ArgumentParser) -> None:
         add_given(o, name)
     o.add_argument("--method", choices=METHODS,
                    help="ecompass (accelerometer + magnetometer per sample; the default without gyroscope), "
-                        "vqf (gyro-aided fusion, streaming; the default with gyroscope columns) or vqf-offline "
-                        f"(whole file, forward-backward; at most {OFFLINE_MAX_ROWS:,} rows)")
+                        "vqf (gyro-aided fusion, streaming; the default with gyroscope columns), vqf-offline "
+                        f"(whole file, forward-backward; at most {OFFLINE_MAX_ROWS:,} rows) or imufusion (x-io "
+                        "Fusion's AHRS, streaming; no bias estimate)")
     add_given(o, "gyro_units")
     o.add_argument("--rate", type=float, metavar="HZ",
                    help="sample rate for fusion and --lpf (default: read from the time column)")

@@ -23,7 +23,7 @@ from .run import computed, spec_chunks
 def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
     """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder` (with VQF's
     magnetic disturbance flag when VQF fuses a magnetometer)."""
-    if spec.settings.method.fused and spec.conventions.mag is not None:
+    if spec.settings.method.engine.disturbance_flag and spec.conventions.mag is not None:
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, vqf_state=True))
     spec, prepared = spec.prepare(source)
     chunks = spec_chunks(spec, source.reader)

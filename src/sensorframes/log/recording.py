@@ -14,48 +14,22 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from ..calibration.magnetometer import MagCalibration, calibrate_magnetometer
+from ..calibration.on_log import evidence_inputs, evidence_rows, field_model, fit_auto
 from ..frames import frame as frame_named
-from ..orient.block import OFFLINE_MAX_ROWS, Method, OrientSettings, OrientState, Readings, orient_block, readings
-from ..timebase import StepStatistics, as_numbers, seconds_since_first, step_statistics
-from ..units import TIME
+from ..orient.block import OrientSettings, OrientState, Readings, orient_block, readings
+from ..orient.engines import Method
+from ..orient.plan import Asked, Plan, method_of, plan_orientation, quiet_rate
+from ..timebase import seconds_since_first
 from .conventions import LogConventions
-from .settle import Note
-
-SAMPLE_ROWS = 200_000
-"""The first rows of a log that its conventions and its sample rate are told from (the command line
-reads them once, before the run; a :class:`Recording` uses the same rows, so both agree)."""
-
-
-def fixed_rate(time, unit: str | None, column: str) -> tuple[float, StepStatistics]:
-    """(sample rate in Hz, the step statistics) of the first :data:`SAMPLE_ROWS` time stamps.
-
-    Raises ValueError (saying why) when the stamps have no fixed rate: too few, not increasing,
-    irregular (:attr:`~sensorframes.timebase.StepStatistics.fixed_rate`), or of unknown unit.
-    """
-    if unit is None:
-        raise ValueError(f"the unit of the time column {column!r} is not known")
-    stats = step_statistics(np.asarray(time)[:SAMPLE_ROWS])
-    if stats.steps < 2 or not np.isfinite(stats.median):
-        raise ValueError(f"time column {column!r}: too few or non-finite time stamps to tell the sample rate")
-    if stats.non_increasing:
-        t = as_numbers(np.asarray(time)[:SAMPLE_ROWS])
-        rows = np.flatnonzero(np.isfinite(t)) if t.dtype.kind == "f" else np.arange(t.size)  # as the statistics
-        k = int(np.flatnonzero(~(t[rows[1:]] > t[rows[:-1]]))[0])  # the first step that does not increase
-        before, after = t[rows[k]], t[rows[k + 1]]
-        how = "goes backwards" if after < before else "does not increase"
-        raise ValueError(f"time column {column!r} is not strictly increasing (it {how} at data row "
-                         f"{rows[k + 1] + 1}, {after} after {before}); the sample rate cannot be read from it")
-    if not stats.fixed_rate:
-        raise ValueError(f"time column {column!r} is irregular: {100 * stats.irregular_share:.1f}% of the steps "
-                         f"differ from the median step {TIME.readable(stats.median, unit)} by more than 50%; the "
-                         "filter needs a fixed rate")
-    return stats.rate_hz(unit), stats
+from .rate import SAMPLE_ROWS, fixed_rate  # noqa: F401 - their home before log.rate
+from .settle import Note, spell
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,12 +123,14 @@ class Recording:
         """A magnetometer calibration fitted on this log and judged by the log's own evidence.
 
         :func:`sensorframes.calibrate_magnetometer` on the raw magnetometer, with what the recording
-        knows: the accelerometer and gyroscope turned into the magnetometer's raw axes (the inverse of
-        its arrangement) with their units, the sample rate (``rate_hz``, else the time column's median
-        step; without either the gyroscope's figures are unavailable), and the field model where and
-        when the log was recorded (WMM2025 or IGRF-14; today's field without a date), as ``orient
-        --mag-cal auto`` does. The result is in the magnetometer's units: pass it as ``mag_cal=`` to
-        :meth:`orient` or :meth:`report`.
+        knows, on the rows ``mag_cal="auto"`` and the command line use
+        (:func:`sensorframes.calibration.on_log.evidence_rows`: every row of a log of at most 200,000,
+        else an even stride of whole 10,000-row segments): the accelerometer and gyroscope turned into
+        the magnetometer's raw axes (the inverse of its arrangement) with their units, the sample rate
+        (``rate_hz``, else the time column's median step; without either the gyroscope's figures are
+        unavailable), and the field model where and when the log was recorded (WMM2025 or IGRF-14;
+        today's field without a date). The result is in the magnetometer's units: pass it as
+        ``mag_cal=`` to :meth:`orient` or :meth:`report`.
 
         Parameters
         ----------
@@ -173,71 +149,78 @@ class Recording:
             No magnetometer, or its units are not known (give ``mag_units=`` to read_log).
         """
         conv = self.conventions
-        if conv.mag is None:
+        self._check_magnetometer()
+        rows = self._evidence_rows()
+        if rows.gyro is not None and rate_hz is None:
+            rate_hz = quiet_rate(conv, self.time)  # a time unit not known, or irregular steps: no gyroscope figures
+        found = field_model(conv)[0]
+        return calibrate_magnetometer(rows.mag, model, units=conv.mag.units.value,
+                                      **evidence_inputs(rows, rate_hz, found), **fit)
+
+    def _check_magnetometer(self) -> None:
+        if self.conventions.mag is None:
             raise ValueError("the recording has no magnetometer")
-        if conv.mag.units.value == "unknown":
-            raise ValueError("the magnetometer's units are not known: give mag_units= to read_log")
-        gyro = self.gyro if conv.gyro is not None and conv.gyro.units is not None else None
-        if gyro is not None and rate_hz is None and self.time is not None:
-            try:
-                rate_hz = self.sample_rate()
-            except ValueError:  # a time unit not known, or steps too irregular: no gyroscope figures
-                rate_hz = None
-        found = conv.field_model()
-        return calibrate_magnetometer(
-            self.mag, model, accel=conv.to_magnetometer_axes(self.accel), accel_units=conv.accel.units.value,
-            gyro=None if gyro is None or rate_hz is None else conv.to_magnetometer_axes(gyro),
-            gyro_units=conv.gyro.units.value if gyro is not None else "deg/s", rate_hz=rate_hz,
-            field_model=None if found is None else found[:2], units=conv.mag.units.value, **fit)
+        if self.conventions.mag.units.value == "unknown":
+            raise ValueError(f"the magnetometer's units are not known: give {spell('mag_units')} to read_log")
+
+    def _evidence_rows(self):
+        return evidence_rows(lambda names: [self.columns], self.conventions)
 
     def method_of(self, method: str | None) -> Method:
-        """``method`` as a :class:`~sensorframes.orient.block.Method`; None: VQF with a gyroscope, else the eCompass."""
-        if method is not None:
-            return Method(method)
-        return Method.VQF if self.conventions.gyro is not None else Method.ECOMPASS
+        """``method`` as a :class:`~sensorframes.orient.engines.Method`; None: VQF with a gyroscope, else the
+        eCompass (:func:`sensorframes.orient.plan.method_of`)."""
+        return method_of(method, self.conventions.gyro is not None)
+
+    def plan(self, **asked: Any) -> Plan:
+        """The :class:`~sensorframes.orient.plan.Plan` of :meth:`orient` with these keywords (what it
+        decides, as values: the settings, the sample rate's source, how true north is found)."""
+        return plan_orientation(self.conventions, Asked(**asked), stamps=self.time, label=self.label or "input",
+                                rows=len(self))
 
     def orient(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
-               rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
-               declination: float | None = None, date: datetime.date | None = None,
+               rate_hz: float | None = None, lpf: float | None = None, mag_cal: MagCalibration | str | None = None,
+               declination: float | None = None, date: datetime.date | str | None = None,
                linear_acceleration: bool = False, vqf_state: bool = False) -> OrientationTable:
         """The orientation table, the same columns and values as ``sensorframes orient``.
 
         Parameters
         ----------
         frame : a name of :data:`sensorframes.FRAMES` (the output system).
-        method : "vqf" (the default with a gyroscope), "vqf-offline" or "ecompass" (the default without).
+        method : "vqf" (the default with a gyroscope), "vqf-offline", "imufusion" or "ecompass" (the
+            default without): :data:`sensorframes.orient.engines.ENGINES`.
         continuous : continuous angle traces (no wrap-around jumps).
-        rate_hz : sample rate in Hz; default from the time column (fusion and ``lpf`` need it).
+        rate_hz : sample rate in Hz, in (0, 1e6]; default from the time column (fusion and ``lpf`` need it).
         lpf : eCompass low-pass coefficient in (0, 1].
-        mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer.
-        declination : degrees east of true north, adding ``declination`` and ``true_heading``. Without it,
-            the field model's declination at the log's one known place on its date (or ``date``), as the
-            command line does, or per row from the log's GPS columns.
+        mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer (converted into the log's
+            units when it is in others), or ``"auto"``: fitted on this log and kept when its own evidence says
+            it helps (else the raw magnetometer, with a note), as ``orient --mag-cal auto``.
+        declination : degrees east of true north in [-180, 180], adding ``declination`` and ``true_heading``.
+            Without it, the field model's declination at the place given to :func:`sensorframes.read_log`
+            (which wins over the log's own), else at the log's one known place, on its date (or ``date``),
+            or per row from the log's GPS columns, as the command line does.
+        date : the day of the recording (``datetime.date`` or ``"YYYY-MM-DD"``), instead of the log's.
         linear_acceleration : add ``lin_ax, lin_ay, lin_az`` (the frame's sensor axes) and ``earth_ax, earth_ay,
             earth_az`` (its earth axes), gravity removed, m/s², kinematic sign
             (:data:`~sensorframes.orient.block.ACCELERATION_COLUMNS`); fused methods only.
         vqf_state : add VQF's gyroscope bias estimate and its sigma (deg/s), rest and magnetic disturbance
-            detection (:data:`~sensorframes.orient.block.VQF_STATE_COLUMNS`); fused methods only.
+            detection (:data:`~sensorframes.orient.block.VQF_STATE_COLUMNS`); VQF only.
+
+        The table's ``notes`` say what was decided; its warnings are issued as Python warnings too.
         """
-        conv = self.conventions
-        chosen = self.method_of(method)
-        if chosen.fused and conv.gyro is None:
-            raise ValueError(f"method {chosen.value!r} needs a gyroscope; this recording has none")
-        if chosen is Method.VQF_OFFLINE and len(self) > OFFLINE_MAX_ROWS:
-            raise ValueError(f"method 'vqf-offline' takes at most {OFFLINE_MAX_ROWS:,} rows; use 'vqf'")
-        if (chosen.fused or lpf) and rate_hz is None:
-            rate_hz = self.sample_rate()
-        when = date if date is not None else (conv.date.value if conv.date else None)
-        if (declination is None and conv.mag is not None and conv.position is not None and not conv.position_columns
-                and when is not None):
-            declination = place_declination(conv.position.value, when)
-        settings = OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
-                                  rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
-                                  position_columns=conv.position_columns if declination is None else None,
-                                  date=when, linear_acceleration=linear_acceleration, vqf_state=vqf_state)
+        planned = self.plan(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
+                            mag_cal=mag_cal, declination=declination, date=date,
+                            linear_acceleration=linear_acceleration, vqf_state=vqf_state)
+        settings, notes = planned.settings, ()
+        if planned.mag_cal_auto:
+            self._check_magnetometer()
+            cal, fitted = fit_auto(self._evidence_rows(), planned.conventions, planned.evidence_rate)
+            settings, notes = dataclasses.replace(settings, mag_cal=cal), tuple(fitted)
+        issue(notes)
+        conv = planned.conventions
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
-        return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
+        return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, settings.method,
+                                notes=notes, settings=settings)
 
     def report(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
                rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
@@ -252,22 +235,15 @@ class Recording:
         from ..report.build import recording_report  # the report layer, imported only when a report is asked for
 
         conv = self.conventions
-        fused = self.method_of(method).fused
+        flagged = self.method_of(method).engine.disturbance_flag
         table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
                             mag_cal=mag_cal, declination=declination, date=date,
-                            vqf_state=fused and conv.mag is not None)  # VQF's disturbance flag, drawn
-        return recording_report(self, table, mag_cal=mag_cal)
+                            vqf_state=flagged and conv.mag is not None)  # VQF's disturbance flag, drawn
+        return recording_report(self, table, mag_cal=table.settings.mag_cal)
 
 
-def place_declination(position: tuple[float, float, float], date: datetime.date) -> float | None:
-    """The field model's declination (deg, east positive) at ``position`` (latitude and longitude in
-    degrees, altitude in km) on ``date``; None where no model covers the date, none is installed or
-    the place is in its blackout zone (``true_heading`` is then not computed)."""
-    from .. import geomag
-
-    lat, lon, alt_km = position
-    try:
-        d = float(geomag.declination_or_nan(lat, lon, alt_km, date))
-    except (ImportError, ValueError):
-        return None
-    return d if np.isfinite(d) else None
+def issue(notes) -> None:
+    """The warnings among ``notes`` as Python warnings (``UserWarning``), for a caller who reads no notes."""
+    for note in notes:
+        if note.is_warning:
+            warnings.warn(note.message, UserWarning, stacklevel=3)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import enum
 from collections.abc import Mapping
 
 import numpy as np
@@ -31,6 +30,7 @@ from ..log.conventions import LogConventions
 from ..log.settle import spell
 from ..quaternion import matrix_from_quaternion, quaternion_from_matrix
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, convert
+from .engines import Method
 
 ANGLE_COLUMNS = Angles._fields
 """The frame's angles (:meth:`sensorframes.Frame.angles`), in degrees, in output order."""
@@ -52,18 +52,6 @@ VQF_STATE_COLUMNS = (*BIAS_COLUMNS, "rest_detected", "mag_dist_detected")
 magnetometer, its magnetic disturbance detection (``magDistDetected``); False on rows not fused."""
 OFFLINE_MAX_ROWS = 2_000_000
 """``vqf-offline`` holds the whole log in memory; above this many rows it is refused (use ``vqf``)."""
-
-
-class Method(enum.Enum):
-    """How readings become orientation."""
-
-    ECOMPASS = "ecompass"  # the note's per-sample eCompass (accelerometer + magnetometer)
-    VQF = "vqf"  # VQF gyro-aided fusion, streaming
-    VQF_OFFLINE = "vqf-offline"  # VQF over the whole log, forward and backward
-
-    @property
-    def fused(self) -> bool:
-        return self is not Method.ECOMPASS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +80,9 @@ class OrientSettings:
     vqf_state: bool = False
 
     def __post_init__(self) -> None:
+        if self.vqf_state and self.method.fused and not self.method.engine.state:
+            raise ValueError(f"VQF's state ({spell('vqf_state')}) needs method vqf or vqf-offline: "
+                             f"{self.method.value} has no gyroscope bias estimate or rest detection")
         for name, words in (("linear_acceleration", "the linear acceleration"), ("vqf_state", "VQF's state")):
             if getattr(self, name) and not self.method.fused:
                 raise ValueError(f"{words} ({spell(name)}) needs gyro-aided fusion "
@@ -217,14 +208,16 @@ def _fused_quaternions(settings: OrientSettings, frame: Frame, r: Readings,
         ok &= np.isfinite(mag).all(axis=1)
     q = np.full((len(gyro), 4), np.nan)
     result = None
-    if settings.method is Method.VQF_OFFLINE:
+    engine = settings.method.engine
+    if engine.offline:
         if ok.any():
             result = frame.fuse(gyro[ok], accel[ok], None if mag is None else mag[ok], rate_hz=settings.rate_hz,
                                 gyro_units=r.gyro_units, accel_units=r.accel_units, offline=True)
     else:
         if state.stream is None:
             state.stream = FusionStream(frame, rate_hz=settings.rate_hz, gyro_units=r.gyro_units,
-                                        accel_units=r.accel_units, use_mag=mag is not None)
+                                        accel_units=r.accel_units, use_mag=mag is not None,
+                                        method=engine.fuse_method)
         result = state.stream.update(gyro[ok], accel[ok], None if mag is None else mag[ok])
     if result is not None:
         q[ok] = result.quaternion

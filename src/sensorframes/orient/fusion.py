@@ -43,7 +43,8 @@ from . import fusion_params as _fusion_params
 
 GyroUnits = Literal["deg/s", "rad/s"]
 AccelUnits = Literal["g", "m/s^2"]
-Method = Literal["vqf", "imufusion"]
+FusedMethod = Literal["vqf", "imufusion"]
+"""The engines :func:`fuse` runs (the ``fuse_method`` of :data:`sensorframes.orient.engines.ENGINES`)."""
 
 _GYRO_RAD = {u: ANGULAR_RATE.factor(u, "rad/s") for u in ANGULAR_RATE.units}  # input unit -> rad/s
 _ACCEL_MS2 = {u: ACCELERATION.factor(u, "m/s^2") for u in ACCELERATION.units}  # input unit -> m/s²
@@ -273,7 +274,7 @@ class FusionStream:
     """
 
     def __init__(self, frame, *, rate_hz: float, gyro_units: GyroUnits = REQUIRED, accel_units: AccelUnits = REQUIRED,
-                 method: Method = "vqf", use_mag: bool = True, params: dict | None = None) -> None:
+                 method: FusedMethod = "vqf", use_mag: bool = True, params: dict | None = None) -> None:
         method = _choice(method, tuple(_ENGINES), "method")
         rate = _rate(rate_hz)
         self._conv = _Convention(frame, method, _choice(gyro_units, tuple(_GYRO_RAD), "gyro_units"),
@@ -308,7 +309,7 @@ class FusionStream:
 
 
 def fuse(frame, gyro, accel, mag=None, *, rate_hz: float, gyro_units: GyroUnits = REQUIRED,
-         accel_units: AccelUnits = REQUIRED, method: Method = "vqf", offline: bool = False,
+         accel_units: AccelUnits = REQUIRED, method: FusedMethod = "vqf", offline: bool = False,
          params: dict | None = None) -> FusionResult:
     """Orientation of a sensor from its gyroscope, accelerometer and (optionally) magnetometer.
 

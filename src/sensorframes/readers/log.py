@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import DataError, UsageError
 from ..log.conventions import Given, LayoutFacts, Sample, settle_conventions
-from ..log.recording import SAMPLE_ROWS, Recording
+from ..log.recording import SAMPLE_ROWS, Recording, issue
 from ..log.settle import Note, info
 from .layouts import header_facts
 from .read import Reader
@@ -174,6 +174,7 @@ def read_recording(path: str | os.PathLike, given: Given, delimiter: str | None 
         sample = source.sample(facts, given)
         conv = settle_conventions(facts, given, sample, label=str(path), fused=True, what="a recording")
         data = source.read_all(facts, given)
+    issue(conv.notes)  # a keyword the data contradict: a Python warning too, not only a note
     notes: tuple[Note, ...] = ()
     if source.skipped:
         notes = (info(f"{source.skipped_count} malformed rows left out, the first: {source.skipped[0].as_error()}"),)
