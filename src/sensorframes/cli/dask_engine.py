@@ -31,6 +31,7 @@ from . import interrupts
 from .folders import only_parquet_files, staging_folder
 from .run import process_file
 from .summary import Summary
+from .vocabulary import flags_spoken
 from .write import AtomicOutput
 
 
@@ -58,8 +59,9 @@ SpecOf = Callable[[LogSource], object]
 
 
 def process_one(spec_of: SpecOf, in_path: str, out_path: str, batch_rows: int = BATCH_ROWS) -> Summary:
-    """One task: the local engine on one file (settled on its own), written as Parquet to ``out_path``."""
-    with Reader(in_path, batch_rows=batch_rows) as reader:
+    """One task: the local engine on one file (settled on its own), written as Parquet to ``out_path``; its
+    messages name the command line's flags, as in the process that asked for it."""
+    with flags_spoken(), Reader(in_path, batch_rows=batch_rows) as reader:
         sink = AtomicOutput(out_path)
         try:
             source = LogSource(reader, in_path)
