@@ -5,7 +5,7 @@ evidence needs consecutive samples), an even stride of segments over the whole l
 :data:`EVIDENCE_ROWS` of them: memory stays bounded whatever the log's length, and a log that fits
 (any log of at most :data:`EVIDENCE_ROWS` rows) is fitted on every row. The magnetometer stays in
 its own raw axes and units; the accelerometer and gyroscope are turned into those axes. On these
-rows :func:`fit_auto` is ``mag_cal="auto"`` (``orient --mag-cal auto`` and
+rows :func:`fit_auto` is ``mag_cal="auto"`` (the command line's ``orient`` and
 :meth:`sensorframes.Recording.orient`), :func:`score_on` scores a given calibration, with the field
 model where the log says it was recorded. NumPy only.
 """

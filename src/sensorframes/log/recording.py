@@ -193,7 +193,7 @@ class Recording:
         lpf : eCompass low-pass coefficient in (0, 1].
         mag_cal : a :class:`~sensorframes.MagCalibration` of the raw magnetometer (converted into the log's
             units when it is in others), or ``"auto"``: fitted on this log and kept when its own evidence says
-            it helps (else the raw magnetometer, with a note), as ``orient --mag-cal auto``.
+            it helps (else the raw magnetometer, with a note), as the command line's ``orient`` does.
         declination : degrees east of true north in [-180, 180], adding ``declination`` and ``true_heading``.
             Without it, the field model's declination at the place given to :func:`sensorframes.read_log`
             (which wins over the log's own), else at the log's one known place, on its date (or ``date``),
