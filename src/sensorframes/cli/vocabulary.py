@@ -16,9 +16,13 @@ from ..log import settle
 from ..log.given import FACTS
 
 
+RENAMED = {"rate_hz": "--rate"}
+"""Parameters whose flag is not their name with dashes (Python's ``rate_hz`` is ``--rate HZ``)."""
+
+
 def flag(parameter: str) -> str:
     """The command line's flag of a parameter: ``accel_sign`` -> ``--accel-sign``."""
-    return "--" + parameter.replace("_", "-")
+    return RENAMED.get(parameter) or "--" + parameter.replace("_", "-")
 
 
 @contextlib.contextmanager
