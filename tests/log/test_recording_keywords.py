@@ -47,6 +47,15 @@ def test_a_calibration_in_other_units_is_converted_into_the_log_s():
     assert np.nanmax(np.abs(a["compass"] - raw["compass"])) > 0.1  # the calibration does apply
 
 
+def test_readings_convert_a_calibration_too():
+    rec = sf.read_log(PX4)
+    in_gauss = _calibration([0.05, -0.02, 0.03], "G")
+    in_ut = _calibration([5.0, -2.0, 3.0], "uT")
+    np.testing.assert_allclose(rec.readings(mag_cal=in_ut).mag, rec.readings(mag_cal=in_gauss).mag, rtol=1e-12)
+    with pytest.raises(ValueError, match="mag_cal="):
+        rec.readings(mag_cal={})
+
+
 def test_a_date_as_text_keeps_true_heading():
     # 34.10: date="2026-06-01" dropped true_heading, although read_log takes that form
     rec = sf.read_log(SENSOR_LOGGER)

@@ -15,7 +15,6 @@ from collections.abc import Iterator
 from ..log import settle
 from ..log.given import FACTS
 
-
 RENAMED = {"rate_hz": "--rate"}
 """Parameters whose flag is not their name with dashes (Python's ``rate_hz`` is ``--rate HZ``)."""
 

@@ -25,11 +25,21 @@ from ..calibration.on_log import evidence_inputs, evidence_rows, field_model, fi
 from ..frames import frame as frame_named
 from ..orient.block import OrientSettings, OrientState, Readings, orient_block, readings
 from ..orient.engines import Method
-from ..orient.plan import Asked, Plan, method_of, plan_orientation, quiet_rate
+from ..orient.plan import (
+    Asked,
+    North,
+    NorthKind,
+    Plan,
+    check_asked,
+    in_log_units,
+    method_of,
+    plan_orientation,
+    quiet_rate,
+)
 from ..timebase import seconds_since_first
 from .conventions import LogConventions
 from .rate import SAMPLE_ROWS, fixed_rate  # noqa: F401 - their home before log.rate
-from .settle import Note, spell
+from .settle import Note, info, spell
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,11 +115,27 @@ class Recording:
     def __len__(self) -> int:
         return len(self.columns[self.conventions.accel.columns[0]])
 
-    def readings(self, frame: str = "ned", *, mag_cal=None) -> Readings:
+    def readings(self, frame: str = "ned", *, mag_cal: MagCalibration | str | None = None) -> Readings:
         """The readings in ``frame``'s sensor axes and accelerometer sign: accelerometer in g,
         magnetometer in uT (``"unknown"`` when the log does not say: only its direction is
-        meaningful; calibrated first by ``mag_cal``), gyroscope in its own units."""
-        return readings(self.conventions, self.columns, frame_named(frame), mag_cal=mag_cal)
+        meaningful; calibrated first by ``mag_cal``, a :class:`~sensorframes.MagCalibration` converted
+        into the log's units, or ``"auto"`` as :meth:`orient` fits it), gyroscope in its own units."""
+        return readings(self.conventions, self.columns, frame_named(frame), mag_cal=self._calibration(mag_cal))
+
+    def _calibration(self, mag_cal) -> MagCalibration | None:
+        """``mag_cal`` checked as :meth:`orient` checks it, in the log's units (``"auto"``: fitted)."""
+        check_asked(Asked(mag_cal=mag_cal), Method.ECOMPASS, magnetometer=self.conventions.mag is not None,
+                    label=self.label or "input")
+        if isinstance(mag_cal, str):
+            return self._fit_auto(self.conventions, quiet_rate(self.conventions, self.time))[0]
+        return in_log_units(self.conventions, mag_cal)
+
+    def _fit_auto(self, conv: LogConventions, rate_hz: float | None) -> tuple[MagCalibration | None, tuple[Note, ...]]:
+        """``mag_cal="auto"``: the calibration the log's evidence keeps (or None), and its notes (``conv``: the
+        conventions with the day the orientation was asked for, which the field model is taken on)."""
+        self._check_magnetometer()
+        cal, notes = fit_auto(self._evidence_rows(), conv, rate_hz)
+        return cal, tuple(notes)
 
     def sample_rate(self) -> float:
         """The sample rate (Hz) from the time column's median step (see :func:`fixed_rate`)."""
@@ -212,9 +238,9 @@ class Recording:
                             linear_acceleration=linear_acceleration, vqf_state=vqf_state)
         settings, notes = planned.settings, ()
         if planned.mag_cal_auto:
-            self._check_magnetometer()
-            cal, fitted = fit_auto(self._evidence_rows(), planned.conventions, planned.evidence_rate)
-            settings, notes = dataclasses.replace(settings, mag_cal=cal), tuple(fitted)
+            cal, notes = self._fit_auto(planned.conventions, planned.evidence_rate)
+            settings = dataclasses.replace(settings, mag_cal=cal)
+        notes = north_notes(planned.north) + notes
         issue(notes)
         conv = planned.conventions
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
@@ -224,7 +250,7 @@ class Recording:
 
     def report(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
                rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
-               declination: float | None = None, date: datetime.date | None = None):
+               declination: float | None = None, date: datetime.date | str | None = None):
         """The report page of this recording, oriented by :meth:`orient` with the same keywords.
 
         Returns a :class:`sensorframes.report.Report`: ``.html`` the self-contained page (str),
@@ -240,6 +266,16 @@ class Recording:
                             mag_cal=mag_cal, declination=declination, date=date,
                             vqf_state=flagged and conv.mag is not None)  # VQF's disturbance flag, drawn
         return recording_report(self, table, mag_cal=table.settings.mag_cal)
+
+
+def north_notes(north: North) -> tuple[Note, ...]:
+    """Why ``true_heading`` is not computed, in Python's words (nothing when it is, or cannot be)."""
+    give = f"give {spell('date')} (or {spell('declination')})"
+    why = {NorthKind.PLACE_WITHOUT_DATE: f"a place without a date (the field changes from year to year); {give}",
+           NorthKind.COLUMNS_WITHOUT_DATE: f"the log has {', '.join(north.columns or ())} but no date; {give}",
+           NorthKind.LOG_PLACE_WITHOUT_DATE: f"the log says where it was recorded but not when; {give}",
+           NorthKind.NO_MODEL: north.reason}.get(north.kind)
+    return () if why is None else (info(f"true_heading not computed: {why}", "date"),)
 
 
 def issue(notes) -> None:

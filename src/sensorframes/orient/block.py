@@ -85,8 +85,10 @@ class OrientSettings:
                              f"{self.method.value} has no gyroscope bias estimate or rest detection")
         for name, words in (("linear_acceleration", "the linear acceleration"), ("vqf_state", "VQF's state")):
             if getattr(self, name) and not self.method.fused:
+                fused = [m.value for m in Method if m.fused]
                 raise ValueError(f"{words} ({spell(name)}) needs gyro-aided fusion "
-                                 f"(method vqf or vqf-offline), not {self.method.value}: the eCompass has no "
+                                 f"(method {', '.join(fused[:-1])} or {fused[-1]}), not {self.method.value}: the "
+                                 "eCompass has no "
                                  "filter state and takes its vertical from the accelerometer itself")
 
     @property

@@ -279,6 +279,18 @@ def north_of(conv: LogConventions, declination: float | None) -> North:
     return North(NorthKind.UNKNOWN)
 
 
+def in_log_units(conv: LogConventions, cal: MagCalibration | None) -> MagCalibration | None:
+    """A calibration in the units of the log's magnetometer: one saved in others is converted, never applied
+    as it is (a uT calibration on gauss readings turns the compass around); ValueError naming ``mag_units``
+    when the log's units are not known."""
+    if cal is None:
+        return None
+    if conv.mag is None or conv.mag.units is None or conv.mag.units.value == "unknown":
+        raise ValueError(f"{spell('mag_cal')}: the magnetometer's units are not known, so a calibration "
+                         f"cannot be applied; give {spell('mag_units')}")
+    return cal.to_units(conv.mag.units.value)
+
+
 def plan_orientation(conv: LogConventions, asked: Asked, *, stamps=None, label: str = "input",
                      rows: int | None = None) -> Plan:
     """The :class:`Plan` of orienting a log whose conventions are ``conv`` as ``asked`` (see the module
@@ -292,12 +304,7 @@ def plan_orientation(conv: LogConventions, asked: Asked, *, stamps=None, label: 
     if asked.date is not None:  # the day given now, as a given fact of the log
         conv = dataclasses.replace(conv, date=Settled(date_of(asked.date), Origin.FLAG, spell("date")))
     rate = rate_of(conv, asked, method, stamps, label)
-    cal = asked.mag_cal if isinstance(asked.mag_cal, MagCalibration) else None
-    if cal is not None:  # in the log's units: a calibration saved in others is converted, never applied as it is
-        if conv.mag.units is None or conv.mag.units.value == "unknown":
-            raise ValueError(f"{spell('mag_cal')}: the magnetometer's units are not known, so a calibration "
-                             f"cannot be applied; give {spell('mag_units')}")
-        cal = cal.to_units(conv.mag.units.value)
+    cal = in_log_units(conv, asked.mag_cal if isinstance(asked.mag_cal, MagCalibration) else None)
     north = north_of(conv, None if asked.declination is None else float(asked.declination))
     fixed = north.declination if north.kind in (NorthKind.GIVEN, NorthKind.MODEL) else None
     per_row = north.kind is NorthKind.PER_ROW
