@@ -38,18 +38,16 @@ from ..calibration.on_log import (  # noqa: F401 - the command line's names for 
 from ..errors import DataError, UsageError
 from ..log import settle
 from ..log.given import date_of, location_of
-from ..log.recording import fixed_rate
+from ..orient.plan import quiet_rate
 from ..readers.read import Reader
 
 
 def sample_rate(conv, sample) -> float | None:
-    """The sample rate (Hz) of the log's first rows, for the gyroscope's evidence; None when it cannot be read."""
-    if sample is None or conv.time is None or conv.time_unit is None or conv.time not in sample.columns:
+    """The sample rate (Hz) of the log's first rows, for the gyroscope's evidence; None when it cannot be read
+    (:func:`sensorframes.orient.plan.quiet_rate`)."""
+    if sample is None or conv.time is None or conv.time not in sample.columns:
         return None
-    try:
-        return fixed_rate(sample.columns[conv.time], conv.time_unit.value, conv.time)[0]
-    except (ValueError, TypeError):
-        return None
+    return quiet_rate(conv, sample.columns[conv.time])
 
 
 def describe(cal: sf.MagCalibration, units: str) -> list[str]:
