@@ -1,7 +1,7 @@
-"""``python -m benchmarks``: see :mod:`benchmarks.suite`."""
+"""``python -m benchmarks``: see :mod:`benchmarks.timing.suite`."""
 
 import sys
 
-from .suite import main
+from .timing.suite import main
 
 sys.exit(main())

@@ -18,7 +18,7 @@ frame's global axes seen from the sensor):
 Readings may be in any consistent units; only the free-fall test compares ``|a|`` with ``g``.
 The inclination's atan is the vectorised one of :mod:`sensorframes.kernels.fastmath` (no scalar libm
 call): within 3.1e-14 degrees of the value in extended precision over 1e6 random readings, where
-libm's ``arctan2`` on the same float64 steps is within 2.4e-14 (``python -m benchmarks.fastmath``).
+libm's ``arctan2`` on the same float64 steps is within 2.4e-14 (``python -m benchmarks.accuracy.fastmath``).
 Every function is vectorised over any leading shape and keeps float32 as float32. The batch
 kernel works block by block (``_fastmath.BLOCK`` samples: a block's inputs, its 9 output rows and
 about 30 scratch rows stay in the CPU cache).

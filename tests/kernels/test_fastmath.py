@@ -1,7 +1,7 @@
 """The vectorised atan2 of _fastmath against libm (``np.arctan2``) and against the exact value.
 
 The bounds are the ones the module docstring states (measured on 1e7 pairs by ``python -m
-benchmarks.fastmath``); here a few hundred thousand pairs of every kind, the grid of special
+benchmarks.accuracy.fastmath``); here a few hundred thousand pairs of every kind, the grid of special
 values and the identities atan2 must keep exactly.
 """
 

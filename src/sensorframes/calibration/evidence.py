@@ -32,7 +32,7 @@ Robust statistics. A scatter is ``1.4826 * median(|x - median(x)|)`` (the standa
 data) and an RMS distance from ``r`` is ``hypot(median(x) - r, scatter)``, so that a magnetic disturbance
 in a minority of the rows (the x-io recording's magnet at 100-116 s; iron passed on a table), which no
 whole-log calibration removes, does not dominate the figure. Measured with
-``python -m benchmarks.calibration_coverage`` (504 simulated logs, half with a 6 s disturbance of
+``python -m benchmarks.accuracy.calibration_coverage`` (504 simulated logs, half with a 6 s disturbance of
 8-20 uT): with plain standard deviations and RMS, ``model="auto"`` kept 5 calibrations that made a good
 sensor's heading worse (by 0.2-1.5 degrees), with the robust figures 1 (by 0.23), and none with
 :data:`sensorframes.calibration.magnetometer.MIN_COVERAGE`. The model figures are RMS distances rather than the mean's
@@ -46,7 +46,7 @@ magnet (3.9 -> 23.6 degrees in its worst 10 s); the robust whole-log figure cann
 log going wrong. It also catches a fit that is right for most of a log's orientations only: on BROAD's
 translation trial 18 the sphere fit is rejected by its worst part alone (4.1 -> 6.7 degrees); kept, it
 made the orientation worse (0.81 -> 2.12 degrees). On the 504 simulated logs of ``python -m
-benchmarks.calibration_coverage`` the figure leaves the outcome as it was without it (mean heading error
+benchmarks.accuracy.calibration_coverage`` the figure leaves the outcome as it was without it (mean heading error
 after ``"auto"`` 2.83 degrees, none worse than raw, 15 distorted sensors left raw).
 
 Rest rows: finite accelerometer and magnetometer, ``| |a| - g | < 0.05 g`` and a change from each

@@ -31,7 +31,7 @@ for each.
 
 How the coverage was set
 ------------------------
-Measured with ``python -m benchmarks.calibration_coverage`` (504 simulated 60 s logs at 100 Hz: tilts within
+Measured with ``python -m benchmarks.accuracy.calibration_coverage`` (504 simulated 60 s logs at 100 Hz: tilts within
 +-5..90 degrees at every heading or over 90/180 degrees of heading, the x-io pattern of separate roll, pitch
 and heading sweeps, a tumble; sensors good or with 10-40 uT of hard iron and up to 12% of soft iron; half with
 a 6 s disturbance of 8-20 uT; docs/calibration.md). Where the fit is determined, an undisturbed log is

@@ -10,7 +10,7 @@ single float64 matrix, and the tests compare the kernels with both.
 Matrix -> angles takes its ``atan2`` from :mod:`sensorframes.kernels.fastmath` (NumPy's vectorised
 arithmetic, not the platform's scalar libm, which is what NumPy's ``arctan2`` is without
 AVX-512): each angle is within 3 ulp of the same kernel with libm's ``atan2``
-(:func:`libm_atan2_into`; ``python -m benchmarks.fastmath`` measures it), or within 2 ulp of 360
+(:func:`libm_atan2_into`; ``python -m benchmarks.accuracy.fastmath`` measures it), or within 2 ulp of 360
 degrees where the range rule moved it by 180 or 360.
 
 The functions read the frame's table row only through ``outer_axis``, ``middle_axis``,
@@ -178,7 +178,7 @@ def natural_angles(frame: Frame, E: np.ndarray, atan2_into=_fastmath.atan2_into)
     """:func:`natural_block` of one block ``E`` (3, 3, n) with its own scratch: (outer, middle, yaw, tilt), (4, n).
 
     For comparing ``atan2_into`` implementations on the same arguments (the tests,
-    ``python -m benchmarks.fastmath``); floating-point warnings are silenced as in :func:`angles_batch`.
+    ``python -m benchmarks.accuracy.fastmath``); floating-point warnings are silenced as in :func:`angles_batch`.
     """
     n, dtype = E.shape[-1], E.dtype
     out = np.empty((4, n), dtype)

@@ -15,7 +15,7 @@ registers (well under 1 ns an element on a block in cache). :func:`atan2_into` c
   result for ``y = ±0`` keeps the sign of zero exactly as libm does.
 
 Measured against ``np.arctan2`` (glibc 2.36's libm) over 1e7 random pairs of every magnitude
-and sign, near the octant boundary and near the axes (``python -m benchmarks.fastmath``): at most
+and sign, near the octant boundary and near the axes (``python -m benchmarks.accuracy.fastmath``): at most
 2 ulp in float64 and 3 ulp in float32 for the angle in radians; against the exact value (extended
 precision) at most 2.4 and 2.5 ulp, where libm itself is within 0.5 and 1.5 ulp. In degrees
 (``scale``), as the kernels use it, within 3 ulp of libm's radians times 180/pi. Signed zeros,
@@ -24,7 +24,7 @@ NaN in) are recomputed by ``np.arctan2`` (:func:`fix_nan`, as :func:`atan2` does
 :func:`atan2_into` that never passes such pairs may skip that step. ``tests/kernels/test_fastmath.py``
 holds these bounds on a smaller sample.
 
-The coefficients come from ``python -m benchmarks.fit_atan`` (Lawson's iteration for the minimax
+The coefficients come from ``python -m benchmarks.tools.fit_atan`` (Lawson's iteration for the minimax
 rational fit, in 150-bit arithmetic, converted to partial fractions).
 """
 

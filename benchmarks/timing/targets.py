@@ -4,7 +4,7 @@ A target is a ratio (or a rate) measured at a size N; at a smaller N the fixed c
 dominate and the ratio says nothing about the target, so such a target is marked "N too small"
 (``--quick`` runs N = 1e3) rather than "met" or "NOT met". Issue 5 set the batch targets, issue 21
 the copy bound (at most 3x one ``np.copy`` of the input), issues 8-12 the real-log ones
-(:func:`benchmarks.logs.evaluate`).
+(:func:`benchmarks.timing.logs.evaluate`).
 """
 
 from __future__ import annotations

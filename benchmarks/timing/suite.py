@@ -15,7 +15,7 @@ reports its allocations to it) in a separate, untimed call, and given as a multi
 size. N = 1e7 (``--full``) times this project and the copy only, in 2 rounds, to show that the time
 stays linear in N; the peers are timed up to 1e6, and in float64 only (SciPy and the per-sample
 loops compute in float64 whatever they are given). ``--full`` also runs the command line on 2e6-row
-files (:mod:`benchmarks.cli`).
+files (:mod:`benchmarks.timing.cli`).
 
 SciPy equivalents (global->sensor matrix ``R`` of this project is SciPy's active ``R.T``):
 NED ``from_euler("ZYX", [yaw, pitch, roll])``, Android ``"ZYX"`` with ``[-yaw, -roll, -pitch]``,
@@ -23,7 +23,7 @@ Windows 8 ``"ZXY"`` with ``[yaw, pitch, roll]``; quaternions are scalar-last in 
 mapping is checked numerically before timing.
 
 Every table is printed under the processor, NumPy's SIMD extensions and the libm in use
-(:mod:`benchmarks.environment`): NumPy's float64 ``arctan2`` and ``sin`` are vectorised only with
+(:mod:`benchmarks.tools.environment`): NumPy's float64 ``arctan2`` and ``sin`` are vectorised only with
 AVX-512.
 """
 
@@ -43,7 +43,7 @@ import numpy as np
 
 import sensorframes as sf
 
-from . import environment
+from ..tools import environment
 from .targets import TARGET_N, evaluate, format_targets, target
 
 SEQ = {"ned": "ZYX", "android": "ZYX", "win8": "ZXY"}

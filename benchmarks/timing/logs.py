@@ -1,7 +1,7 @@
 """Benchmark rows of the real-log features: fusion, the low-pass filter, magnetometer calibration,
 declination and log inspection, each beside its target.
 
-Method as in :mod:`benchmarks.suite`: the same inputs to this project and to the engine called
+Method as in :mod:`benchmarks.timing.suite`: the same inputs to this project and to the engine called
 directly, one warm-up, then the fastest of ``repeats`` runs. Inputs are simulated here (a smooth
 random motion with a 48 uT field at 65 degrees of dip), so the timings do not depend on a file.
 """
@@ -91,7 +91,7 @@ def _find(rows, op):
 
 
 def evaluate(rows, target) -> list[dict]:
-    """The targets of the real-log issues (``target`` is :func:`benchmarks.targets.target`)."""
+    """The targets of the real-log issues (``target`` is :func:`benchmarks.timing.targets.target`)."""
     out = []
     for op in ("fuse vqf", "fuse vqf offline"):
         r = _find(rows, op)

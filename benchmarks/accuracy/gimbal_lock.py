@@ -1,4 +1,4 @@
-"""``python -m benchmarks.accuracy``: worst reconstruction error at and near gimbal lock, per frame.
+"""``python -m benchmarks.accuracy.gimbal_lock``: worst reconstruction error at and near gimbal lock, per frame.
 
 For each frame, 1e6 orientations at gimbal lock (the middle rotation at ±90 degrees) or within
 1e-9 degrees of it, with random free angles, are turned into matrices, into angles and back. The

@@ -1,4 +1,4 @@
-"""``python -m benchmarks.fit_atan``: the partial-fraction coefficients of ``sensorframes.kernels.fastmath``.
+"""``python -m benchmarks.tools.fit_atan``: the partial-fraction coefficients of ``sensorframes.kernels.fastmath``.
 
 ``atan(t) = t + t z g(z)`` with ``z = t²`` in [0, 1]; ``g(z) = (atan(sqrt z)/sqrt z - 1)/z`` is
 fitted by a rational function ``P/Q`` of type (q-1, q), weighted so that its error is measured as

@@ -1,4 +1,4 @@
-"""``python -m benchmarks.fastmath``: the error of the vectorised atan2 and of the kernels built on it.
+"""``python -m benchmarks.accuracy.fastmath``: the error of the vectorised atan2 and of the kernels built on it.
 
 1. ``sensorframes.kernels.fastmath.atan2`` against ``np.arctan2`` (this platform's libm) and against the
    exact value (``np.arctan2`` in ``np.longdouble``, 64-bit mantissa, where the platform has it),
@@ -28,7 +28,7 @@ from sensorframes._arrays import RAD
 from sensorframes.kernels import euler as _euler_kernels
 from sensorframes.kernels import fastmath as _fastmath
 
-from . import environment
+from ..tools import environment
 
 SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 1e-310, 1e-300, -1e-300, 1e-30, 0.5, 1.0, -1.0, 2.0, 1e30, -1e30, 1e300,
            1.7e308, -1.7e308, np.inf, -np.inf, np.nan]

@@ -1,4 +1,4 @@
-"""``python -m benchmarks.calibration_coverage``: how much of the sphere each calibration model needs.
+"""``python -m benchmarks.accuracy.calibration_coverage``: how much of the sphere each calibration model needs.
 
 Simulated devices (100 Hz, 60 s, a 48 uT field with 66 degrees of dip, magnetometer noise 0.3 uT,
 accelerometer noise 0.005 g, gyroscope noise 0.1 deg/s and bias up to 0.3 deg/s) are turned through

@@ -1,4 +1,4 @@
-"""``python -m benchmarks.mag_calibration_broad DATA_MAT [TRIAL ...]``: does ``orient --mag-cal auto`` ever
+"""``python -m benchmarks.accuracy.mag_calibration_broad DATA_MAT [TRIAL ...]``: does ``orient --mag-cal auto`` ever
 make the orientation worse? Measured on the BROAD benchmark (Laidig et al., Data 6(7), 2021; CC-BY 4.0:
 IMU recordings with optical ground truth, ``imu_acc`` m/s^2, ``imu_gyr`` rad/s, ``imu_mag`` uT,
 ``opt_quat`` sensor-to-ENU, ``movement`` the rows its error is taken over).
@@ -30,7 +30,7 @@ import numpy as np
 from sensorframes.cli.main import main
 from sensorframes.quaternion import matrix_from_quaternion
 
-from .environment import machine
+from ..tools.environment import machine
 
 HARD_IRON = np.array([15.0, -10.0, 8.0])  # uT
 SOFT_IRON = np.array([[1.12, 0.05, -0.03], [0.05, 0.92, 0.04], [-0.03, 0.04, 1.02]])  # reading = S field + V
