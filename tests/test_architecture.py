@@ -72,15 +72,9 @@ def imports(name: str) -> list[tuple[int, str, list[str]]]:
     return out
 
 
-LAZY_UPWARD = {("sensorframes.log.recording", "sensorframes.report.build"): "report"}
-"""The one upward import of the core besides the facade's: ``Recording.report`` reaches the report
-layer inside that method only (as ``read_log`` reaches the readers)."""
-
-
 def graph() -> dict[str, set[str]]:
-    """Module -> the modules it imports; the allowed lazy upward import is left out (the layer it
-    reaches imports the core, so it closes a loop by design, at call time only)."""
-    return {n: {m for _, m, _ in imports(n) if m in NAMES and m != n and (n, m) not in LAZY_UPWARD} for n in NAMES}
+    """Module -> the modules it imports, at load time or inside a function."""
+    return {n: {m for _, m, _ in imports(n) if m in NAMES and m != n} for n in NAMES}
 
 
 def test_no_import_cycles():
@@ -137,17 +131,14 @@ def enclosing_functions(name: str, line: int) -> list[str]:
 
 
 def upward(name: str) -> list[str]:
-    """The imports of module ``name`` of a higher layer, except the allowed lazy one inside its function."""
+    """The imports of module ``name`` of a higher layer, at load time or inside a function."""
     return [f"{name}:{line} imports {target}" for line, target, _ in imports(name)
-            if target.startswith("sensorframes") and layer(target) > layer(name)
-            and enclosing_functions(name, line) != [LAZY_UPWARD.get((name, target))]]
+            if target.startswith("sensorframes") and layer(target) > layer(name)]
 
 
 def test_dependencies_point_one_way():
     bad = [b for name in NAMES if name != "sensorframes" for b in upward(name)]
     assert not bad, bad
-    assert all(enclosing_functions(name, line) == [function] for (name, target), function in LAZY_UPWARD.items()
-               for line, t, _ in imports(name) if t == target)
     facade = [target for _, target, _ in imports("sensorframes") if layer(target) > 0]
     assert facade == ["sensorframes.readers.log"], facade  # read_log, imported when called
 
@@ -188,7 +179,8 @@ def test_the_rules_can_fail(tmp_path):
     assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
         "sensorframes.errors"
     assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.log.recording")
-    recording = [line for line, target, _ in imports("sensorframes.log.recording")
-                 if target.startswith("sensorframes.report")]
-    assert recording and enclosing_functions("sensorframes.log.recording", recording[0]) == ["report"]
-    assert enclosing_functions("sensorframes.log.recording", 1) == []  # a module-level import is not excused
+    # an import inside a function is seen (place_declination imports the field models when called)
+    lazy = [line for line, target, _ in imports("sensorframes.log.recording")
+            if enclosing_functions("sensorframes.log.recording", line) == ["place_declination"]]
+    assert lazy, "imports() does not see an import inside a function"
+    assert enclosing_functions("sensorframes.log.recording", 1) == []

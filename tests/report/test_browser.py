@@ -29,7 +29,7 @@ pytest.importorskip("plotly")
 
 from reportpages import EXCERPT, make_page  # noqa: E402
 
-from sensorframes.report import ReportData, write  # noqa: E402
+from sensorframes.report import ReportData, page, write  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 SCREENSHOT = REPO / "docs" / "figures" / "report.png"
@@ -270,7 +270,7 @@ def test_a_known_orientation_is_drawn_where_it_points(browser, tmp_path):
 def test_the_notebook_view_draws_the_page_in_its_frame(browser, tmp_path):
     """``Report._repr_html_`` (what Jupyter shows) in a host page: the page inside the iframe runs its
     scripts (plotly embedded) to the end, draws its figures and logs no error."""
-    report = sf.read_log(EXCERPT).report()
+    report = page(sf.read_log(EXCERPT))
     host = tmp_path / "notebook.html"
     host.write_text(f"<!DOCTYPE html><html><body><h1>a notebook cell</h1>{report._repr_html_()}</body></html>",
                     encoding="utf-8")

@@ -1,4 +1,4 @@
-"""``Recording.report()``: the library's page of a log, the command line's page by the same builder.
+"""``sensorframes.report.page(recording)``: the library's page of a log, the command line's page by the same builder.
 
 Expected values: the command line's page of the same log (``sensorframes report``, its figures read back
 from the HTML), the committed excerpt's own columns (np.loadtxt: its time in s and its magnetometer in uT,
@@ -21,6 +21,7 @@ pytest.importorskip("plotly")
 from reportpages import EXCERPT, decoded, external_references, page_figures  # noqa: E402
 
 from sensorframes import cli  # noqa: E402
+from sensorframes.report import page  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def excerpt():
 
 @pytest.fixture(scope="module")
 def report(excerpt):
-    return excerpt.report()
+    return page(excerpt)
 
 
 def findings(page: str) -> list[tuple[str, ...]]:
@@ -87,15 +88,15 @@ def test_the_keywords_are_orients(excerpt):
     offset = np.array([10.0, -5.0, 3.0])
     cal = sf.MagCalibration(offset=offset, soft_iron=np.eye(3), field=45.0, fit_error=1.0, coverage=0.5, model=4,
                             samples=676)
-    page = excerpt.report(frame="android", method="ecompass", declination=10.0, mag_cal=cal)
-    assert page.data.frame == "android" and page.data.method == "ecompass"
-    assert "frame <b>Android (ENU)</b>" in page.html and "method <b>ecompass</b>" in page.html
-    np.testing.assert_allclose(page.data.declination, 10.0)
-    assert ("heading", "magnetic north; true north with declination +10.00 deg", "flag") in findings(page.html)
-    np.testing.assert_allclose(np.linalg.norm(page.data.mag_raw, axis=1), np.linalg.norm(raw, axis=1), rtol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(page.data.mag_calibrated, axis=1),
+    drawn = page(excerpt, frame="android", method="ecompass", declination=10.0, mag_cal=cal)
+    assert drawn.data.frame == "android" and drawn.data.method == "ecompass"
+    assert "frame <b>Android (ENU)</b>" in drawn.html and "method <b>ecompass</b>" in drawn.html
+    np.testing.assert_allclose(drawn.data.declination, 10.0)
+    assert ("heading", "magnetic north; true north with declination +10.00 deg", "flag") in findings(drawn.html)
+    np.testing.assert_allclose(np.linalg.norm(drawn.data.mag_raw, axis=1), np.linalg.norm(raw, axis=1), rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(drawn.data.mag_calibrated, axis=1),
                                np.linalg.norm(raw - offset, axis=1), rtol=1e-12)
-    field = page_figures(page.html)["field"]["data"]
+    field = page_figures(drawn.html)["field"]["data"]
     calibrated = decoded(next(tr for tr in field if tr["name"] == "|B| calibrated")["y"])
     np.testing.assert_allclose(calibrated, np.linalg.norm(raw - offset, axis=1), rtol=1e-6)  # every row drawn
 
@@ -106,6 +107,6 @@ def test_the_page_names_the_true_north_the_orientation_used():
     rec = sf.read_log(EXCERPT.parent / "layouts" / "px4_new.ulg")
     table = rec.orient()
     declination = np.nanmedian((table["true_heading"] - table["compass"] + 180.0) % 360.0 - 180.0)
-    heading = [f for f in findings(rec.report().html) if f[0] == "heading"]
+    heading = [f for f in findings(page(rec).html) if f[0] == "heading"]
     assert heading == [("heading", f"magnetic north; true north with declination {declination:+.2f} deg",
                         "metadata")]

@@ -3,7 +3,7 @@
 The log is settled once like ``orient`` (:func:`.orient.orient_spec`, the same flags), every chunk
 goes through the same ``OrientSpec.chunk`` (``vqf-offline``: the whole log as one chunk, as ``orient``
 runs it) and into a :class:`sensorframes.report.ReportBuilder`, the builder
-:meth:`sensorframes.Recording.report` uses too, which keeps a bounded number of rows as the chunks
+:func:`sensorframes.report.page` uses too, which keeps a bounded number of rows as the chunks
 stream (a log of any length; the page says when it was decimated). The page is rendered by
 :func:`sensorframes.report.write` (plotly embedded: it opens offline).
 """

@@ -154,7 +154,7 @@ class Recording:
         step; without either the gyroscope's figures are unavailable), and the field model where and
         when the log was recorded (WMM2025 or IGRF-14; today's field without a date), as ``orient
         --mag-cal auto`` does. The result is in the magnetometer's units: pass it as ``mag_cal=`` to
-        :meth:`orient` or :meth:`report`.
+        :meth:`orient` or ``sensorframes.report.page``.
 
         Parameters
         ----------
@@ -238,25 +238,6 @@ class Recording:
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
-
-    def report(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
-               rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
-               declination: float | None = None, date: datetime.date | None = None):
-        """The report page of this recording, oriented by :meth:`orient` with the same keywords.
-
-        Returns a :class:`sensorframes.report.Report`: ``.html`` the self-contained page (str),
-        ``.save(path)`` writes it, and a notebook shows it inline. The page is built by the
-        command line's own builder (``sensorframes report``): the same findings, rows and figures.
-        Needs plotly (``pip install 'sensorframes[report]'``) when the page is rendered.
-        """
-        from ..report.build import recording_report  # the report layer, imported only when a report is asked for
-
-        conv = self.conventions
-        fused = self.method_of(method).fused
-        table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
-                            mag_cal=mag_cal, declination=declination, date=date,
-                            vqf_state=fused and conv.mag is not None)  # VQF's disturbance flag, drawn
-        return recording_report(self, table, mag_cal=mag_cal)
 
 
 def place_declination(position: tuple[float, float, float], date: datetime.date) -> float | None:

@@ -1,5 +1,5 @@
 """A :class:`~sensorframes.report.data.ReportData` from an orientation run, chunk by chunk: the one
-builder behind ``sensorframes report`` and :meth:`sensorframes.Recording.report`.
+builder behind ``sensorframes report`` and :func:`sensorframes.report.page`.
 
 Each chunk gives its raw columns (the log's, as read) and its orientation columns (what
 :func:`sensorframes.orient.block.orient_block` returned for it). :class:`ReportBuilder` turns them into
@@ -171,19 +171,3 @@ class ReportBuilder:
             row=kept["index"] if decimated or time is None else None,
             decimation=Decimation(self.keeper.seen, self.invalid, self.keeper.run) if decimated else None, **extra)
 
-
-def recording_report(recording, table, *, mag_cal=None):
-    """The :class:`~sensorframes.report.Report` of a :class:`~sensorframes.Recording` oriented as
-    ``table`` (its :meth:`~sensorframes.Recording.orient`, whose settings say its true north): one chunk,
-    every row."""
-    from .html import Report
-
-    conv = recording.conventions
-    builder = ReportBuilder(conv, table.frame, table.method.value, mag_cal)
-    builder.add(recording.columns, table.columns)
-    s = table.settings
-    heading = heading_finding(conv, table.method.value, s.declination, s.position_columns, s.date)
-    notes = tuple(recording.notes) + tuple(table.notes)
-    return Report(builder.data(log=recording.label or "recording", findings=(heading,),
-                               notes=tuple(n for n in notes if n.is_warning),
-                               summary=tuple(n.message for n in notes if not n.is_warning)))

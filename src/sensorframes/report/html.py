@@ -226,7 +226,7 @@ def _write_text(text: str, path: Path) -> Path:
 class Report:
     """A log's report page: :attr:`html`, :meth:`save`, and shown inline by Jupyter.
 
-    Made by :meth:`sensorframes.Recording.report` (and by ``sensorframes report``, from the same
+    Made by :func:`sensorframes.report.page` (and by ``sensorframes report``, from the same
     :class:`~sensorframes.report.build.ReportBuilder`). The page is rendered once, when first asked for.
     ``options`` go to :func:`render` (``max_points``, ``sphere_points``, ``replay_steps``).
     """
