@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -75,6 +76,18 @@ class OrientationTable:
     def __len__(self) -> int:
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """``np.asarray(table)``: the (n, columns) float64 array of every column, in :attr:`columns`' order
+        (``list(table.columns)`` names them); TypeError when a column is not numeric."""
+        if copy is False:
+            raise ValueError("an OrientationTable's array is always a new array (copy=False cannot be kept)")
+        bad = [k for k, v in self.columns.items() if np.asarray(v).dtype.kind not in "biuf"]
+        if bad:
+            raise TypeError(f"np.asarray(OrientationTable): columns {bad} are not numeric; take them by name")
+        out = np.column_stack([np.asarray(v, dtype=np.float64) for v in self.columns.values()]) if self.columns \
+            else np.empty((0, 0))
+        return out if dtype is None else out.astype(dtype)
+
     @property
     def quaternion(self) -> np.ndarray:
         """(n, 4) global->sensor quaternions, scalar first, q0 >= 0."""
@@ -121,6 +134,7 @@ class Recording:
         """The time column as logged (int64 when exact), or None."""
         return None if self.conventions.time is None else self.columns[self.conventions.time]
 
+    @property
     def seconds(self) -> np.ndarray:
         """Time in float64 seconds since the first sample (ValueError when the unit is not known)."""
         unit = self.conventions.time_unit
@@ -128,21 +142,43 @@ class Recording:
             raise ValueError("the recording's time unit is not known: give time_units= to read_log")
         return seconds_since_first(self.time, unit.value)
 
+    @property
+    def rate_hz(self) -> float:
+        """The sample rate (Hz) from the time column's median step (ValueError, saying why, when it has
+        none: see :func:`fixed_rate`)."""
+        if self.time is None:
+            raise ValueError("the recording has no time column: give rate_hz=")
+        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
+        return fixed_rate(self.time, unit, self.conventions.time)[0]
+
     def __len__(self) -> int:
         return len(self.columns[self.conventions.accel.columns[0]])
+
+    def __repr__(self) -> str:
+        """A short summary: the log, its layout, rows and rate, and each sensor with how it was settled."""
+        conv = self.conventions
+        try:
+            rate = f"{self.rate_hz:.6g} Hz"
+        except ValueError:
+            rate = "no fixed rate"
+        name = os.path.basename(self.label) or "of arrays"
+        lines = [f"<Recording {name!r}: {conv.layout} layout, {len(self):,} rows, {rate}"]
+        if conv.axes is not None:
+            lines.append(f"  axes           {conv.axes.value} ({how_settled(conv.axes)})")
+        lines.append(f"  accelerometer  {sensor_line(conv.accel)}")
+        for name, sensor in (("gyroscope", conv.gyro), ("magnetometer", conv.mag)):
+            lines.append(f"  {name:<13}  {'none' if sensor is None else sensor_line(sensor)}")
+        if conv.time is not None:
+            unit = (f"{conv.time_unit.value} ({how_settled(conv.time_unit)})" if conv.time_unit is not None
+                    else "unit not known")
+            lines.append(f"  time           {conv.time!r} in {unit}")
+        return "\n".join(lines) + ">"
 
     def readings(self, frame: str = "ned", *, mag_cal=None) -> Readings:
         """The readings in ``frame``'s sensor axes and accelerometer sign: accelerometer in g,
         magnetometer in uT (``"unknown"`` when the log does not say: only its direction is
         meaningful; calibrated first by ``mag_cal``), gyroscope in its own units."""
         return readings(self.conventions, self.columns, frame_named(frame), mag_cal=mag_cal)
-
-    def sample_rate(self) -> float:
-        """The sample rate (Hz) from the time column's median step (see :func:`fixed_rate`)."""
-        if self.time is None:
-            raise ValueError("the recording has no time column: give rate_hz=")
-        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
-        return fixed_rate(self.time, unit, self.conventions.time)[0]
 
     def calibrate_magnetometer(self, model: int | str = "auto", *, rate_hz: float | None = None,
                                **fit: Any) -> MagCalibration:
@@ -180,7 +216,7 @@ class Recording:
         gyro = self.gyro if conv.gyro is not None and conv.gyro.units is not None else None
         if gyro is not None and rate_hz is None and self.time is not None:
             try:
-                rate_hz = self.sample_rate()
+                rate_hz = self.rate_hz
             except ValueError:  # a time unit not known, or steps too irregular: no gyroscope figures
                 rate_hz = None
         found = conv.field_model()
@@ -226,7 +262,7 @@ class Recording:
         if chosen is Method.VQF_OFFLINE and len(self) > OFFLINE_MAX_ROWS:
             raise ValueError(f"method 'vqf-offline' takes at most {OFFLINE_MAX_ROWS:,} rows; use 'vqf'")
         if (chosen.fused or lpf) and rate_hz is None:
-            rate_hz = self.sample_rate()
+            rate_hz = self.rate_hz
         when = date if date is not None else (conv.date.value if conv.date else None)
         if (declination is None and conv.mag is not None and conv.position is not None and not conv.position_columns
                 and when is not None):
@@ -239,6 +275,19 @@ class Recording:
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
 
+
+def sensor_line(sensor) -> str:
+    """One sensor of a :class:`~sensorframes.log.conventions.LogConventions`: its columns, then each
+    settled fact (units, sign, arrangement) and where it came from (the evidence is in ``conventions``)."""
+    facts = [f"{what.format(fact.value)} ({how_settled(fact)})" for what, fact in
+             (("{}", sensor.units), ("{}-positive", sensor.sign), ("arranged {}", sensor.arrangement))
+             if fact is not None]
+    return ", ".join(map(repr, sensor.columns)) + "; " + ("; ".join(facts) if facts else "units not settled")
+
+
+def how_settled(fact) -> str:
+    """A settled fact's origin, with its confidence when the data told it."""
+    return fact.origin.value + (f" {fact.confidence:.2f}" if fact.confidence is not None else "")
 
 def place_declination(position: tuple[float, float, float], date: datetime.date) -> float | None:
     """The field model's declination (deg, east positive) at ``position`` (latitude and longitude in
