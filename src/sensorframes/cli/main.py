@@ -1,6 +1,8 @@
 """The ``sensorframes`` command: sensor logs in, orientation out.
 
-Subcommands: ``orient`` (6-DOF eCompass orientation of accelerometer + magnetometer logs),
+Subcommands: ``orient`` (a log's orientation: VQF fusion with a gyroscope, the eCompass without),
+``inspect`` (a log's units and conventions told from its data), ``calibrate`` (the magnetometer's
+hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML page of a log),
 ``convert`` (re-express orientation columns in another frame, convention or representation),
 ``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
 

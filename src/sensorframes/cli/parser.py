@@ -211,7 +211,8 @@ def _orient_options(o: argparse.ArgumentParser) -> None:
     o.add_argument("--declination", type=float, metavar="DEG",
                    help="magnetic declination, east positive: adds declination and true_heading columns")
     o.add_argument("--location", metavar="LAT,LON[,ALT_KM]",
-                   help="where the log was recorded: the WMM2025 declination there on --date gives true_heading")
+                   help="where the log was recorded: the field model's declination there (WMM2025; IGRF-14 "
+                        "before 2025) on --date gives true_heading")
     o.add_argument("--date", metavar="YYYY-MM-DD", help="when the log was recorded (with --location or "
                    "latitude/longitude columns)")
 
@@ -255,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     conventions = convention_names()  # read now: frames added to sensorframes.FRAMES are choices
 
-    o = sub.add_parser("orient", help="eCompass orientation of accelerometer + magnetometer logs",
+    o = sub.add_parser("orient", help="orientation of a sensor log: VQF fusion with a gyroscope, the eCompass without",
                        description="Orientation (roll, pitch, yaw, compass, tilt, inclination, quaternion) "
                        "per row of an accelerometer + magnetometer log.", epilog=_ORIENT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
