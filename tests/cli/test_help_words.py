@@ -8,8 +8,11 @@ description of the default method.
 from __future__ import annotations
 
 import argparse
+import importlib
 
-from sensorframes.cli import main, parser
+from sensorframes.cli import parser
+
+main = importlib.import_module("sensorframes.cli.main")  # the module (the package exports its function)
 
 
 def subcommands() -> dict[str, argparse.ArgumentParser]:
