@@ -267,8 +267,8 @@ def test_convert_matrix_columns_named_by_flag(tmp_path, capsys):
         w = csv.writer(fh)
         w.writerow(list("abcdefghi"))
         w.writerows(R.reshape(2, 9).tolist())
-    code, _, err = run(["convert", tmp_path / "m.csv", "--columns", "a,b,c,d,e,f,g,h,i", "-o", tmp_path / "e.csv"],
-                       capsys)
+    code, _, err = run(["convert", tmp_path / "m.csv", "--columns", "a,b,c,d,e,f,g,h,i", "--from-frame", "ned",
+                        "-o", tmp_path / "e.csv"], capsys)
     assert code == 0, err
     e = read_table(tmp_path / "e.csv")
     np.testing.assert_allclose(col(e, "roll"), [10, -20], atol=1e-9)

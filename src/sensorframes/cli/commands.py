@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import functools
 import os
 import shutil
@@ -20,7 +21,7 @@ from ..orient.block import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
 from ..readers.read import MAX_LINE_BYTES, Reader
 from . import interrupts
-from .convert import convert_layout
+from .convert import convert_layout, settled_source_convention
 from .orient import orient_spec
 from .run import process_file
 from .streams import copy_to_stream, is_stream_target, open_stream
@@ -54,10 +55,22 @@ def _orient(args, source: LogSource):
 
 
 def _convert(args, source: LogSource):
-    return convert_layout(source.names, src_repr=args.from_repr, columns=args.columns,
-                          src_convention=args.from_frame, src_order=args.order, dst_repr=args.to_repr,
-                          dst_convention=args.to_frame, dst_order=args.to_order, keep=args.keep,
-                          continuous=args.continuous, label=source.label)
+    def layout(src_convention: str):
+        return convert_layout(source.names, src_repr=args.from_repr, columns=args.columns,
+                              src_convention=src_convention, src_order=args.order, dst_repr=args.to_repr,
+                              dst_convention=args.to_frame, dst_order=args.to_order, keep=args.keep,
+                              continuous=args.continuous, label=source.label)
+
+    if args.from_frame is not None:
+        return layout(args.from_frame)
+    provisional = layout("ned")  # bad usage (columns, --keep, orders) is refused before the data are read
+    _refuse_clashes(provisional.outputs, provisional.computed, source.label)
+    # the input's convention, settled from the file's own Euler columns, or refused naming --from-frame
+    src_convention, note = settled_source_convention(source, src_repr=args.from_repr, columns=args.columns,
+                                                     src_order=args.order)
+    spec = layout(src_convention)
+    notes = (note,)
+    return dataclasses.replace(spec, notes=notes)
 
 
 TABLE_COMMANDS = {"orient": _orient, "convert": _convert, "report": _orient}

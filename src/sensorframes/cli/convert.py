@@ -16,6 +16,7 @@ import sensorframes as sf
 from sensorframes import conventions as registry
 
 from ..errors import UsageError
+from ..log.settle import Missing, Note, Unsettled, info
 from ..orient.block import ANGLE_COLUMNS
 from ..readers.layouts import TIME_NAMES, time_column
 
@@ -43,8 +44,8 @@ class ConvertSpec:
     dst_order: str = "wxyz"
     passthrough: tuple[str, ...] = ()
     continuous: bool = False
+    notes: tuple[Note, ...] = ()  # how the input's convention was settled
 
-    notes = ()
     whole_file = False
 
     @property
@@ -68,8 +69,8 @@ class ConvertSpec:
         """Continuous traces carry the last angles from one chunk to the next."""
         return self.continuous
 
-    def prepare(self, source) -> tuple[ConvertSpec, list[str]]:
-        return self, []
+    def prepare(self, source) -> tuple[ConvertSpec, list[Note]]:
+        return self, []  # its notes are the spec's own (printed with the command's header)
 
     def chunk(self, columns: dict, previous):
         return convert_chunk(self, columns, previous)
@@ -153,6 +154,7 @@ def convert_layout(names: Sequence[str], *, src_repr: str | None = None, columns
     for conv in (src_convention, dst_convention or src_convention):
         if conv not in known:
             raise UsageError(f"unknown convention {conv!r}; expected one of {', '.join(known)}")
+    defaulted = dst_convention is None
     dst_convention = dst_convention or src_convention
     for rep in (src_repr, dst_repr):
         if rep is not None and rep not in REPRESENTATIONS:
@@ -162,7 +164,9 @@ def convert_layout(names: Sequence[str], *, src_repr: str | None = None, columns
     if rep == "euler" and not known[src_convention].euler:
         raise UsageError(f"Euler angles are only read in the frames {euler_frames}, not {src_convention!r}")
     if dst_repr == "euler" and not known[dst_convention].euler:
-        raise UsageError(f"Euler angles are only written in the frames {euler_frames}, not {dst_convention!r}")
+        hint = (f"; give --to-frame {'|'.join(n for n, c in known.items() if c.euler)} (the output's convention, "
+                "which defaults to the input's) or --to-repr quaternion|matrix") if defaulted else ""
+        raise UsageError(f"Euler angles are only written in the frames {euler_frames}, not {dst_convention!r}{hint}")
     for c in cols:
         if c not in names:
             raise UsageError(f"{label}: no column {c!r}; columns found: {', '.join(repr(n) for n in names)}")
@@ -208,3 +212,40 @@ def convert_chunk(spec: ConvertSpec, columns: dict[str, object], previous=None):
     for k, name in enumerate(names):
         out[name] = flat[:, k]
     return out, previous
+
+
+EVIDENCE_ROWS = 10_000
+"""The first rows whose own Euler columns are compared with their quaternion or matrix."""
+
+
+def settled_source_convention(source, *, src_repr: str | None = None, columns: str | None = None,
+                              src_order: str | None = None) -> tuple[str, Note]:
+    """The input's convention when ``--from-frame`` is not given, from the file's own evidence.
+
+    A table holding its orientation twice (a quaternion or matrix beside its own ``roll, pitch, yaw``,
+    as ``orient`` writes them) says its frame (:func:`sensorframes.conventions.agreeing_conventions`).
+    Anything else is not guessed: :class:`~sensorframes.log.settle.Unsettled` names ``--from-frame``
+    and its choices (an assumed convention gives wrong angles that look right).
+    """
+    names = list(source.names)
+    known = registry.conventions()
+    rep, cols, order = _source(names, source.label, src_repr, columns, src_order)
+    lower = {n.lower(): n for n in names}
+    euler = tuple(lower[c] for c in ANGLE_COLUMNS[:3] if c in lower)
+    agreeing: tuple[str, ...] = ()
+    why = "the file holds no roll, pitch, yaw beside its orientation to tell its frame"
+    if rep == "euler":
+        why = "Euler angles alone do not say their frame"
+    elif len(euler) == 3:
+        chunk = next(iter(source.reader.chunks(list(cols) + list(euler), on_error="skip")))
+        take = slice(0, EVIDENCE_ROWS)
+        values = np.stack([np.asarray(chunk.columns[c], dtype=np.float64)[take] for c in cols], axis=-1)
+        angles = np.stack([np.asarray(chunk.columns[c], dtype=np.float64)[take] for c in euler], axis=-1)
+        agreeing = registry.agreeing_conventions(values, rep, angles, order=order)
+        why = ("its roll, pitch, yaw agree with its " + rep + " in " + " and ".join(agreeing) if agreeing
+               else f"its roll, pitch, yaw agree with its {rep} in none of the frames")
+    if len(agreeing) == 1:
+        rows = min(len(values), EVIDENCE_ROWS)
+        return agreeing[0], info(f"input convention {agreeing[0]}: {why} (the first {rows:,} rows)", "--from-frame")
+    raise Unsettled([Missing("the input's orientation convention", why, "--from-frame", "|".join(known))],
+                    source.label, what="convert")

@@ -271,7 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "another frame, convention or representation, row by row.", epilog=_CONVERT_EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     c.add_argument("input", metavar="INPUT", help="orientation table (.csv, .csv.gz, .parquet; - for stdin)")
-    c.add_argument("--from-frame", default="ned", choices=conventions, help="input convention (default ned)")
+    c.add_argument("--from-frame", choices=conventions,
+                   help="input convention (default: told by the file's own roll, pitch, yaw beside its quaternion "
+                        "or matrix, as orient writes them; refused otherwise)")
     c.add_argument("--from-repr", choices=REPRESENTATIONS,
                    help="input representation (default: quaternion, else matrix, else euler, as found)")
     c.add_argument("--columns", metavar="A,B,...", help="input orientation column names (4, 9 or 3)")

@@ -168,4 +168,45 @@ def from_matrix(conv: str | Convention, R, representation: Representation, order
     return q[..., [1, 2, 3, 0]] if order == "xyzw" else q
 
 
-__all__ = ["ORDERS", "REPRESENTATIONS", "Convention", "convention", "conventions", "from_matrix", "to_matrix"]
+AGREEMENT_ATOL = 1e-3
+"""Largest element difference of two matrices that still agree: about 0.06 degrees, above the
+rounding of angles written with six significant digits, far below any two frames' disagreement."""
+
+
+def agreeing_conventions(values, representation: Representation, angles, order: str | None = None,
+                         share: float = 0.99) -> tuple[str, ...]:
+    """The conventions with Euler angles in which ``values`` and ``angles`` are the same orientations.
+
+    A table that holds an orientation twice (a quaternion or matrix beside its own roll, pitch and
+    yaw, as ``sensorframes orient`` writes them) says its convention: in the right frame the Euler
+    angles' matrix (``frame.matrix``, the note's equations) equals the quaternion's or matrix's, row by
+    row; in another frame's Euler sequence it does not. A convention agrees when at least ``share``
+    of the rows where both are finite agree to :data:`AGREEMENT_ATOL`; no finite row, no agreement.
+
+    Parameters
+    ----------
+    values : ``(n, 4)`` quaternions (``order``) or ``(n, 9)`` / ``(n, 3, 3)`` matrices.
+    representation : ``"quaternion"`` or ``"matrix"``.
+    angles : ``(n, 3)`` roll, pitch, yaw in degrees.
+    """
+    if representation == "euler":
+        raise ValueError("representation must be 'quaternion' or 'matrix': Euler angles alone do not say their frame")
+    a = _arrays.as_vectors(angles, "angles", 3)
+    out = []
+    for name, conv in conventions().items():
+        if not conv.euler:
+            continue
+        with np.errstate(invalid="ignore"):
+            R = to_matrix(conv, values, representation, order)
+            E = to_matrix(conv, a, "euler")
+        finite = np.isfinite(R).all(axis=(-2, -1)) & np.isfinite(E).all(axis=(-2, -1))
+        if not finite.any():
+            continue
+        close = np.abs(R[finite] - E[finite]).max(axis=(-2, -1)) <= AGREEMENT_ATOL
+        if close.mean() >= share:
+            out.append(name)
+    return tuple(out)
+
+
+__all__ = ["AGREEMENT_ATOL", "ORDERS", "REPRESENTATIONS", "Convention", "agreeing_conventions", "convention",
+           "conventions", "from_matrix", "to_matrix"]
