@@ -268,10 +268,10 @@ def parse_date(text: str) -> datetime.date:
 def model_declination(lat, lon, alt_km, date) -> tuple[np.ndarray, str]:
     """(the declination in deg, east positive, NaN where the position is missing or unreliable; the name
     of the model: WMM2025 for 2025-2030, IGRF-14 from 1900). A date no model covers, or a model not
-    installed, is refused naming ``--declination``."""
+    installed, is refused naming ``--declination`` (ImportError naming the extra for a model not installed)."""
     try:
         return sf.geomag.declination_or_nan(lat, lon, alt_km, date), sf.geomag.model_for(date)
     except ImportError as exc:
-        raise UsageError(f"{exc}; or give --declination DEG") from None
+        raise ImportError(f"{exc}; or give --declination DEG") from None
     except ValueError as exc:
         raise UsageError(f"no field model gives the declination: {exc}; give --declination DEG") from None

@@ -8,7 +8,9 @@ hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML p
 
 Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
 usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143
-terminated (SIGTERM), 141 stdout closed by its reader (broken pipe). Errors go to stderr as one line
+terminated (SIGTERM), 141 stdout closed by its reader (broken pipe), 3 an optional package the run
+needs is not installed (the message names the extra; a package for something not asked for, such as
+the field model of a true north the log's own place would give, is a note instead). Errors go to stderr as one line
 naming the file, line and column. Outputs are written to a temporary file beside the destination
 and renamed only when complete; stdout output is spooled and copied when complete.
 """
@@ -265,7 +267,7 @@ def _report_failure(exc: BaseException, prog: str) -> int:
     if isinstance(exc, Terminated) or stopped == signal.SIGTERM:
         _say(f"{prog}: terminated; {written}")
         return 143
-    for kind, code in ((UsageError, 2), (DataError, 1), (ImportError, 2)):  # the message says it all
+    for kind, code in ((UsageError, 2), (DataError, 1), (ImportError, 3)):  # the message says it all
         if isinstance(exc, kind):
             _say(f"{prog}: error: {exc}")
             return code

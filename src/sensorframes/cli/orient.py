@@ -316,7 +316,7 @@ def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
         asked = settle.Origin.FLAG in (conv.position.origin, conv.date.origin)
         try:
             d, model = magnetic.model_declination(lat, lon, alt, date)
-        except UsageError as exc:
+        except (UsageError, ImportError) as exc:  # the log's own place: not asked for, so a note
             if asked:
                 raise
             lines.append(f"true_heading:    not computed: {exc}")
@@ -331,7 +331,13 @@ def _north(args, conv: LogConventions) -> tuple[dict, list[str]]:
         return {"declination": d}, lines
     if conv.position_columns and date is not None:
         lat, lon = conv.position_columns
-        model = magnetic.model_declination(0.0, 0.0, 0.0, date)[1]
+        try:
+            model = magnetic.model_declination(0.0, 0.0, 0.0, date)[1]
+        except (UsageError, ImportError) as exc:  # the log's own GPS columns: not asked for, so a note
+            if settle.Origin.FLAG is conv.date.origin:
+                raise
+            lines.append(f"true_heading:    not computed: {exc}")
+            return {}, lines
         lines.append(f"true_heading:    compass + {model} declination at the log's {lat!r}, {lon!r} on {date} "
                      f"(from {_said(conv.date)}): true north")
         return {"position_columns": conv.position_columns, "date": date}, lines

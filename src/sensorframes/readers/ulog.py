@@ -28,7 +28,7 @@ import os
 
 import numpy as np
 
-from ..errors import DataError, UsageError
+from ..errors import DataError
 from ..log.conventions import LayoutFacts
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
@@ -111,7 +111,7 @@ def read_ulog(path: str | os.PathLike, raw=None):
     try:
         from pyulog import ULog
     except ImportError:
-        raise UsageError('reading PX4 ULog files needs pyulog: pip install "sensorframes[ulog]"') from None
+        raise ImportError('reading PX4 ULog files needs pyulog: pip install "sensorframes[ulog]"') from None
     import pyarrow as pa
 
     label = str(path)
