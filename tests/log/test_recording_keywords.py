@@ -135,5 +135,5 @@ def test_the_table_says_what_the_plan_decided():
     rec = sf.read_log(SAMPLE)
     planned = rec.plan(method="vqf")
     assert planned.rate is not None and not planned.rate.given and planned.rate.column == rec.conventions.time
-    np.testing.assert_allclose(planned.rate.hz, rec.sample_rate(), rtol=0, atol=0)
+    np.testing.assert_allclose(planned.rate.hz, rec.rate_hz, rtol=0, atol=0)
     assert dataclasses.replace(planned.settings) == rec.orient(method="vqf").settings

@@ -79,7 +79,7 @@ def test_imufusion_in_the_table_is_x_io_fusion_called_directly():
     rec = sf.read_log(SAMPLE)
     table = rec.orient(method="imufusion", frame="ned")
     r = rec.readings("ned")
-    direct = sf.fuse(sf.NED, r.gyro, r.accel, r.mag, rate_hz=rec.sample_rate(), gyro_units=r.gyro_units,
+    direct = sf.fuse(sf.NED, r.gyro, r.accel, r.mag, rate_hz=rec.rate_hz, gyro_units=r.gyro_units,
                      accel_units=r.accel_units, method="imufusion")
     np.testing.assert_allclose(table.quaternion, direct.quaternion, rtol=0, atol=1e-12)
 

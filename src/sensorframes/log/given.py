@@ -55,7 +55,8 @@ GIVEN_FACTS: tuple[GivenFact, ...] = (
     GivenFact("mag_axes", "magnetometer axes in the accelerometer's: a signed permutation such as y,x,-z (mx', my', "
                           "mz' = my, mx, -mz); x,y,z when aligned", "X,Y,Z"),
     GivenFact("time_units", "unit of the time column", choices=TIME.units),
-    GivenFact("location", "where the log was recorded: the WMM2025 declination there on {date} gives true_heading",
+    GivenFact("location", "where the log was recorded: the field model's declination there (WMM2025; IGRF-14 before "
+                          "2025) on {date} gives true_heading",
               "LAT,LON[,ALT_KM]", python='(lat, lon[, alt_km]) in degrees and km, or "LAT,LON[,ALT_KM]"'),
     GivenFact("date", "when the log was recorded (with {location} or latitude/longitude columns)", "YYYY-MM-DD",
               python='datetime.date or "YYYY-MM-DD"'),

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import os
 import warnings
 from collections.abc import Mapping
 from typing import Any
@@ -58,6 +59,18 @@ class OrientationTable:
 
     def __len__(self) -> int:
         return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """``np.asarray(table)``: the (n, columns) float64 array of every column, in :attr:`columns`' order
+        (``list(table.columns)`` names them); TypeError when a column is not numeric."""
+        if copy is False:
+            raise ValueError("an OrientationTable's array is always a new array (copy=False cannot be kept)")
+        bad = [k for k, v in self.columns.items() if np.asarray(v).dtype.kind not in "biuf"]
+        if bad:
+            raise TypeError(f"np.asarray(OrientationTable): columns {bad} are not numeric; take them by name")
+        out = np.column_stack([np.asarray(v, dtype=np.float64) for v in self.columns.values()]) if self.columns \
+            else np.empty((0, 0))
+        return out if dtype is None else out.astype(dtype)
 
     @property
     def quaternion(self) -> np.ndarray:
@@ -105,6 +118,7 @@ class Recording:
         """The time column as logged (int64 when exact), or None."""
         return None if self.conventions.time is None else self.columns[self.conventions.time]
 
+    @property
     def seconds(self) -> np.ndarray:
         """Time in float64 seconds since the first sample (ValueError when the unit is not known)."""
         unit = self.conventions.time_unit
@@ -112,8 +126,37 @@ class Recording:
             raise ValueError("the recording's time unit is not known: give time_units= to read_log")
         return seconds_since_first(self.time, unit.value)
 
+    @property
+    def rate_hz(self) -> float:
+        """The sample rate (Hz) from the time column's median step (ValueError, saying why, when it has
+        none: see :func:`fixed_rate`)."""
+        if self.time is None:
+            raise ValueError("the recording has no time column: give rate_hz=")
+        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
+        return fixed_rate(self.time, unit, self.conventions.time)[0]
+
     def __len__(self) -> int:
         return len(self.columns[self.conventions.accel.columns[0]])
+
+    def __repr__(self) -> str:
+        """A short summary: the log, its layout, rows and rate, and each sensor with how it was settled."""
+        conv = self.conventions
+        try:
+            rate = f"{self.rate_hz:.6g} Hz"
+        except ValueError:
+            rate = "no fixed rate"
+        name = os.path.basename(self.label) or "of arrays"
+        lines = [f"<Recording {name!r}: {conv.layout} layout, {len(self):,} rows, {rate}"]
+        if conv.axes is not None:
+            lines.append(f"  axes           {conv.axes.value} ({how_settled(conv.axes)})")
+        lines.append(f"  accelerometer  {sensor_line(conv.accel)}")
+        for name, sensor in (("gyroscope", conv.gyro), ("magnetometer", conv.mag)):
+            lines.append(f"  {name:<13}  {'none' if sensor is None else sensor_line(sensor)}")
+        if conv.time is not None:
+            unit = (f"{conv.time_unit.value} ({how_settled(conv.time_unit)})" if conv.time_unit is not None
+                    else "unit not known")
+            lines.append(f"  time           {conv.time!r} in {unit}")
+        return "\n".join(lines) + ">"
 
     def readings(self, frame: str = "ned", *, mag_cal: MagCalibration | str | None = None) -> Readings:
         """The readings in ``frame``'s sensor axes and accelerometer sign: accelerometer in g,
@@ -137,13 +180,6 @@ class Recording:
         cal, notes = fit_auto(self._evidence_rows(), conv, rate_hz)
         return cal, tuple(notes)
 
-    def sample_rate(self) -> float:
-        """The sample rate (Hz) from the time column's median step (see :func:`fixed_rate`)."""
-        if self.time is None:
-            raise ValueError("the recording has no time column: give rate_hz=")
-        unit = self.conventions.time_unit.value if self.conventions.time_unit else None
-        return fixed_rate(self.time, unit, self.conventions.time)[0]
-
     def calibrate_magnetometer(self, model: int | str = "auto", *, rate_hz: float | None = None,
                                **fit: Any) -> MagCalibration:
         """A magnetometer calibration fitted on this log and judged by the log's own evidence.
@@ -156,7 +192,7 @@ class Recording:
         (``rate_hz``, else the time column's median step; without either the gyroscope's figures are
         unavailable), and the field model where and when the log was recorded (WMM2025 or IGRF-14;
         today's field without a date). The result is in the magnetometer's units: pass it as
-        ``mag_cal=`` to :meth:`orient` or :meth:`report`.
+        ``mag_cal=`` to :meth:`orient` or ``sensorframes.report.page``.
 
         Parameters
         ----------
@@ -248,25 +284,19 @@ class Recording:
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, settings.method,
                                 notes=notes, settings=settings)
 
-    def report(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
-               rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
-               declination: float | None = None, date: datetime.date | str | None = None):
-        """The report page of this recording, oriented by :meth:`orient` with the same keywords.
 
-        Returns a :class:`sensorframes.report.Report`: ``.html`` the self-contained page (str),
-        ``.save(path)`` writes it, and a notebook shows it inline. The page is built by the
-        command line's own builder (``sensorframes report``): the same findings, rows and figures.
-        Needs plotly (``pip install 'sensorframes[report]'``) when the page is rendered.
-        """
-        from ..report.build import recording_report  # the report layer, imported only when a report is asked for
+def sensor_line(sensor) -> str:
+    """One sensor of a :class:`~sensorframes.log.conventions.LogConventions`: its columns, then each
+    settled fact (units, sign, arrangement) and where it came from (the evidence is in ``conventions``)."""
+    facts = [f"{what.format(fact.value)} ({how_settled(fact)})" for what, fact in
+             (("{}", sensor.units), ("{}-positive", sensor.sign), ("arranged {}", sensor.arrangement))
+             if fact is not None]
+    return ", ".join(map(repr, sensor.columns)) + "; " + ("; ".join(facts) if facts else "units not settled")
 
-        conv = self.conventions
-        flagged = self.method_of(method).engine.disturbance_flag
-        table = self.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
-                            mag_cal=mag_cal, declination=declination, date=date,
-                            vqf_state=flagged and conv.mag is not None)  # VQF's disturbance flag, drawn
-        return recording_report(self, table, mag_cal=table.settings.mag_cal)
 
+def how_settled(fact) -> str:
+    """A settled fact's origin, with its confidence when the data told it."""
+    return fact.origin.value + (f" {fact.confidence:.2f}" if fact.confidence is not None else "")
 
 def north_notes(north: North) -> tuple[Note, ...]:
     """Why ``true_heading`` is not computed, in Python's words (nothing when it is, or cannot be)."""

@@ -226,13 +226,14 @@ def quiet_rate(conv: LogConventions, stamps) -> float | None:
 def model_declination(lat, lon, alt_km, date: datetime.date) -> tuple[np.ndarray, str]:
     """(the declination in deg, east positive, NaN where the position is missing or unreliable; the name
     of the model: WMM2025 for 2025-2030, IGRF-14 from 1900). A date no model covers, or a model not
-    installed, is a ValueError naming ``declination``."""
+    installed, is a ValueError naming ``declination`` (an ImportError naming the extra, for a model not
+    installed)."""
     from .. import geomag
 
     try:
         return geomag.declination_or_nan(lat, lon, alt_km, date), geomag.model_for(date)
     except ImportError as exc:
-        raise ValueError(f"{exc}; or give {spell('declination')} DEG") from None
+        raise ImportError(f"{exc}; or give {spell('declination')} DEG") from None
     except ValueError as exc:
         raise ValueError(f"no field model gives the declination: {exc}; give {spell('declination')} DEG") from None
 
@@ -259,7 +260,7 @@ def north_of(conv: LogConventions, declination: float | None) -> North:
         lat, lon, alt = place.value
         try:
             d, model = model_declination(lat, lon, alt, date)
-        except ValueError as exc:
+        except (ValueError, ImportError) as exc:  # the log's own place: not asked for, so a note
             if Origin.FLAG in (place.origin, conv.date.origin):
                 raise
             return North(NorthKind.NO_MODEL, reason=str(exc))
@@ -269,7 +270,12 @@ def north_of(conv: LogConventions, declination: float | None) -> North:
                              f"pole: {model}'s blackout zone); give {spell('declination')} DEG")
         return North(NorthKind.MODEL, d, model, place.value, said(place), date, said(conv.date))
     if conv.position_columns and date is not None:
-        model = model_declination(0.0, 0.0, 0.0, date)[1]
+        try:
+            model = model_declination(0.0, 0.0, 0.0, date)[1]
+        except (ValueError, ImportError) as exc:  # the log's own GPS columns: not asked for, so a note
+            if conv.date.origin is Origin.FLAG:
+                raise
+            return North(NorthKind.NO_MODEL, reason=str(exc))
         return North(NorthKind.PER_ROW, model=model, date=date, date_from=said(conv.date),
                      columns=conv.position_columns)
     if conv.position_columns:
