@@ -23,7 +23,8 @@ def page(recording: Recording, *, frame: str = "ned", method: str | None = None,
     Returns a :class:`~sensorframes.report.Report`: ``.html`` the self-contained page (str),
     ``.save(path)`` writes it, and a notebook shows it inline. One chunk, every row (decimated for
     drawing as the command line decimates). A fused method also draws VQF's magnetic disturbance
-    flag (VQF only: :data:`sensorframes.orient.engines.ENGINES`). Needs plotly (``pip install 'sensorframes[report]'``) when the page is rendered.
+    flag (VQF only: :data:`sensorframes.orient.engines.ENGINES`). Needs plotly
+    (``pip install 'sensorframes[report]'``) when the page is rendered.
 
     Parameters are those of :meth:`sensorframes.Recording.orient`: ``frame`` (a name of
     :data:`sensorframes.FRAMES`), ``method``, ``continuous``, ``rate_hz`` (Hz), ``lpf`` (in (0, 1]),
