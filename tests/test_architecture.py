@@ -179,8 +179,8 @@ def test_the_rules_can_fail(tmp_path):
     assert resolve("sensorframes.readers.read", ast.parse("from ..errors import X").body[0]) == \
         "sensorframes.errors"
     assert layer("sensorframes.cli.main") > layer("sensorframes.readers.log") > layer("sensorframes.log.recording")
-    # an import inside a function is seen (place_declination imports the field models when called)
-    lazy = [line for line, target, _ in imports("sensorframes.log.recording")
-            if enclosing_functions("sensorframes.log.recording", line) == ["place_declination"]]
+    # an import inside a function is seen (the plan's model_declination imports the field models when called)
+    lazy = [line for line, target, _ in imports("sensorframes.orient.plan")
+            if enclosing_functions("sensorframes.orient.plan", line) == ["model_declination"]]
     assert lazy, "imports() does not see an import inside a function"
     assert enclosing_functions("sensorframes.log.recording", 1) == []
