@@ -33,7 +33,7 @@ def q_of(R):
 def test_a_still_device_has_no_acceleration(frame):
     R = random_rotations(500, seed=3)
     still = R @ np.array(STILL_FLAT[frame.name])  # gravity alone, in g
-    lin, earth = sf.linear_acceleration(frame, q_of(R), still)
+    lin, earth = sf.linear_acceleration(frame, q_of(R), still, accel_units="g")
     np.testing.assert_allclose(lin, 0.0, atol=1e-12)
     np.testing.assert_allclose(earth, 0.0, atol=1e-12)
     lin2, _ = sf.linear_acceleration(frame, q_of(R), still * G, accel_units="m/s^2")
@@ -49,7 +49,8 @@ def test_accelerating_north_shows_plus_north_whatever_the_sign_convention(frame)
     sign = 1.0 if frame.accelerometer == "acceleration" else -1.0
     still = R @ np.array(STILL_FLAT[frame.name])
     reading = still + sign * (R @ north) * (2.0 / G)
-    lin, earth = sf.linear_acceleration(frame.name if frame.name in sf.FRAMES else frame, q_of(R), reading)
+    lin, earth = sf.linear_acceleration(frame.name if frame.name in sf.FRAMES else frame, q_of(R), reading,
+                                        accel_units="g")
     np.testing.assert_allclose(earth, np.tile(2.0 * north, (200, 1)), atol=1e-12)
     np.testing.assert_allclose(lin, 2.0 * (R @ north), atol=1e-12)  # the same vector in sensor axes
 
@@ -58,20 +59,20 @@ def test_shapes_nan_and_refusals():
     R = random_rotations(6, seed=5).reshape(2, 3, 3, 3)
     q = q_of(R)
     acc = R @ np.array([0.0, 0.0, 1.0])
-    lin, earth = sf.linear_acceleration("ned", q, acc)
+    lin, earth = sf.linear_acceleration("ned", q, acc, accel_units="g")
     assert lin.shape == earth.shape == (2, 3, 3)
     q1 = q.reshape(-1, 4).copy()
     q1[1] = 0.0
-    lin, earth = sf.linear_acceleration(sf.NED, q1, acc.reshape(-1, 3))
+    lin, earth = sf.linear_acceleration(sf.NED, q1, acc.reshape(-1, 3), accel_units="g")
     assert np.isnan(lin[1]).all() and np.isnan(earth[1]).all() and np.isfinite(lin[[0, 2]]).all()
-    one = sf.linear_acceleration(sf.NED, [1.0, 0, 0, 0], [0.0, 0.0, 1.5])
+    one = sf.linear_acceleration(sf.NED, [1.0, 0, 0, 0], [0.0, 0.0, 1.5], accel_units="g")
     np.testing.assert_allclose(one.earth, [0.0, 0.0, -0.5 * G], atol=1e-12)  # 0.5 g upwards: -down
     with pytest.raises(ValueError, match="accel_units"):
         sf.linear_acceleration(sf.NED, q, acc, accel_units="G")
     with pytest.raises(ValueError, match=r"quaternion must have shape \(\.\.\., 4\)"):
-        sf.linear_acceleration(sf.NED, q[..., :3], acc)
+        sf.linear_acceleration(sf.NED, q[..., :3], acc, accel_units="g")
     with pytest.raises(ValueError, match="unknown frame"):
-        sf.linear_acceleration("nwu", q, acc)
+        sf.linear_acceleration("nwu", q, acc, accel_units="g")
 
 
 def test_xio_recording_equals_imufusion():
@@ -90,7 +91,7 @@ def test_xio_recording_equals_imufusion():
         earth_x[k] = ahrs.get_earth_acceleration()
     # x-io's quaternion is sensor->earth (NWU); sensorframes' global->sensor quaternion of the same
     # orientation has the same components (the NOTES matrix is the transpose of the usual active one)
-    lin, earth = sf.linear_acceleration(NWU, q, accel)
+    lin, earth = sf.linear_acceleration(NWU, q, accel, accel_units="g")
     assert np.abs(earth_x).max() > 0.5  # the recording moves: the comparison is not of zeros
     # imufusion computes in float32 (about 1e-7 relative): 1e-5 g is a few hundred float32 roundings
     np.testing.assert_allclose(lin / G, lin_x, atol=1e-5)
@@ -137,7 +138,7 @@ def test_vqf_recovers_a_simulated_devices_earth_acceleration(frame):
     if frame is sf.ANDROID:  # ENU axes (a rotation of NED's), acceleration-positive
         gyro, accel, mag, a_kin = ned_to_enu(gyro), -ned_to_enu(accel), ned_to_enu(mag), ned_to_enu(a_kin)
     res = frame.fuse(gyro, accel, mag, rate_hz=RATE, gyro_units="deg/s", accel_units="g")
-    lin, earth = sf.linear_acceleration(frame, res.quaternion, accel)
+    lin, earth = sf.linear_acceleration(frame, res.quaternion, accel, accel_units="g")
     rmse = np.sqrt(np.mean(np.sum((earth - a_kin) ** 2, axis=1) / 3))
     assert rmse < 0.2, rmse
     assert np.sqrt(np.mean(np.sum(a_kin**2, axis=1) / 3)) > 0.4  # there was something to recover
@@ -146,3 +147,24 @@ def test_vqf_recovers_a_simulated_devices_earth_acceleration(frame):
     # zero at rest: the mean within 0.02 m/s², the scatter that of the accelerometer's noise (0.03 m/s²)
     assert np.abs(earth[still].mean(axis=0)).max() < 0.02
     assert earth[still].std(axis=0).max() < 0.04
+
+
+# -- issue 34 ------------------------------------------------------------------------------------------------
+
+
+def test_finding_34_09_linear_acceleration_requires_accel_units():
+    """A phone at rest reading 9.81 m/s² on z: a "g" default made it 9.81 g, 86 m/s² of acceleration."""
+    with pytest.raises(TypeError, match=r"accel_units is required.*'g', 'm/s\^2'"):
+        sf.linear_acceleration("android", [1.0, 0, 0, 0], [0.0, 0.0, G])
+    lin, _ = sf.linear_acceleration("android", [1.0, 0, 0, 0], [0.0, 0.0, G], accel_units="m/s^2")
+    np.testing.assert_allclose(lin, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, 1e308])
+def test_finding_34_14_a_non_finite_reading_gives_an_all_nan_row(bad):
+    q = np.tile([1.0, 0, 0, 0], (3, 1))
+    acc = np.tile([0.0, 0.0, 1.0], (3, 1))
+    acc[1, 0] = bad
+    lin, earth = sf.linear_acceleration(sf.NED, q, acc, accel_units="g")  # 1e308 g overflows
+    assert np.isnan(lin[1]).all() and np.isnan(earth[1]).all(), (lin[1], earth[1])
+    assert np.isfinite(lin[[0, 2]]).all() and np.isfinite(earth[[0, 2]]).all()

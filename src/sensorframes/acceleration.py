@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from . import _arrays, frames
 from .quaternion import matrix_from_quaternion
-from .units import ACCELERATION, STANDARD_GRAVITY
+from .units import ACCELERATION, REQUIRED, STANDARD_GRAVITY, units_choice
 
 __all__ = ["LinearAcceleration", "linear_acceleration"]
 
@@ -50,7 +50,7 @@ class LinearAcceleration(NamedTuple):
 
 
 def linear_acceleration(frame: frames.Frame | str, quaternion: ArrayLike, accel: ArrayLike, *,
-                        accel_units: Literal["g", "m/s^2"] = "g") -> LinearAcceleration:
+                        accel_units: Literal["g", "m/s^2"] = REQUIRED) -> LinearAcceleration:
     """Linear (sensor axes) and earth-frame acceleration, gravity removed, from orientations and readings.
 
     Parameters
@@ -64,30 +64,37 @@ def linear_acceleration(frame: frames.Frame | str, quaternion: ArrayLike, accel:
     accel : array_like, shape (..., 3)
         Accelerometer in the frame's sensor axes and sign convention, in ``accel_units``; broadcasts
         against ``quaternion``'s leading shape.
-    accel_units : {"g", "m/s^2"}
-        1 g = ``sensorframes.units.STANDARD_GRAVITY`` m/s².
+    accel_units : {"g", "m/s^2"}, required
+        The accelerometer's units; there is no default (a g default read a phone's m/s² at rest as
+        86 m/s² of acceleration). 1 g = ``sensorframes.units.STANDARD_GRAVITY`` m/s².
 
     Returns
     -------
     LinearAcceleration
         ``(linear, earth)``, each ``(..., 3)`` float64 in m/s², kinematic sign (a device accelerating north
         shows +north in ``earth``; the frame's accelerometer sign does not change it), zero at rest. NaN in
-        a row whose quaternion is zero or not finite or whose reading is not finite.
+        every element of a row (``linear`` and ``earth``) whose quaternion is zero or not finite or whose
+        reading has an element that is not finite (never an infinity, never a finite value beside a NaN).
 
     Raises
     ------
     ValueError
         Shapes that are not (..., 4) and (..., 3) or do not broadcast; unknown ``accel_units`` or frame.
     TypeError
-        Non-numeric input.
+        Non-numeric input; ``accel_units`` not given.
     """
     fr = frames.frame(frame)
-    if not isinstance(accel_units, str) or accel_units not in _ACCEL_MS2:
-        raise ValueError(f"accel_units must be one of {', '.join(map(repr, _ACCEL_MS2))}, got {accel_units!r}")
+    units = units_choice(accel_units, tuple(_ACCEL_MS2), "accel_units")
     q = _arrays.as_vectors(quaternion, "quaternion", 4, np.dtype(np.float64))
     a = _arrays.as_vectors(accel, "accel", 3, np.dtype(np.float64))
     R = matrix_from_quaternion(q)
     with np.errstate(invalid="ignore", over="ignore"):
-        linear = -fr.accelerometer_sign * (a * _ACCEL_MS2[accel_units] - fr.gravity_reading(R, g=STANDARD_GRAVITY))
+        linear = -fr.accelerometer_sign * (a * _ACCEL_MS2[units] - fr.gravity_reading(R, g=STANDARD_GRAVITY))
         earth = np.einsum("...ji,...j->...i", R, linear)
+        # a row with any non-finite input (or an overflow) is NaN whole: an infinite reading gave -inf and zeros
+        bad = ~(np.isfinite(linear).all(-1) & np.isfinite(earth).all(-1) & np.isfinite(a).all(-1)
+                & np.isfinite(q).all(-1))
+    if bad.any():
+        linear = np.where(bad[..., None], np.nan, linear)
+        earth = np.where(bad[..., None], np.nan, earth)
     return LinearAcceleration(linear, earth)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -104,3 +105,34 @@ def convert(values, src: str, dst: str, quantity: Quantity) -> np.ndarray:
         quantity.factor(src, dst)  # still refuses an unknown unit
         return arr
     return arr * quantity.factor(src, dst)
+
+
+class _Required:
+    """The default of a units parameter that has none: a call without it is refused naming its choices."""
+
+    def __repr__(self) -> str:
+        return "<required>"
+
+
+REQUIRED: Any = _Required()
+"""The default of every units parameter that has none (``gyro_units`` and ``accel_units`` of ``fuse``,
+``FusionStream``, ``Frame.fuse`` and ``linear_acceleration``): a silent default read m/s² as g (a phone
+at rest gave 86 m/s² of linear acceleration) and radians as degrees."""
+
+UNIT_WORDS = {"gyro_units": "the gyroscope's units", "accel_units": "the accelerometer's units",
+              "mag_units": "the magnetometer's units"}
+"""What each units parameter names, for the refusal of a missing one."""
+
+
+def units_choice(value: Any, choices, name: str) -> str:
+    """The one check of a units parameter: ``value`` if it is one of ``choices``; ``TypeError`` naming
+    ``name`` and the choices when it was not given (:data:`REQUIRED`), ``ValueError`` when it is not one."""
+    choices = tuple(choices)
+    if value is REQUIRED:
+        raise TypeError(f"{name} is required ({UNIT_WORDS.get(name, 'the units')}): pass {name}= one of "
+                        f"{', '.join(repr(c) for c in choices)}; there is no default")
+    if not (isinstance(value, str) and value in choices):
+        text = repr(value)
+        raise ValueError(f"{name} must be one of {', '.join(repr(c) for c in choices)}, got "
+                         f"{text if len(text) <= 80 else text[:77] + '...'}")
+    return str(value)

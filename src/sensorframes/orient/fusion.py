@@ -38,7 +38,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .. import _arrays
-from ..units import ACCELERATION, ANGULAR_RATE
+from ..units import ACCELERATION, ANGULAR_RATE, REQUIRED, units_choice
 from . import fusion_params as _fusion_params
 
 GyroUnits = Literal["deg/s", "rad/s"]
@@ -54,20 +54,6 @@ _ENGINES = {
     "imufusion": (np.array([[1.0, 0, 0], [0, -1, 0], [0, 0, -1]]), _GYRO_RAD["deg/s"], _ACCEL_MS2["g"]),  # NWU deg/s g
 }
 _EXTRA = 'pip install "sensorframes[fusion]"'
-
-
-class _Required:
-    """The default of a parameter that has none: a call without it is refused naming its choices."""
-
-    def __repr__(self) -> str:
-        return "<required>"
-
-
-REQUIRED: Any = _Required()
-"""Marks ``gyro_units`` and ``accel_units`` of :func:`fuse`, :class:`FusionStream` and ``Frame.fuse``: required,
-there is no default (a silent deg/s default turned radians into tilt errors of tens of degrees)."""
-
-_UNIT_WORDS = {"gyro_units": "the gyroscope's units", "accel_units": "the accelerometer's units"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,10 +87,7 @@ class FusionResult:
 
 
 def _choice(value: Any, allowed, name: str) -> str:
-    if value is REQUIRED:
-        raise TypeError(f"{name} is required ({_UNIT_WORDS[name]}): pass {name}= one of "
-                        f"{', '.join(repr(a) for a in allowed)}; there is no default")
-    return _arrays.one_of(value, allowed, name)
+    return units_choice(value, allowed, name)  # the one units check (sensorframes.units), also for ``method``
 
 
 def _rate(rate_hz: Any) -> float:
