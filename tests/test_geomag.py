@@ -211,3 +211,52 @@ def test_the_model_covers_the_date_and_is_named_never_extrapolated():
             geomag.field_at(0.0, 0.0, 0.0, date)
     with pytest.raises(ValueError, match="not extrapolated"):
         geomag.igrf_field(0.0, 0.0, 0.0, 1899.5)
+
+
+# -- issue 34: the poles, absurd altitudes, inputs that are not real numbers, the (0, 0) placeholder ---------
+
+
+def test_finding_34_06_the_south_pole_gets_the_south_poles_field():
+    """geomaglib moves colatitudes near 180 deg to the north pole: WMM gave +56,882 nT down (north) at -90."""
+    pygeomag = pytest.importorskip("pygeomag")
+    ref = pygeomag.GeoMag(coefficients_file="wmm/WMM_2025.COF").calculate(glat=-90.0, glon=0.0, alt=0.0,
+                                                                          time=2026.0)
+    got = geomag.field(-90.0, 0.0, 0.0, 2026.0)
+    assert got.down < 0 and got.inclination < -70  # the field points up out of the ground there
+    assert abs(float(got.inclination) - ref.i) < 0.01 and abs(float(got.total) - ref.f) < 5
+    both = geomag.field([-90.0, -89.9999, 45.0], 0.0, 0.0, 2026.0)  # a batch holding a pole moves no other point
+    assert np.all(both.down[:2] < 0) and both.down[2] > 0
+    from sensorframes.log.conventions import hemisphere_of
+
+    assert hemisphere_of((-90.0, 0.0), "--location")[0] == "south"
+
+
+def test_finding_34_13_igrf_at_the_pole_and_at_absurd_altitudes():
+    ppigrf = pytest.importorskip("ppigrf")
+    with pytest.warns(geomag.BlackoutZoneWarning):  # H is 530 nT there: the declination alone is NaN
+        got = geomag.igrf_field(90.0, 0.0, 2000.0, 2020.0)
+    assert np.isfinite([got.north, got.east, got.down, got.total, got.inclination]).all(), got
+    e, n, u = ppigrf.igrf(0.0, 89.99, 2000.0, dt.datetime(2020, 1, 1))  # ppigrf itself, 1.1 km from the pole
+    assert abs(float(got.total) - float(np.sqrt(e**2 + n**2 + u**2).ravel()[0])) < 5
+    with pytest.raises(ValueError, match="core-mantle boundary"):
+        geomag.igrf_field(10.0, 0.0, -7000.0, 2020.0)
+    with pytest.raises(ValueError, match="core-mantle boundary"):
+        geomag.field(10.0, 0.0, -7000.0, 2026.0)
+    with pytest.warns(geomag.GeomagWarning, match="below the ground"):
+        geomag.igrf_field(10.0, 0.0, -50.0, 2020.0)
+
+
+@pytest.mark.parametrize("bad", [np.ma.array([10.0], mask=[True]), np.array([10 + 0j]), "10"])
+def test_finding_34_29_a_masked_complex_or_string_latitude_is_a_type_error(bad):
+    with pytest.raises(TypeError, match="lat"):
+        geomag.declination(bad, 0.0, 0.0, 2026.0)
+    pytest.importorskip("ppigrf")
+    with pytest.raises(TypeError, match="lat"):
+        geomag.igrf_field(bad, 0.0, 0.0, 2020.0)
+
+
+def test_finding_34_07_the_00_placeholder_gets_no_declination():
+    lat, lon = np.array([0.0, 47.3769, 0.0]), np.array([0.0, 8.5417, 1e-7])
+    got = geomag.declination_or_nan(lat, lon, 0.0, 2026.0)
+    assert np.isnan(got[0])  # "no fix yet": not the 0N 0E declination (-3.9 deg there)
+    np.testing.assert_allclose(got[1:], geomag.declination(lat[1:], lon[1:], 0.0, 2026.0))

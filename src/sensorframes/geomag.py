@@ -27,7 +27,16 @@ Never a silent number
 - where the horizontal field H < 2000 nT (the WMM "blackout zone" around the magnetic poles) the declination
   is unreliable: it is returned as NaN and a ``BlackoutZoneWarning`` names how many points were affected;
 - where 2000 <= H < 6000 nT (the "caution zone") the value is returned with a ``CautionZoneWarning``;
-- altitudes outside the WMM's specified range -1 km to 850 km give a ``GeomagWarning``.
+- altitudes outside the WMM's specified range -1 km to 850 km give a ``GeomagWarning`` (for IGRF-14, used far
+  into space, only those below -1 km, under the ground), and
+  altitudes deeper than the core-mantle boundary (:data:`CORE_DEPTH_KM` below the surface, where the sources
+  of the main field are: the model says nothing there, and IGRF's series gave 8.7e15 nT at -7000 km) raise
+  ``ValueError``;
+- at a geographic pole (latitude exactly +-90) north and east are those of the limit along the meridian
+  ``lon`` (the field is evaluated :data:`POLE_OFFSET_DEG` from the pole, about 110 m): the packages give
+  the other pole's field there (WMM at -90) or NaN (IGRF at +90);
+- a latitude, longitude or altitude that is not real numbers (complex, strings, a masked array) is a
+  ``TypeError``, as everywhere in the package.
 NaN is used in the blackout zone rather than an exception so that one polar sample does not abort a
 whole vectorised batch; the warning makes it explicit.
 """
@@ -39,6 +48,8 @@ import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from . import _arrays
 
 __all__ = [
     "BLACKOUT_H_NT",
@@ -66,6 +77,10 @@ BLACKOUT_H_NT = 2000.0  # WMM military specification (MIL-PRF-89500B) blackout t
 CAUTION_H_NT = 6000.0  # caution threshold of the same specification
 ALT_RANGE_KM = (-1.0, 850.0)  # altitude range over which the WMM is specified
 _ALT_RANGE_KM = ALT_RANGE_KM
+CORE_DEPTH_KM = 2890.0  # depth of the core-mantle boundary (PREM): the main field's sources lie below it
+POLE_OFFSET_DEG = 1e-3  # a pole is evaluated this far from it, along its meridian (about 110 m; the field moves
+# by about 1 nT over that). geomaglib moves every colatitude within 1.8e-3 deg of 180 to the north pole once any
+# point lies within 1.8e-4 deg of it (its np.isclose tolerances): 1e-3 keeps the south pole clear of that.
 _CHUNK = 50_000  # points per model evaluation: keeps the per-degree temporaries in cache-friendly sizes
 
 
@@ -165,27 +180,54 @@ def decimal_year(date: Any) -> np.ndarray:
 
 def _prepare(lat: Any, lon: Any, alt_km: Any, date: Any, stacklevel: int) -> tuple[tuple[int, ...], list[np.ndarray]]:
     years = decimal_year(date)
-    lat, lon, alt = (np.asarray(v, dtype=np.float64) for v in (lat, lon, alt_km))
+    lat, lon, alt = _places(lat, lon, alt_km)
     lat, lon, alt, years = np.broadcast_arrays(lat, lon, alt, years)
-    for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt), ("date", years)):
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"{name} contains non-finite values")
-    if np.any(np.abs(lat) > 90.0):
-        raise ValueError("latitude must be in [-90, 90] degrees (geodetic)")
+    _check_places(lat, lon, alt, years)
     if np.any(years < WMM_VALID_FROM) or np.any(years >= WMM_VALID_TO):
         bad = years[(years < WMM_VALID_FROM) | (years >= WMM_VALID_TO)]
         raise ValueError(
             f"date {bad.ravel()[0]:.4f} is outside WMM2025's validity [{WMM_VALID_FROM}, {WMM_VALID_TO}); "
             "the model is not extrapolated"
         )
-    if np.any(alt < _ALT_RANGE_KM[0]) or np.any(alt > _ALT_RANGE_KM[1]):
+    _warn_altitude(alt, stacklevel + 1)
+    lon = (lon + 180.0) % 360.0 - 180.0  # the package accepts [-180, 360]; wrap any longitude
+    return lat.shape, [np.ravel(v) for v in (_off_pole(lat), lon, alt, years)]
+
+
+def _places(lat: Any, lon: Any, alt_km: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Latitude, longitude and altitude as float64 arrays; ``TypeError`` for what is not real numbers."""
+    return tuple(_arrays.as_real(v, name, np.dtype(np.float64))
+                 for v, name in ((lat, "lat"), (lon, "lon"), (alt_km, "alt_km")))
+
+
+def _check_places(lat: np.ndarray, lon: np.ndarray, alt: np.ndarray, years: np.ndarray | None = None) -> None:
+    for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt), ("date", years)):
+        if v is not None and not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} contains non-finite values")
+    if np.any(np.abs(lat) > 90.0):
+        raise ValueError("latitude must be in [-90, 90] degrees (geodetic)")
+    if np.any(alt < -CORE_DEPTH_KM):
+        raise ValueError(f"altitude {float(np.min(alt)):g} km is below the core-mantle boundary "
+                         f"({-CORE_DEPTH_KM:g} km), inside the main field's sources: no field model holds there")
+
+
+def _warn_altitude(alt: np.ndarray, stacklevel: int, model: str = WMM2025) -> None:
+    """WMM: outside its specified range; IGRF (a potential field, used far into space): below the ground,
+    where the crust's own sources are and neither model holds."""
+    if model == WMM2025 and (np.any(alt < _ALT_RANGE_KM[0]) or np.any(alt > _ALT_RANGE_KM[1])):
         warnings.warn(
             f"altitude outside the WMM's specified range {_ALT_RANGE_KM} km above the WGS-84 ellipsoid",
             GeomagWarning,
             stacklevel=stacklevel,
         )
-    lon = (lon + 180.0) % 360.0 - 180.0  # the package accepts [-180, 360]; wrap any longitude
-    return lat.shape, [np.ravel(v) for v in (lat, lon, alt, years)]
+    elif model != WMM2025 and np.any(alt < _ALT_RANGE_KM[0]):
+        warnings.warn(f"altitude {float(np.min(alt)):g} km is below the ground (under {_ALT_RANGE_KM[0]:g} km): "
+                      f"{model} describes the field above it", GeomagWarning, stacklevel=stacklevel)
+
+
+def _off_pole(lat: np.ndarray) -> np.ndarray:
+    """``lat`` with the poles moved :data:`POLE_OFFSET_DEG` towards the equator (along the meridian)."""
+    return np.clip(lat, -90.0 + POLE_OFFSET_DEG, 90.0 - POLE_OFFSET_DEG)
 
 
 def _components(lat: np.ndarray, lon: np.ndarray, alt: np.ndarray, years: np.ndarray) -> np.ndarray:
@@ -257,7 +299,10 @@ def field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> GeomagFiel
     Raises
     ------
     ValueError
-        Date outside WMM2025's validity, latitude outside [-90, 90], non-finite input, missing date.
+        Date outside WMM2025's validity, latitude outside [-90, 90], an altitude below the core-mantle
+        boundary (:data:`CORE_DEPTH_KM`), non-finite input, missing date.
+    TypeError
+        Positions that are not real numbers (complex, strings, a masked array).
     """
     return _evaluate(lat, lon, alt_km, date, stacklevel=3)
 
@@ -289,12 +334,15 @@ def declination(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> np.n
 
 def declination_or_nan(lat: Any, lon: Any, alt_km: Any, date: Any) -> np.ndarray:
     """The declination (deg, east positive) at per-row positions on one date, from the model that covers
-    it (:func:`model_for`), NaN (without a warning) where a position is missing (non-finite, |lat| > 90)
-    or in the blackout zone: for GPS columns, whose gaps are expected. IGRF-14 (slower) evaluates
-    each position once after rounding to 1e-4 degrees (about 10 m: the field does not change over that)."""
+    it (:func:`model_for`), NaN (without a warning) where a position is missing (non-finite, |lat| > 90,
+    |lon| > 360, or exactly (0, 0): a logger's placeholder before its first fix, the rule the log's
+    location and hemisphere follow too) or in the blackout zone: for GPS columns, whose gaps are expected.
+    IGRF-14 (slower) evaluates each position once after rounding to 1e-4 degrees (about 10 m: the field
+    does not change over that)."""
     lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
     out = np.full(np.broadcast_shapes(lat.shape, lon.shape), np.nan)
-    ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90)
+    ok = (np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360)
+          & ~((lat == 0) & (lon == 0)))
     if not ok.any():
         return out
     places = np.stack([np.broadcast_to(lat, out.shape)[ok], np.broadcast_to(lon, out.shape)[ok]])
@@ -344,7 +392,9 @@ def igrf_field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> Geoma
     ------
     ValueError
         A date outside [1900.0, 2030.0) (never extrapolated), more than one date, latitude outside
-        [-90, 90], non-finite input.
+        [-90, 90], an altitude below the core-mantle boundary, non-finite input.
+    TypeError
+        Positions that are not real numbers.
     """
     years = np.atleast_1d(decimal_year(date))
     if years.size != 1:
@@ -353,15 +403,12 @@ def igrf_field(lat: Any, lon: Any, alt_km: Any = 0.0, date: Any = None) -> Geoma
     if not IGRF_VALID_FROM <= year < IGRF_VALID_TO:
         raise ValueError(f"date {year:.4f} is outside IGRF-14's validity [{IGRF_VALID_FROM}, {IGRF_VALID_TO}); "
                          "the model is not extrapolated")
-    lat, lon, alt = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (lat, lon, alt_km)))
-    for name, v in (("latitude", lat), ("longitude", lon), ("altitude", alt)):
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"{name} contains non-finite values")
-    if np.any(np.abs(lat) > 90.0):
-        raise ValueError("latitude must be in [-90, 90] degrees (geodetic)")
+    lat, lon, alt = np.broadcast_arrays(*_places(lat, lon, alt_km))
+    _check_places(lat, lon, alt)
+    _warn_altitude(alt, 3, IGRF14)
     ppigrf = _ppigrf()
     shape, out = lat.shape, np.empty((3, lat.size))
-    flat = [np.ravel(v) for v in (lat, (lon + 180.0) % 360.0 - 180.0, alt)]
+    flat = [np.ravel(v) for v in (_off_pole(lat), (lon + 180.0) % 360.0 - 180.0, alt)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pandas deprecations inside the package
         for i in range(0, lat.size, 2000):  # its design matrices take ~6 kB per point and coefficient set
