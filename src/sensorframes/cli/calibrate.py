@@ -25,7 +25,7 @@ from ..readers.log import LogSource, sensor_columns
 from ..readers.read import Reader
 from . import interrupts, magnetic
 from .orient import given_of
-from .write import check_output, write_atomically
+from .write import check_output, is_stdout, write_whole
 
 
 def _settled(source: LogSource, facts, given, label: str):
@@ -72,7 +72,7 @@ def run_calibrate(args, path, label: str) -> int:
             raise UsageError(f"{label}: no magnetometer columns recognised; columns found: "
                              f"{', '.join(repr(n) for n in source.names)}; name them with --mag X,Y,Z")
         conv, sample, others = _settled(source, facts, given, label)
-        out = check_output(args.output, [path, label], args.overwrite) if args.output else None
+        out = None if is_stdout(args.output) else check_output(args.output, [path, label], args.overwrite)
         rows = magnetic.read_rows(reader, conv, accel=others, gyro=others, on_error=args.on_error)
     units = conv.mag.units.value
     model, model_why = magnetic.field_model(conv)
@@ -80,10 +80,7 @@ def run_calibrate(args, path, label: str) -> int:
     cal = _fit(rows, units, args.model, magnetic.evidence_inputs(rows, rate, model))
     text = json.dumps(cal.to_dict(), indent=2) + "\n"
     interrupts.check()  # a signal that landed where it could not be raised: nothing is written
-    if out is not None:
-        write_atomically(out, lambda fh: fh.write(text.encode()))
-    else:
-        sys.stdout.write(text)
+    write_whole(out, text.encode(), args.overwrite)
     if not args.quiet:
         err = sys.stderr
         print(f"sensorframes calibrate: {label}", file=err)

@@ -30,9 +30,11 @@ from .write import (
     ErrorReport,
     check_output,
     file_format,
+    is_stdout,
     publish,
     remove_quietly,
     remove_stale,
+    stdout_stream,
     temp_prefix,
 )
 
@@ -100,7 +102,7 @@ def _progress_bar(total: int, unit: str, quiet: bool):
 def _report_path(args) -> Path | None:
     if args.error_report:
         return Path(args.error_report)
-    if args.output and args.on_error == "skip":
+    if not is_stdout(args.output) and args.on_error == "skip":
         return Path(str(args.output) + ".errors.csv")
     return None
 
@@ -186,11 +188,10 @@ def open_reader(path: Path, label: str, **kw) -> Reader:
 
 
 def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
-    """OUTPUT (atomic), a device or FIFO given as OUTPUT, or stdout (both spooled and copied at the end)."""
-    if args.output is None:
-        if sys.stdout is None:
-            raise UsageError("stdout is closed; give -o OUTPUT")
-        return AtomicOutput(None, stream=sys.stdout.buffer)
+    """OUTPUT (atomic), a device or FIFO given as OUTPUT, or stdout (no ``-o``, or ``-o -``; both spooled
+    and copied at the end)."""
+    if is_stdout(args.output):
+        return AtomicOutput(None, stream=stdout_stream())
     out = check_output(args.output, inputs, args.overwrite)
     if not is_stream_target(out):
         return AtomicOutput(out, overwrite=args.overwrite)
@@ -205,7 +206,7 @@ def _report(args, inputs: Sequence[Path]) -> ErrorReport:
     report_path = _report_path(args)
     if report_path is None or args.on_error != "skip":
         return ErrorReport(None)
-    if args.output is not None and Path(report_path).resolve() == Path(args.output).resolve():
+    if not is_stdout(args.output) and Path(report_path).resolve() == Path(args.output).resolve():
         raise UsageError(f"{report_path}: the error report cannot be OUTPUT itself; choose another name")
     check_output(report_path, inputs, args.overwrite)
     return ErrorReport(report_path, overwrite=args.overwrite)
@@ -294,9 +295,9 @@ def _print_summary(args, inp, spec, summary: Summary, elapsed: float, report, de
             print(f"  skipped {ex.as_error()}", file=err)
         if report.path is not None:
             print(f"  skipped rows listed in {report.path}", file=err)
-    if args.output:
+    if not is_stdout(args.output):
         print(f"  written:         {args.output}", file=err)
-    elif demo:
+    elif demo and args.output is None:
         print(f"  (stdout shows the first {DEMO_ROWS} rows; -o FILE writes all of them, INPUT reads your log)",
               file=err)
 
@@ -306,7 +307,7 @@ def run_dask(args) -> int:
 
     if args.input is None:
         raise UsageError("--engine dask needs INPUT: a folder or a glob of Parquet files")
-    if args.output is None:
+    if is_stdout(args.output):
         raise UsageError("--engine dask needs -o OUTPUT_FOLDER")
     if args.on_error == "skip":
         raise UsageError("--on-error skip is for the local engine (Parquet input has no malformed rows)")
@@ -346,17 +347,17 @@ def run_report(args) -> int:
 
     demo = args.input is None
     name = str(sample_path()) if demo else str(args.input)
-    out = check_output(args.output, [Path(name)], args.overwrite)
+    out = None if is_stdout(args.output) else check_output(args.output, [Path(name)], args.overwrite)
     with input_file(name) as (inp, label), open_reader(inp, label, block_bytes=args.block_size,
                                                        batch_rows=args.batch_rows,
                                                        delimiter=getattr(args, "delimiter", None)) as reader:
         source = LogSource(reader, "bundled sample" if demo else label)
         spec = table_spec(args, source)
         _print_warnings(args, spec)
-        written, warnings = report(spec, source, source.label, out)
+        written, warnings = report(spec, source, source.label, out, args.overwrite)
     _print_warnings(args, spec, warnings)
     if not args.quiet:
-        print(written)
+        print(written, file=sys.stderr if out is None else sys.stdout)  # stdout holds the page itself
     return 0
 
 

@@ -5,7 +5,7 @@ goes through the same ``OrientSpec.chunk`` (``vqf-offline``: the whole log as on
 runs it) and into a :class:`sensorframes.report.ReportBuilder`, the builder
 :meth:`sensorframes.Recording.report` uses too, which keeps a bounded number of rows as the chunks
 stream (a log of any length; the page says when it was decimated). The page is rendered by
-:func:`sensorframes.report.write` (plotly embedded: it opens offline).
+:func:`sensorframes.report.render` (plotly embedded: it opens offline) and written like every other output.
 """
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ import dataclasses
 
 from ..log.settle import Note
 from ..readers.log import LogSource
-from ..report import ReportBuilder, ReportData, write
+from ..report import ReportBuilder, ReportData, render
 from ..report.build import heading_finding
 from .orient import OrientSpec
 from .run import computed, spec_chunks
+from .write import write_whole
 
 
 def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
@@ -39,8 +40,12 @@ def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
                         findings=(heading,))
 
 
-def run_report(spec: OrientSpec, source: LogSource, label: str, output) -> tuple[str, tuple[Note, ...]]:
-    """Write the page of ``source`` to ``output``; returns its path and the warnings found while the
-    log was read (``--mag-cal FILE`` failing its evidence), beyond the settled ones (``spec.notes``)."""
+def run_report(spec: OrientSpec, source: LogSource, label: str, output,
+               overwrite: bool) -> tuple[str, tuple[Note, ...]]:
+    """Write the page of ``source`` to ``output`` (None: stdout), through the one whole-file writer
+    (:func:`.write.write_whole`: a device or FIFO written into, no file that appeared meanwhile replaced
+    without ``overwrite``); returns the name written and the warnings found while the log was read
+    (``--mag-cal FILE`` failing its evidence), beyond the settled ones (``spec.notes``)."""
     data = report_data(spec, source, label)
-    return str(write(data, output)), tuple(n for n in data.notes if n not in spec.notes)
+    written = write_whole(output, render(data).encode("utf-8"), overwrite)
+    return written, tuple(n for n in data.notes if n not in spec.notes)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import os
 import stat
 import tempfile
@@ -48,8 +49,12 @@ def is_special(path: str | os.PathLike) -> bool:
     return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode) or stat.S_ISLNK(mode))
 
 
-def write_fully(stream, data, name: str) -> None:
-    """Write all of ``data`` to ``stream``, or raise ``OSError`` naming ``name`` (never a silent short write)."""
+def write_fully(stream, data, name: str, progress: list[int] | None = None) -> None:
+    """Write all of ``data`` to ``stream``, or raise ``OSError`` naming ``name`` (never a silent short write).
+
+    ``progress[0]`` grows by every byte the stream accepted, as soon as it did (a write that takes part of
+    a block and is then interrupted is counted: the message says what reached the stream).
+    """
     view = memoryview(data).cast("B")
     while len(view):
         try:
@@ -58,9 +63,27 @@ def write_fully(stream, data, name: str) -> None:
             raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
         if n is None:  # a buffered stream that took everything
             n = len(view)
+        if progress is not None:
+            progress[0] += n
         if n <= 0:
             raise OSError(errno.EIO, "short write (0 bytes accepted); the output is incomplete", name)
         view = view[n:]
+
+
+def _unbuffered(stream):
+    """The file under a buffered binary stream (stdout's), its buffer flushed, so that every byte counted
+    has reached the file; ``stream`` itself when it has none (or is non-blocking: its raw writes may take
+    nothing)."""
+    raw = getattr(stream, "raw", None)
+    if not isinstance(stream, io.BufferedWriter) or not isinstance(raw, io.FileIO):
+        return stream
+    try:
+        if not os.get_blocking(raw.fileno()):
+            return stream
+    except (OSError, ValueError):
+        return stream
+    stream.flush()
+    return raw
 
 
 def copy_to_stream(spool, stream, name: str) -> None:
@@ -70,21 +93,21 @@ def copy_to_stream(spool, stream, name: str) -> None:
     """
     total = spool.seek(0, os.SEEK_END)
     spool.seek(0)
-    copied = 0
+    copied = [0]
     try:
+        target = _unbuffered(stream)
         while True:
             block = spool.read(COPY_BYTES)
             if not block:
                 break
-            write_fully(stream, block, name)
-            copied += len(block)
+            write_fully(target, block, name, copied)
         try:
             stream.flush()
         except OSError as exc:
             raise OSError(exc.errno, f"{exc.strerror or exc}; the output is incomplete", name) from None
     except BaseException:
-        if copied:
-            interrupts.partial_output(f"{name} received {copied:,} of {total:,} bytes before it; that output is "
+        if copied[0]:
+            interrupts.partial_output(f"{name} received {copied[0]:,} of {total:,} bytes before it; that output is "
                                       "incomplete")
         raise
 

@@ -12,6 +12,9 @@ all go through :class:`AtomicFile`.
 Output to a stream (stdout, or an OUTPUT that is a device or a FIFO such as ``/dev/null``) is
 spooled: the whole table goes to a temporary spool first and is copied to the stream only when
 complete, with every write checked (a short or failed write is an ``OSError`` naming the stream).
+An OUTPUT of ``-`` (:data:`STDOUT`) is stdout for every command that writes one file (``orient``,
+``convert``, ``calibrate``, ``report``); a whole-file output (``calibrate``'s JSON, ``report``'s page)
+goes through :func:`write_whole`, the same rules as a table's.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import hashlib
 import io
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -188,6 +192,41 @@ def write_atomically(path: str | os.PathLike, write: Callable[[object], None], o
         target.abort()
         raise
     return Path(path)
+
+
+STDOUT = "-"
+"""The OUTPUT name that means standard output."""
+
+
+def is_stdout(output: str | os.PathLike | None) -> bool:
+    """Whether ``-o`` names standard output: absent, or :data:`STDOUT`."""
+    return output is None or str(output) == STDOUT
+
+
+def stdout_stream():
+    """The binary stdout, its text layer flushed first; ``UsageError`` when stdout is closed."""
+    if sys.stdout is None:
+        raise UsageError("stdout is closed; give -o OUTPUT")
+    sys.stdout.flush()
+    return sys.stdout.buffer
+
+
+def write_whole(output: Path | None, data: bytes, overwrite: bool) -> str:
+    """The one writer of a command's whole-file output (``calibrate``'s JSON, ``report``'s page); returns
+    the name written.
+
+    ``None`` (``-o -`` or no ``-o``): stdout, every write checked. A device or FIFO: written into, never
+    replaced. Anything else: a temporary file beside OUTPUT renamed over it (:func:`write_atomically`),
+    which without ``overwrite`` never replaces a file that appeared at OUTPUT during the run. ``output``
+    must have been checked by :func:`check_output` first.
+    """
+    if output is None:
+        with new_spool() as spool:
+            spool.write(data)
+            copy_to_stream(spool, stdout_stream(), "<stdout>")
+        return "<stdout>"
+    write_atomically(output, lambda fh: fh.write(data), overwrite=overwrite)
+    return str(output)
 
 
 def check_output(output: str | os.PathLike, inputs: Sequence[str | os.PathLike], overwrite: bool) -> Path:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import html
 import json
 import os
+import stat
 import tempfile
 from importlib.resources import files
 from pathlib import Path
@@ -203,12 +204,22 @@ def write(data: ReportData, path: str | os.PathLike, **options) -> Path:
     """Render ``data`` (:func:`render`, ``options`` passed on) and write it to ``path`` atomically.
 
     The page goes to a temporary file beside ``path`` that is renamed into place, so a failed
-    render never leaves a partial file. Returns the path written.
+    render never leaves a partial file; a FIFO or a device at ``path`` is written into, never
+    replaced. Returns the path written.
     """
     return _write_text(render(data, **options), Path(path))
 
 
 def _write_text(text: str, path: Path) -> Path:
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        mode = None
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        # a FIFO or a device (/dev/null) is written into: renaming over it would replace the node
+        with open(path, "ab") as fh:
+            fh.write(text.encode("utf-8"))
+        return path
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -244,7 +255,8 @@ class Report:
         return self._html
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write the page to ``path`` (replacing a file there, atomically); returns the path."""
+        """Write the page to ``path`` (replacing a file there, atomically; a FIFO or a device is written
+        into, never replaced); returns the path."""
         return _write_text(self.html, Path(path))
 
     def _repr_html_(self) -> str:
