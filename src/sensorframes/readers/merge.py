@@ -36,6 +36,8 @@ FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope
 """The Sensor Logger files read."""
 MAX_MEMBER_BYTES = 1 << 30
 """The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
+OPTIONAL = ("Gyroscope.csv", "Magnetometer.csv", "Orientation.csv", "Location.csv")
+"""The files an export may hold with no data rows (that sensor was off): a note; the accelerometer is needed."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
@@ -44,27 +46,51 @@ def _too_large(name: str, size: int, label: str) -> DataError:
                      f"most {MAX_MEMBER_BYTES:,} (split the recording, or convert it to Parquet)", label)
 
 
+def _export_of(name: str) -> str:
+    """The folder (inside a folder or a zip) a Sensor Logger file belongs to: its export."""
+    return os.path.dirname(name.replace("\\", "/")) or "."
+
+
+def _one_export(found: dict[str, list[str]], label: str) -> None:
+    """Refuse a folder or zip holding more than one export (two phones' files would be merged together)."""
+    exports = sorted({_export_of(n) for names in found.values() for n in names})
+    if len(exports) > 1:
+        shown = ", ".join(repr(e) for e in exports[:5]) + (" ..." if len(exports) > 5 else "")
+        raise UsageError(f"{label}: holds {len(exports)} Sensor Logger exports ({shown}); their sensors would be "
+                         "merged across recordings. Give one export's folder as INPUT (unpack a zip first)")
+
+
 def _members(path: Path, raw=None) -> dict[str, bytes]:
-    """The Sensor Logger files of a folder or a zip (found at any depth), by file name, each of at
-    most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
+    """The Sensor Logger files of a folder or a zip (found at any depth, in one export only), by file name,
+    each of at most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
     out: dict[str, bytes] = {}
     label = str(path)
     if path.is_dir():
+        found = {}
         for name in FILES:
             hits = sorted(path.rglob(name)) or sorted(path.rglob(name.lower()))
             if hits:
-                if hits[0].stat().st_size > MAX_MEMBER_BYTES:
-                    raise _too_large(name, hits[0].stat().st_size, label)
-                out[name] = hits[0].read_bytes()
+                found[name] = [str(h.relative_to(path)) for h in hits]
+        _one_export(found, label)
+        for name, hits in found.items():
+            size = (path / hits[0]).stat().st_size
+            if size > MAX_MEMBER_BYTES:
+                raise _too_large(name, size, label)
+            out[name] = (path / hits[0]).read_bytes()
         return out
     try:
         with zipfile.ZipFile(raw if raw is not None else path) as zf:
+            lower = {f.lower(): f for f in FILES}
+            infos = {}
             for info in zf.infolist():
-                base = {f.lower(): f for f in FILES}.get(os.path.basename(info.filename).lower())
-                if base is not None and base not in out:
-                    if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
-                        raise _too_large(info.filename, info.file_size, label)
-                    out[base] = zf.read(info)
+                base = lower.get(os.path.basename(info.filename).lower())
+                if base is not None and not info.is_dir():
+                    infos.setdefault(base, []).append(info)
+            _one_export({k: [i.filename for i in v] for k, v in infos.items()}, label)
+            for base, (info, *_) in infos.items():
+                if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
+                    raise _too_large(info.filename, info.file_size, label)
+                out[base] = zf.read(info)
     # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
     except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
             ValueError) as exc:
@@ -72,10 +98,15 @@ def _members(path: Path, raw=None) -> dict[str, bytes]:
     return out
 
 
-def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
+def _table(data: bytes, name: str, label: str, columns: tuple[str, ...],
+           optional: bool = False) -> dict[str, np.ndarray] | None:
+    """The ``columns`` of one file; an optional file with no data rows (a header only: the sensor was off)
+    is None, the caller's note."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
+    if optional and sum(1 for line in data.splitlines()[:2] if line.strip()) <= 1:
+        return None  # a header only (or nothing)
     types = {c: pa.int64() if c == "time" else pa.float64() for c in columns}
     try:
         t = pacsv.read_csv(io.BytesIO(data), convert_options=pacsv.ConvertOptions(
@@ -88,6 +119,8 @@ def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict
         raise DataError(f"{name}: empty cells in 'time'", label)
     out["time"] = time.to_numpy()
     if len(out["time"]) == 0:
+        if optional:
+            return None
         raise DataError(f"{name}: no data rows", label)
     if np.any(np.diff(out["time"]) < 0):
         raise DataError(f"{name}: 'time' goes backwards; cannot merge on it", label)
@@ -148,6 +181,10 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     for c in "xyz":
         cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
     notes = [f"Sensor Logger export merged on the clock of {source} ({len(t)} rows)"]
+    for name in list(files):  # a sensor switched off leaves a header only: a note, not a refusal
+        if name in OPTIONAL and _table(files[name], name, label, (), optional=True) is None:
+            del files[name]
+            notes.append(f"{name} holds no data rows (a header only): not used")
     for name, (sensor, unit) in SENSORS.items():
         if name in files:
             src = _table(files[name], name, label, ("time", "x", "y", "z"))
@@ -162,12 +199,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     meta: dict[str, object] = {"files": sorted(files)}
     said: dict[str, str] = {}
     if "Location.csv" in files:
-        loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
-        lat, lon = loc["latitude"], loc["longitude"]
-        ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
-        if ok.any():
-            meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
-            said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
+        _location(files["Location.csv"], label, meta, said, notes)
     sign, said_sign = _platform_sign(files.get("Metadata.csv"))
     if sign is not None:
         said["accel_sign"] = said_sign
@@ -178,6 +210,24 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
             evidence["accel_sign"] = up
     facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
     return pa.table(cols), notes, meta, facts
+
+
+def _location(data: bytes, label: str, meta: dict, said: dict, notes: list) -> None:
+    """The median of Location.csv's fixes into ``meta["location"]``; (0, 0) (no fix yet) is skipped, and
+    an impossible position (|latitude| > 90, |longitude| > 180) is named in a note, never taken for one."""
+    loc = _table(data, "Location.csv", label, ("time", "latitude", "longitude"))
+    lat, lon = loc["latitude"], loc["longitude"]
+    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
+    impossible = ok & ((np.abs(lat) > 90) | (np.abs(lon) > 180))
+    if impossible.any():
+        k = int(np.argmax(impossible))
+        notes.append(f"Location.csv: {int(impossible.sum())} fix(es) with an impossible position (the first: "
+                     f"latitude {lat[k]:g}, longitude {lon[k]:g}; latitude must be in [-90, 90], longitude in "
+                     "[-180, 180]): not used")
+    ok &= ~impossible
+    if ok.any():
+        meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
+        said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
 
 
 def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
