@@ -10,8 +10,9 @@ Topics (the message definitions of PX4's ``msg/``):
   onto the clock (NaN outside its span); else ``sensor_combined``'s own magnetometer.
 - ``vehicle_gps_position`` (PX4's selected receiver), else ``sensor_gps`` instance 0: ``lat``/``lon``
   (1e-7 degrees) or ``latitude_deg``/``longitude_deg``; the median of the fixes (fix type 3D or better
-  where the log says) is the log's location (:attr:`LayoutFacts.location`, metadata); the first
-  non-zero ``time_utc_usec`` its UTC date.
+  where the log says; (0, 0) and impossible positions, which a note names, left out) is the log's location
+  (:attr:`LayoutFacts.location`, metadata); the first ``time_utc_usec`` of those same messages that is a
+  plausible clock (:data:`UTC_RANGE_US`) its UTC date.
 - ``vehicle_attitude`` (``q[0..3]``, scalar first, rotating body FRD into NED: the autopilot's own
   estimate): the nearest sample onto the clock, the columns ``q[0]``..``q[3]`` (its quaternion columns).
 
@@ -78,28 +79,53 @@ def _onto(t: np.ndarray, src, fields, nearest: bool = False) -> list[np.ndarray]
     return out
 
 
-def _gps(ulog) -> tuple[tuple[float, float] | None, datetime.date | None, str]:
-    """(median latitude, longitude in degrees, the UTC date, where) from the log's GPS topic."""
+UTC_RANGE_US = (315_964_800_000_000 + 86_400_000_000, 4_102_444_800_000_000)
+"""The GPS clocks read as dates (us since the epoch): after 1980-01-07 (a receiver without a fix counts from
+the GPS epoch, 1980-01-06) and before 2100: 2^64 - 1 and other unset values are not dates."""
+
+
+def _gps(ulog) -> tuple[tuple[float, float] | None, datetime.date | None, str, list[str]]:
+    """(median latitude, longitude in degrees, the UTC date, where, notes) from the log's GPS topic: position
+    and date from the same messages, those with a fix (fix type 3D or better where the log says), a
+    plausible position and (for the date) a plausible clock."""
     gps = _topic(ulog, "vehicle_gps_position") or _topic(ulog, "sensor_gps")
     if gps is None:
-        return None, None, ""
+        return None, None, "", []
     d = gps.data
     if "lat" in d and "lon" in d:
         lat, lon = np.asarray(d["lat"], dtype=float) * 1e-7, np.asarray(d["lon"], dtype=float) * 1e-7
     elif "latitude_deg" in d and "longitude_deg" in d:
         lat, lon = np.asarray(d["latitude_deg"], dtype=float), np.asarray(d["longitude_deg"], dtype=float)
     else:
-        return None, None, ""
-    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0)) & (np.abs(lat) <= 90)
+        return None, None, "", []
+    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
     if "fix_type" in d:
         ok &= np.asarray(d["fix_type"]) >= 3
+    notes = []
+    impossible = ok & ((np.abs(lat) > 90) | (np.abs(lon) > 180))
+    if impossible.any():
+        k = int(np.argmax(impossible))
+        notes.append(f"{gps.name}: {int(impossible.sum())} fix(es) with an impossible position (the first: latitude "
+                     f"{lat[k]:g}, longitude {lon[k]:g}; latitude must be in [-90, 90], longitude in [-180, 180]): "
+                     "not used")
+    ok &= ~impossible
     where = (float(np.median(lat[ok])), float(np.median(lon[ok]))) if ok.any() else None
     date = None
-    utc = np.asarray(d.get("time_utc_usec", ()), dtype=np.uint64)
-    utc = utc[utc > 0]
-    if len(utc):
-        date = datetime.datetime.fromtimestamp(int(utc[0]) // 1_000_000, tz=datetime.timezone.utc).date()
-    return where, date, f"the ULog's {gps.name} ({int(ok.sum())} fixes)"
+    utc = np.asarray(d.get("time_utc_usec", np.zeros(len(lat))), dtype=np.uint64)
+    dated = ok & (utc > UTC_RANGE_US[0]) & (utc < UTC_RANGE_US[1])
+    if dated.any():
+        first = int(utc[int(np.argmax(dated))])
+        date = datetime.datetime.fromtimestamp(first // 1_000_000, tz=datetime.timezone.utc).date()
+    return where, date, f"the ULog's {gps.name} ({int(ok.sum())} fixes)", notes
+
+
+def _complete(src, fields: tuple[str, ...], what: str, notes: list[str]) -> bool:
+    """Whether the topic ``src`` has every one of ``fields``; a note naming the first missing one if not."""
+    missing = [f for f in fields if f not in src.data]
+    if missing and len(missing) < len(fields):
+        notes.append(f"{what} has no field {missing[0]} (only {len(fields) - len(missing)} of {len(fields)}): "
+                     "not used")
+    return not missing
 
 
 def read_ulog(path: str | os.PathLike, raw=None):
@@ -140,21 +166,22 @@ def read_ulog(path: str | os.PathLike, raw=None):
         notes.append(f"the ULog file is {what}: read up to there")
     notes += [f"pyulog: {line.strip()}" for line in said.getvalue().splitlines()[:3] if line.strip()]
     mag = _topic(ulog, "vehicle_magnetometer")
-    if mag is not None and MAG[0] in mag.data:
+    if mag is not None and _complete(mag, MAG, "vehicle_magnetometer", notes):
         cols.update(zip(MAG, _onto(t, mag, MAG)))
         n = sum(1 for d in ulog.data_list if d.name == "vehicle_magnetometer")
         notes.append(f"vehicle_magnetometer instance {mag.multi_id} of {n} ({len(mag.data['timestamp'])} rows) "
                      "linearly interpolated onto it (NaN outside its span)")
-    elif MAG[0] in sc.data:
+    elif _complete(sc, MAG, "sensor_combined", notes):
         cols.update((f, np.asarray(sc.data[f], dtype=np.float64)) for f in MAG)
         notes.append("magnetometer from sensor_combined.magnetometer_ga (no vehicle_magnetometer topic)")
     else:
         notes.append("no magnetometer: neither vehicle_magnetometer nor sensor_combined.magnetometer_ga")
     att = _topic(ulog, "vehicle_attitude")
-    if att is not None and QUAT[0] in att.data:
+    if att is not None and _complete(att, QUAT, "vehicle_attitude", notes):
         cols.update(zip(QUAT, _onto(t, att, QUAT, nearest=True)))
         notes.append("vehicle_attitude q[0..3] (the autopilot's estimate, body FRD -> NED): nearest sample")
-    location, date, where = _gps(ulog)
+    location, date, where, said = _gps(ulog)
+    notes += said
     return pa.table(cols), notes, {}, _facts(cols, location, date, where)
 
 
