@@ -191,3 +191,31 @@ def test_finding_34_28_an_interrupt_inside_a_block_says_how_much_reached_the_str
     assert cli_main._report_failure(caught.value, "sensorframes orient") == 130
     assert "received 100 of" in messages[0] and "no output written" not in messages[0], messages
     interrupts.reset()
+
+
+# -- 15, 18: a report of a log with a bad time stamp, or at a pole ----------------------------------------------
+
+
+@pytest.mark.parametrize("stamp", ["nan", "inf", ""])
+def test_finding_34_15_a_missing_or_non_finite_time_stamp_gives_a_page_not_an_internal_error(tmp_path, capsys,
+                                                                                             stamp):
+    pytest.importorskip("plotly")
+    lines = EXCERPT.read_text().splitlines()
+    cells = lines[100].split(",")
+    cells[0] = stamp
+    lines[100] = ",".join(cells)
+    log = tmp_path / "log.csv"
+    log.write_text("\n".join(lines) + "\n")
+    code, _, err = run_cli(["report", log, *REPORT_FLAGS, "-o", tmp_path / "p.html"], capsys)
+    assert code == 0, err
+    assert "internal error" not in err and "drawn against the row number" in err
+    assert (tmp_path / "p.html").read_text(encoding="utf-8").rstrip().endswith("</html>")
+
+
+def test_finding_34_18_a_report_at_the_north_pole_is_a_page(tmp_path, capsys):
+    pytest.importorskip("plotly")
+    pytest.importorskip("ppigrf")
+    code, _, err = run_cli(["report", EXCERPT, "--location=90,0", "--date", "2020-01-01", "--declination", "0",
+                            "-o", tmp_path / "p.html"], capsys)
+    assert code == 0, err
+    assert "internal error" not in err and "nan times" not in err

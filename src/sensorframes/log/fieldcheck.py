@@ -77,6 +77,8 @@ def model_field(lat: float, lon: float, date: datetime.date | None, *,
         fld, model = geomag.field_at(lat, lon, alt_km, date or datetime.date.today(), declination_warnings=False)
     except (ImportError, ValueError):
         return None
+    if not (np.isfinite(fld.inclination) and np.isfinite(fld.total)):  # no figure is better than a NaN one
+        return None
     return float(fld.inclination), float(fld.total) / 1e3, model
 
 

@@ -153,7 +153,12 @@ class ReportBuilder:
             raise ValueError(f"{log}: no rows to report")
         time = kept.get("time") if self._times else None
         notes = tuple(notes)
-        if time is not None and np.any(np.diff(time[np.isfinite(time)]) < 0):
+        if time is not None and not np.all(np.isfinite(time)):  # orient passes such a stamp through; a page
+            bad = int(np.count_nonzero(~np.isfinite(time)))      # cannot place its row in time
+            notes += (warning(f"{bad:,} kept row(s) have a time stamp that is missing, NaN or infinite: the plots "
+                              "are drawn against the row number"),)
+            time = None
+        if time is not None and np.any(np.diff(time) < 0):
             notes += (warning("the time column goes backwards: the plots are drawn against the row number"),)
             time = None
         intensity, inclination = _model_field(self.conventions)
