@@ -117,3 +117,20 @@ def test_apply_does_not_depend_on_how_the_rows_are_split():
         parts = np.concatenate([cal.apply(m[i:i + size]) for i in range(0, len(m), size)])
         np.testing.assert_array_equal(parts, whole)
     np.testing.assert_allclose(whole, (m - cal.offset) @ W.T, rtol=1e-13, atol=1e-12)
+
+
+# -- issue 34, item 24: a soft iron that scales every reading, numbers written as text ------------------------
+
+
+@pytest.mark.parametrize("field,value,message", [
+    ("soft_iron", (2.0 * np.eye(3)).tolist(), "determinant 8"),  # every reading doubled, applied silently before
+    ("soft_iron", (0.5 * np.eye(3)).tolist(), "determinant 0.125"),
+    ("offset", ["12", "-30", "5"], "not text"),  # as "field": "50" is refused
+    ("soft_iron", [["1", 0, 0], [0, 1, 0], [0, 0, 1]], "not text"),
+])
+def test_finding_34_24_a_scaling_soft_iron_and_text_numbers_are_refused(field, value, message):
+    with pytest.raises(CalibrationFieldError, match=message) as info:
+        MagCalibration.from_dict(edited(**{field: value}))
+    assert info.value.field == field
+    rounded = edited(soft_iron=np.round(W, 2).tolist())  # a hand-rounded W (det 1.008) still loads
+    assert MagCalibration.from_dict(rounded).model == 10

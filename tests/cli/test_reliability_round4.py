@@ -219,3 +219,52 @@ def test_finding_34_18_a_report_at_the_north_pole_is_a_page(tmp_path, capsys):
                             "-o", tmp_path / "p.html"], capsys)
     assert code == 0, err
     assert "internal error" not in err and "nan times" not in err
+
+
+# -- 19, 20, 24: --mag-cal files: deep nesting, endless input, a byte-order mark ---------------------------------
+
+
+GOOD_CAL = {"offset": [10.0, -5.0, 3.0], "soft_iron": np.eye(3).tolist(), "field": 48.0, "fit_error": 0.4,
+            "coverage": 0.6, "model": 10, "samples": 2000, "units": "uT"}
+ORIENT_CAL_FLAGS = ["--method", "ecompass", "--axes", "NED", "--accel-sign", "acceleration", "--mag-axes", "x,y,z",
+                    "--mag-units", "uT"]
+
+
+def test_finding_34_19_a_deeply_nested_calibration_file_is_bad_data(tmp_path, capsys):
+    log = sphere_log(tmp_path / "log.csv", n=200)
+    cal = tmp_path / "deep.json"
+    cal.write_text("[" * 100_000 + "]" * 100_000)
+    code, _, err = run_cli(["orient", log, "--mag-cal", cal, "-o", tmp_path / "o.csv", *ORIENT_CAL_FLAGS], capsys)
+    assert code == 1 and "internal error" not in err and "nested more than" in err, err
+
+
+def test_finding_34_20_an_endless_calibration_file_is_read_with_a_bound(tmp_path, capsys):
+    log = sphere_log(tmp_path / "log.csv", n=200)
+    fifo = tmp_path / "endless.fifo"
+    os.mkfifo(fifo)
+    sent = [0]
+
+    def endless():  # 64 MiB of zeros at most, like /dev/zero until the reader stops reading
+        with contextlib.suppress(OSError), open(fifo, "wb") as fh:
+            for _ in range(64):
+                fh.write(bytes(1 << 20))
+                sent[0] += 1
+
+    writer = threading.Thread(target=endless, daemon=True)
+    writer.start()
+    code, _, err = run_cli(["orient", log, "--mag-cal", fifo, "-o", tmp_path / "o.csv", *ORIENT_CAL_FLAGS], capsys)
+    writer.join(30)
+    assert code == 1 and "larger than 1,048,576 bytes" in err, err
+    assert sent[0] < 64  # it stopped reading
+
+
+def test_finding_34_24_a_calibration_file_with_a_byte_order_mark_loads(tmp_path, capsys):
+    log = sphere_log(tmp_path / "log.csv", n=200)
+    plain, bom = tmp_path / "plain.json", tmp_path / "bom.json"
+    plain.write_text(json.dumps(GOOD_CAL), encoding="utf-8")
+    bom.write_text(json.dumps(GOOD_CAL), encoding="utf-8-sig")  # what Notepad saves
+    for cal, out in ((plain, "p.csv"), (bom, "b.csv")):
+        code, _, err = run_cli(["orient", log, "--mag-cal", cal, "-o", tmp_path / out, "-q", *ORIENT_CAL_FLAGS],
+                               capsys)
+        assert code == 0, err
+    assert (tmp_path / "p.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()

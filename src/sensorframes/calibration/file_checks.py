@@ -13,10 +13,14 @@ import numpy as np
 
 from .field_units import MAG_UNITS_UT
 
-__all__ = ["MAX_SOFT_IRON_CONDITION", "SYMMETRY_TOLERANCE", "CalibrationFieldError", "checked_fields"]
+__all__ = ["DETERMINANT_TOLERANCE", "MAX_SOFT_IRON_CONDITION", "SYMMETRY_TOLERANCE", "CalibrationFieldError",
+           "checked_fields"]
 
 MAX_SOFT_IRON_CONDITION = 10.0  # eigenvalue ratio of W beyond which soft iron is implausible
 SYMMETRY_TOLERANCE = 1e-6  # |W - W.T| beyond this times max |W|: not symmetric
+DETERMINANT_TOLERANCE = 0.05
+"""|det W - 1| beyond this: not a soft iron of the fit's normalisation (det W = 1, the field's size is in
+``field``); a hand-rounded W stays within it, W = 2 I (det 8: every reading doubled) does not."""
 
 
 class CalibrationFieldError(ValueError):
@@ -30,6 +34,12 @@ class CalibrationFieldError(ValueError):
 def _array(value: Any, field: str, size: int) -> np.ndarray:
     if isinstance(value, (str, bytes)) or np.ma.isMaskedArray(value):
         raise CalibrationFieldError(field, f"must be {size} numbers, got {value!r}")
+    try:
+        cells = np.asarray(value, dtype=object).reshape(-1)
+    except ValueError:  # ragged
+        cells = np.asarray([], dtype=object)
+    if any(isinstance(v, (str, bytes)) for v in cells):  # "12" is text, as a "field" of "50" is refused
+        raise CalibrationFieldError(field, f"must be {size} numbers, not text, got {value!r}")
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -56,6 +66,11 @@ def _soft_iron(value: Any) -> np.ndarray:
     if evals[-1] / evals[0] > MAX_SOFT_IRON_CONDITION:
         raise CalibrationFieldError("soft_iron", f"condition number {evals[-1] / evals[0]:.3g} > "
                                     f"{MAX_SOFT_IRON_CONDITION:g}: not a plausible soft iron (near singular)")
+    det = float(np.prod(evals))
+    if abs(det - 1.0) > DETERMINANT_TOLERANCE:
+        raise CalibrationFieldError("soft_iron", f"determinant {det:.4g}: a soft iron has determinant 1 (within "
+                                    f"{DETERMINANT_TOLERANCE:g}; the field's size is in 'field'), or it scales "
+                                    "every reading")
     return w
 
 
@@ -83,8 +98,9 @@ def checked_fields(offset: Any, soft_iron: Any, field: Any, fit_error: Any, cove
                    samples: Any, dropped: Any, outliers: Any, units: Any) -> dict[str, Any]:
     """The fields of a calibration, converted and checked: a dict of the same names, or CalibrationFieldError.
 
-    ``offset`` 3 finite numbers; ``soft_iron`` 3x3, finite, symmetric (to 1e-6 of its largest element),
-    positive definite and of condition number <= 10; ``field`` finite and > 0; ``fit_error`` (percent)
+    ``offset`` 3 finite numbers (not text); ``soft_iron`` 3x3, finite, symmetric (to 1e-6 of its largest
+    element), positive definite, of condition number <= 10 and determinant 1 (within
+    :data:`DETERMINANT_TOLERANCE`); ``field`` finite and > 0; ``fit_error`` (percent)
     finite and >= 0; ``coverage`` in [0, 1]; ``model`` 4, 7 or 10; ``samples``, ``dropped``, ``outliers``
     whole numbers >= 0; ``units`` one of uT, nT, mG, G.
     """

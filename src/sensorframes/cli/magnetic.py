@@ -184,15 +184,48 @@ def describe(cal: sf.MagCalibration, units: str) -> list[str]:
             f"coverage:        {100 * cal.coverage:.0f}% of directions"]
 
 
+MAX_CALIBRATION_BYTES = 1 << 20
+"""The largest calibration file read (a saved one is a few kB): ``/dev/zero`` is not read until memory runs out."""
+MAX_CALIBRATION_DEPTH = 32
+"""The deepest nesting of a calibration file's JSON (a saved one: 4)."""
+
+
+def _depth(text: str) -> int:
+    """The deepest nesting of brackets in a JSON text, strings skipped (counted before it is parsed: a deep
+    one would exhaust Python's stack in the parser)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            escaped, in_string = (False, True) if escaped else (ch == "\\", ch != '"')
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
 def load(path: str) -> sf.MagCalibration:
-    """A calibration saved by ``sensorframes calibrate -o FILE``."""
+    """A calibration saved by ``sensorframes calibrate -o FILE`` (UTF-8, with or without a byte-order mark:
+    a file saved by Notepad), of at most :data:`MAX_CALIBRATION_BYTES` and nested at most
+    :data:`MAX_CALIBRATION_DEPTH` deep."""
+    what = "not a calibration file (from `sensorframes calibrate -o FILE`)"
     try:
-        with open(path, encoding="utf-8") as fh:
-            return sf.MagCalibration.from_dict(json.load(fh))
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_CALIBRATION_BYTES + 1)
+        if len(data) > MAX_CALIBRATION_BYTES:
+            raise DataError(f"{what}: larger than {MAX_CALIBRATION_BYTES:,} bytes (a saved one is a few kB)", path)
+        text = data.decode("utf-8-sig")
+        if _depth(text) > MAX_CALIBRATION_DEPTH:
+            raise DataError(f"{what}: nested more than {MAX_CALIBRATION_DEPTH} deep", path)
+        return sf.MagCalibration.from_dict(json.loads(text))
     except FileNotFoundError:
         raise UsageError(f"--mag-cal {path}: no such file") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise DataError(f"not a calibration file (from `sensorframes calibrate -o FILE`): {exc}", path) from None
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as exc:
+        raise DataError(f"{what}: {exc}", path) from None
 
 
 def auto(reader: Reader, conv, rate_hz: float | None) -> tuple[sf.MagCalibration | None, list[settle.Note]]:
