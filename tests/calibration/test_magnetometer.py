@@ -347,3 +347,28 @@ def test_hand_held_coverage_determines_the_full_model(rng):
     np.testing.assert_allclose(cal.offset, V_TRUE, atol=0.3)
     np.testing.assert_allclose(cal.soft_iron, w, atol=0.005)
     np.testing.assert_allclose(cal.field, b, rtol=0.005)
+
+
+# -- issue 34, item 25: the fit's options are refused by name -------------------------------------------------
+
+
+@pytest.mark.parametrize("option, value, error, message", [
+    ("min_coverage", -1.0, ValueError, r"min_coverage must be a finite number in \[0, 1\]"),
+    ("min_coverage", float("nan"), ValueError, "min_coverage"),
+    ("min_coverage", 1.5, ValueError, "min_coverage"),
+    ("min_coverage", "0.5", TypeError, "min_coverage"),
+    ("max_iterations", 0, ValueError, "max_iterations must be a whole number >= 1"),
+    ("max_iterations", 2.5, TypeError, "max_iterations"),
+    ("max_iterations", True, TypeError, "max_iterations"),
+    ("field_range", (100.0, 10.0), ValueError, r"field_range\[1\]"),
+    ("field_range", (0.0, 10.0), ValueError, r"field_range\[0\]"),
+    ("field_range", 50.0, TypeError, "field_range"),
+    ("robust", "yes", TypeError, "robust"),
+])
+def test_finding_34_25_fit_options_out_of_range_are_refused_by_name(option, value, error, message):
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(500, 3))
+    mag = 48.0 * d / np.linalg.norm(d, axis=1, keepdims=True) + [10.0, -5.0, 3.0]  # a sphere: determined
+    with pytest.raises(error, match=message):
+        calibrate_magnetometer(mag, 4, **{option: value})
+    assert calibrate_magnetometer(mag, 4, max_iterations=1, min_coverage=0.0).model == 4  # the bounds hold

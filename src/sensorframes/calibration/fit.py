@@ -27,6 +27,7 @@ __all__ = [
     "RECORD_HINT",
     "canonical_subset",
     "check_determined",
+    "check_options",
     "check_physical",
     "clean",
     "field_directions_coverage",
@@ -41,6 +42,26 @@ RECORD_HINT = (
     "record the magnetometer while turning the sensor slowly through all orientations "
     "(slow figure-eights, rolling and pitching through every heading), away from iron and magnets"
 )
+
+def check_options(max_iterations: Any, min_coverage: Any, field_range: Any, robust: Any) -> tuple[int, float, tuple]:
+    """``calibrate_magnetometer``'s options checked by name before any fit (``max_iterations=0`` was answered
+    with "the orientations do not determine ..."; ``min_coverage=-1`` or NaN was accepted): ``max_iterations``
+    a whole number >= 1, ``min_coverage`` in [0, 1], ``field_range`` two finite numbers 0 < low < high (uT),
+    ``robust`` a bool. ``TypeError`` for the wrong kind, ``ValueError`` outside the range."""
+    if isinstance(max_iterations, (bool, np.bool_)) or not isinstance(max_iterations, (int, np.integer)):
+        raise TypeError(f"max_iterations must be a whole number >= 1, got {_arrays.short(max_iterations)}")
+    if max_iterations < 1:
+        raise ValueError(f"max_iterations must be a whole number >= 1 (iterations of the fit), got {max_iterations}")
+    coverage = _arrays.real_number(min_coverage, "min_coverage", low=0.0, high=1.0,
+                                   unit="(the share of direction cells visited)")
+    if isinstance(field_range, (str, bytes)) or np.ndim(field_range) != 1 or np.size(field_range) != 2:
+        raise TypeError(f"field_range must be two numbers (low, high) in uT, got {_arrays.short(field_range)}")
+    low = _arrays.real_number(field_range[0], "field_range[0]", low=0.0, low_open=True, unit="uT")
+    high = _arrays.real_number(field_range[1], "field_range[1]", low=low, low_open=True, unit="uT")
+    if not isinstance(robust, (bool, np.bool_)):
+        raise TypeError(f"robust must be True or False, got {_arrays.short(robust)}")
+    return int(max_iterations), coverage, (low, high)
+
 
 _HUBER_K = 1.345  # Huber tuning constant (95% efficiency for Gaussian noise)
 _SQRT2 = np.sqrt(2.0)

@@ -82,6 +82,7 @@ from .fit import (
     MIN_NORMAL_CONDITION,
     MIN_SAMPLES_PER_PARAMETER,
     RECORD_HINT,
+    check_options,
     clean,
     field_directions_coverage,
     fit,
@@ -461,7 +462,8 @@ def calibrate_magnetometer(
         An explicit model that the readings do not determine: too few finite samples; orientations that do not
         determine it (a ring or a small patch of directions); a fit that is not an ellipsoid; soft iron with
         condition number > 10; a field outside ``field_range``; coverage below ``min_coverage``; no
-        convergence. Bad arguments (shapes, units, model) for any model.
+        convergence. Bad arguments for any model (shapes, units, model; ``max_iterations`` < 1, ``min_coverage``
+        outside [0, 1] or NaN, ``field_range`` not 0 < low < high: named; their wrong kind a TypeError).
 
     Notes
     -----
@@ -475,6 +477,7 @@ def calibrate_magnetometer(
     if model != "auto" and (isinstance(model, bool) or model not in (4, 7, 10)):
         raise ValueError(f"model must be 4, 7 or 10 (or 'auto'), got {model!r}")
     units = unit(units)
+    max_iterations, min_coverage, field_range = check_options(max_iterations, min_coverage, field_range, robust)
     raw = _arrays.as_real(mag, "mag", np.dtype(np.float64))  # masked or complex: TypeError
     if raw.ndim != 2 or raw.shape[1] != 3:
         raise ValueError(f"magnetometer readings must have shape (N, 3), got {raw.shape}")
