@@ -268,3 +268,26 @@ def test_finding_34_24_a_calibration_file_with_a_byte_order_mark_loads(tmp_path,
                                capsys)
         assert code == 0, err
     assert (tmp_path / "p.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+# -- 21: a value that starts with a minus sign, given after a space ----------------------------------------------
+
+
+@pytest.mark.parametrize("command", ["orient", "report", "calibrate"])
+def test_finding_34_21_a_southern_location_and_a_signed_arrangement_after_a_space(command):
+    from sensorframes.cli.parser import build_parser
+
+    parser = build_parser()
+    spaced = parser.parse_args([command, "log.csv", "--location", "-33.9,18.4", "--mag-axes", "-y,x,z"])
+    joined = parser.parse_args([command, "log.csv", "--location=-33.9,18.4", "--mag-axes=-y,x,z"])
+    assert vars(spaced) == vars(joined)
+    assert "18.4" in str(spaced.location) and spaced.mag_axes is not None
+
+
+def test_finding_34_21_the_space_form_runs(tmp_path, capsys):
+    log = sphere_log(tmp_path / "log.csv", n=200)
+    code, _, err = run_cli(["orient", log, "--location", "-33.9,18.4", "--date", "2026-01-01", "--mag-axes",
+                            "-y,x,z", "--method", "ecompass", "--axes", "NED", "--accel-sign", "acceleration",
+                            "--declination", "-5", "-o", tmp_path / "o.csv"], capsys)
+    assert code == 0, err
+    assert "expected one argument" not in err

@@ -4,6 +4,9 @@
 from __future__ import annotations
 
 import argparse
+import re
+import sys
+from collections.abc import Sequence
 
 import sensorframes as sf
 
@@ -245,8 +248,38 @@ def _report_parser(sub) -> None:
     r.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
+SIGNED_VALUE_FLAGS = ("--location", "--mag-axes", "--declination")
+"""Flags whose value may start with a minus sign (a southern latitude, ``-y,x,z``, a western declination)."""
+_SIGNED_VALUE = re.compile(r"-(\d|\.\d|[xyzXYZ],)|-[^-\s]*,")
+
+
+def join_signed_values(argv: Sequence[str]) -> list[str]:
+    """``--location -33.9,18.4`` as ``--location=-33.9,18.4``: argparse takes a value that starts with ``-``
+    and is not a plain negative number for an option ("expected one argument"); a value of a
+    :data:`SIGNED_VALUE_FLAGS` flag that starts with a minus and a digit, or holds a comma, is joined to it."""
+    out: list[str] = []
+    args = list(argv)
+    k = 0
+    while k < len(args):
+        a = args[k]
+        if a in SIGNED_VALUE_FLAGS and k + 1 < len(args) and _SIGNED_VALUE.match(args[k + 1]):
+            out.append(f"{a}={args[k + 1]}")
+            k += 2
+            continue
+        out.append(a)
+        k += 1
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that accepts the space form of a signed value (:func:`join_signed_values`)."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        return super().parse_known_args(join_signed_values(sys.argv[1:] if args is None else args), namespace)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
         epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
