@@ -13,6 +13,7 @@ import shutil
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from layoutmaker import PLACE, T0_NS, px4_rows, ulog_bytes
 
@@ -152,3 +153,24 @@ def test_finding_34_23_an_impossible_ulog_longitude_is_named(tmp_path):
     _, notes, _, facts = _facts(_ulog(tmp_path / "f.ulg", extra=(gps,)))
     assert facts.location is None
     assert any("impossible position" in n and "longitude 500" in n for n in notes), notes
+
+
+# -- 27: a zip member is parsed as it is decompressed, never held whole --------------------------------------------
+
+
+def test_finding_34_27_a_zip_member_is_streamed_not_read_whole(tmp_path, monkeypatch):
+    folder = _export(tmp_path / "phone")
+    archive = tmp_path / "phone.zip"
+    with zipfile.ZipFile(archive, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for p in sorted(folder.iterdir()):
+            zf.write(p, p.name)
+    want = _read(folder)[0]
+
+    def whole(self, *args, **kwargs):
+        raise AssertionError("a member read whole into memory")
+
+    monkeypatch.setattr(zipfile.ZipFile, "read", whole)
+    got = _read(archive)[0]
+    assert got.column_names == want.column_names
+    for name in want.column_names:  # NaN where a sensor's span ends: compared as equal
+        np.testing.assert_array_equal(got.column(name).to_numpy(), want.column(name).to_numpy())

@@ -17,13 +17,17 @@ memory: a phone recording is small.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import functools
 import io
 import os
 import zipfile
 import zlib
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -38,6 +42,8 @@ MAX_MEMBER_BYTES = 1 << 30
 """The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
 OPTIONAL = ("Gyroscope.csv", "Magnetometer.csv", "Orientation.csv", "Location.csv")
 """The files an export may hold with no data rows (that sensor was off): a note; the accelerometer is needed."""
+STREAM_BLOCK_BYTES = 1 << 20
+"""Bytes of a file parsed at a time."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
@@ -60,10 +66,28 @@ def _one_export(found: dict[str, list[str]], label: str) -> None:
                          "merged across recordings. Give one export's folder as INPUT (unpack a zip first)")
 
 
-def _members(path: Path, raw=None) -> dict[str, bytes]:
+@dataclasses.dataclass(frozen=True)
+class _Member:
+    """One file of an export, opened each time it is read: a zip member is decompressed as it is parsed,
+    never held whole in memory (a 1.4 MB zip may unpack to hundreds of MB)."""
+
+    open: Callable[[], IO[bytes]]
+    name: str
+
+    def head(self, size: int = 1 << 16) -> bytes:
+        with self.open() as fh:
+            return fh.read(size)
+
+    def read(self) -> bytes:
+        with self.open() as fh:
+            return fh.read(MAX_MEMBER_BYTES)
+
+
+@contextlib.contextmanager
+def _members(path: Path, raw=None) -> Iterator[dict[str, _Member]]:
     """The Sensor Logger files of a folder or a zip (found at any depth, in one export only), by file name,
-    each of at most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
-    out: dict[str, bytes] = {}
+    each of at most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed); a zip
+    stays open while they are read, and a damaged member is bad data."""
     label = str(path)
     if path.is_dir():
         found = {}
@@ -72,52 +96,64 @@ def _members(path: Path, raw=None) -> dict[str, bytes]:
             if hits:
                 found[name] = [str(h.relative_to(path)) for h in hits]
         _one_export(found, label)
+        out = {}
         for name, hits in found.items():
             size = (path / hits[0]).stat().st_size
             if size > MAX_MEMBER_BYTES:
                 raise _too_large(name, size, label)
-            out[name] = (path / hits[0]).read_bytes()
-        return out
+            out[name] = _Member(functools.partial(open, path / hits[0], "rb"), name)
+        yield out
+        return
     try:
         with zipfile.ZipFile(raw if raw is not None else path) as zf:
             lower = {f.lower(): f for f in FILES}
-            infos = {}
+            infos: dict[str, list] = {}
             for info in zf.infolist():
                 base = lower.get(os.path.basename(info.filename).lower())
                 if base is not None and not info.is_dir():
                     infos.setdefault(base, []).append(info)
             _one_export({k: [i.filename for i in v] for k, v in infos.items()}, label)
+            out = {}
             for base, (info, *_) in infos.items():
                 if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
                     raise _too_large(info.filename, info.file_size, label)
-                out[base] = zf.read(info)
+                out[base] = _Member(functools.partial(zf.open, info), base)
+            yield out
     # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
     except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
             ValueError) as exc:
         raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", label) from None
-    return out
 
 
-def _table(data: bytes, name: str, label: str, columns: tuple[str, ...],
+def _has_rows(member: _Member) -> bool:
+    """Whether a file holds a line after its header (a sensor switched off leaves the header only)."""
+    return sum(1 for line in member.head().splitlines()[:2] if line.strip()) > 1
+
+
+def _table(member: _Member, name: str, label: str, columns: tuple[str, ...],
            optional: bool = False) -> dict[str, np.ndarray] | None:
-    """The ``columns`` of one file; an optional file with no data rows (a header only: the sensor was off)
-    is None, the caller's note."""
+    """The ``columns`` of one file, parsed as it is read; an optional file with no data rows (a header only:
+    the sensor was off) is None, the caller's note."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    if optional and sum(1 for line in data.splitlines()[:2] if line.strip()) <= 1:
-        return None  # a header only (or nothing)
+    if optional and not _has_rows(member):
+        return None
     types = {c: pa.int64() if c == "time" else pa.float64() for c in columns}
     try:
-        t = pacsv.read_csv(io.BytesIO(data), convert_options=pacsv.ConvertOptions(
-            include_columns=list(columns), column_types=types, null_values=[""]))
+        with member.open() as fh:  # streamed block by block: the peak is the columns, not the text
+            t = pacsv.open_csv(fh, read_options=pacsv.ReadOptions(block_size=STREAM_BLOCK_BYTES),
+                               convert_options=pacsv.ConvertOptions(include_columns=list(columns),
+                                                                    column_types=types, null_values=[""])).read_all()
     except (pa.ArrowInvalid, KeyError) as exc:
         raise DataError(f"{name}: cannot read the columns {', '.join(columns)}: {exc}", label) from None
-    out = {c: t.column(c).to_numpy(zero_copy_only=False) for c in columns if c != "time"}
-    time = t.column("time")
-    if time.null_count:
+    if t.column("time").null_count:
         raise DataError(f"{name}: empty cells in 'time'", label)
-    out["time"] = time.to_numpy()
+    parsed = {c: t.column(c) for c in columns}
+    del t
+    out = {}
+    for c in columns:  # each column's Arrow chunks let go as soon as it is a NumPy array: no second copy
+        out[c] = parsed.pop(c).to_numpy(zero_copy_only=False)
     if len(out["time"]) == 0:
         if optional:
             return None
@@ -142,7 +178,7 @@ def _nearest(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...]) -
     return [src[c][k] for c in cols]
 
 
-def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.ndarray], str]:
+def _accelerometer(files: dict[str, _Member], label: str) -> tuple[dict[str, np.ndarray], str]:
     xyz = ("time", "seconds_elapsed", "x", "y", "z")
     if "TotalAcceleration.csv" in files:
         return _table(files["TotalAcceleration.csv"], "TotalAcceleration.csv", label, xyz), "TotalAcceleration.csv"
@@ -170,11 +206,16 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``
     when those files exist. ``meta["location"]`` is the median (lat, lon) of ``Location.csv``.
     """
-    import pyarrow as pa
 
     path = Path(path)
-    label = str(path)
-    files = _members(path, raw)
+    with _members(path, raw) as files:
+        return _merged(files, str(path))
+
+
+def _merged(files: dict[str, _Member], label: str):
+    """:func:`read_sensor_logger` of the export's files."""
+    import pyarrow as pa
+
     acc, source = _accelerometer(files, label)
     t, t0 = acc["time"], int(acc["time"][0])
     cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
@@ -182,7 +223,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
         cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
     notes = [f"Sensor Logger export merged on the clock of {source} ({len(t)} rows)"]
     for name in list(files):  # a sensor switched off leaves a header only: a note, not a refusal
-        if name in OPTIONAL and _table(files[name], name, label, (), optional=True) is None:
+        if name in OPTIONAL and not _has_rows(files[name]):
             del files[name]
             notes.append(f"{name} holds no data rows (a header only): not used")
     for name, (sensor, unit) in SENSORS.items():
@@ -200,7 +241,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     said: dict[str, str] = {}
     if "Location.csv" in files:
         _location(files["Location.csv"], label, meta, said, notes)
-    sign, said_sign = _platform_sign(files.get("Metadata.csv"))
+    sign, said_sign = _platform_sign(files["Metadata.csv"].read() if "Metadata.csv" in files else None)
     if sign is not None:
         said["accel_sign"] = said_sign
     evidence = {}
@@ -212,7 +253,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     return pa.table(cols), notes, meta, facts
 
 
-def _location(data: bytes, label: str, meta: dict, said: dict, notes: list) -> None:
+def _location(data: _Member, label: str, meta: dict, said: dict, notes: list) -> None:
     """The median of Location.csv's fixes into ``meta["location"]``; (0, 0) (no fix yet) is skipped, and
     an impossible position (|latitude| > 90, |longitude| > 180) is named in a note, never taken for one."""
     loc = _table(data, "Location.csv", label, ("time", "latitude", "longitude"))
@@ -260,7 +301,7 @@ def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
     return "gravity", f"Metadata.csv: platform ios, {state} (Sensor Logger reports the inertial force)"
 
 
-def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], label: str) -> Told | None:
+def _sign_from_orientation(files: dict[str, _Member], acc: dict[str, np.ndarray], label: str) -> Told | None:
     """The accelerometer sign told by the export's own orientation.
 
     Orientation.csv's quaternion (device -> a z-up earth frame) gives the earth's vertical in device
