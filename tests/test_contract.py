@@ -271,6 +271,9 @@ def _entry_points():
         "scipy.angles_to_scipy": lambda w, n: sfs.angles_to_scipy(sf.NED, w(np.zeros(n)), 0.0, 0.0),
         "conventions.to_matrix": lambda w, n: conventions.to_matrix("windows", w(q(n)), "quaternion"),
         "conventions.from_matrix": lambda w, n: conventions.from_matrix("scipy", w(eye(n)), "quaternion"),
+        "linear_acceleration": lambda w, n: sf.linear_acceleration(sf.NED, q(n), w(v(n)), accel_units="g"),
+        "geomag.declination": lambda w, n: sf.geomag.declination(w(np.zeros(n)), 0.0, 0.0, 2026.0),
+        "geomag.igrf_field": lambda w, n: sf.geomag.igrf_field(0.0, w(np.zeros(n)), 0.0, 2020.0),
     }
 
 
@@ -287,6 +290,8 @@ def test_masked_and_complex_arrays_are_refused_everywhere(name, wrap, n):
     pytest.importorskip("scipy") if name.startswith("scipy") else None
     if name.startswith(("Frame.fuse", "FusionStream")):
         pytest.importorskip("vqf")
+    if name.startswith("geomag"):
+        pytest.importorskip("ppigrf" if "igrf" in name else "wmm")
     with pytest.raises(TypeError, match=r"masked array.*np\.ma\.filled|must hold real numbers, got dtype complex"):
         ENTRY_POINTS[name](WRAPS[wrap], n)
 
@@ -428,3 +433,39 @@ def test_ned_matrix_of_1e20_is_that_of_280():
     np.testing.assert_allclose(sf.NED.matrix(np.float32(1e20), 0, 0), sf.NED.matrix(np.float32(_remainder(
         np.float32(1e20))), 0, 0), atol=0)
     assert sf.NED.angles(sf.NED.matrix(0, 1e20, 0)).pitch == pytest.approx(-80.0, abs=1e-12)  # 280 = -80 + 360
+
+
+# -- issue 34: the field models everywhere on the globe, poles and absurd altitudes included -----------------
+latitudes = st.one_of(st.floats(-90, 90), st.sampled_from([-90.0, 90.0, -89.9999, 89.9999, -89.999, 0.0]))
+altitudes = st.one_of(st.floats(-2890, 1000), st.sampled_from([-1.0, 0.0, 850.0]))
+
+
+@given(lat=latitudes, lon=st.floats(-1e4, 1e4), alt=altitudes, year=st.floats(2025.0, 2029.99))
+def test_the_field_models_give_a_field_everywhere_or_refuse(lat, lon, alt, year):
+    """WMM2025 and IGRF-14, two models fitted independently to the same field, give finite components at every
+    place and altitude above the core, both poles included, of the same field (within 2% of |B|, 0.5 deg of
+    dip) where the WMM is specified; the declination is NaN only where the horizontal field is below the
+    blackout threshold."""
+    import warnings
+
+    pytest.importorskip("wmm")
+    pytest.importorskip("ppigrf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sf.geomag.GeomagWarning)
+        w = sf.geomag.field(lat, lon, alt, year)
+        i = sf.geomag.igrf_field(lat, lon, alt, year)
+    for f in (w, i):
+        assert np.isfinite([f.north, f.east, f.down, f.total, f.inclination, f.horizontal]).all(), f
+        assert np.isnan(f.declination) == (f.horizontal < sf.geomag.BLACKOUT_H_NT)
+    if -1.0 <= alt <= 850.0:  # where the WMM is specified (deep down their small-scale terms part)
+        assert abs(float(w.total) - float(i.total)) < 0.02 * float(i.total), (w, i)
+        assert abs(float(w.inclination) - float(i.inclination)) < 0.5, (w, i)
+
+
+@given(alt=st.one_of(st.floats(-1e6, -2890.01), st.just(-7000.0)), lat=latitudes)
+def test_the_field_models_refuse_altitudes_inside_the_core(alt, lat):
+    pytest.importorskip("wmm")
+    pytest.importorskip("ppigrf")
+    for call in (sf.geomag.field, sf.geomag.igrf_field):
+        with pytest.raises(ValueError, match="core-mantle boundary"):
+            call(lat, 0.0, alt, 2026.0)

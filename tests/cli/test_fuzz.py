@@ -210,6 +210,8 @@ def _output(folder: Path, kind: str, inp: Path, box: dict):
         return folder / "out.csv"
     if kind == "inside":
         return (inp / "TotalAcceleration.csv") if inp.is_dir() else inp.parent / "out.csv"
+    if kind == "stdout":
+        return Path("-")  # every command that writes one file takes -o - for stdout (issue 34)
     return inp  # the input itself
 
 
@@ -230,9 +232,9 @@ def tree(folder: Path) -> dict[str, str]:
 
 
 @settings(max_examples=min(EXAMPLES, 40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(command=st.sampled_from(["orient", "orient", "calibrate", "inspect"]),
+@given(command=st.sampled_from(["orient", "orient", "calibrate", "inspect", "report"]),
        inp=st.sampled_from(["csv", "folder", "zip"]),
-       out=st.sampled_from(["fifo", "device", "link", "dangling", "inside", "input"]),
+       out=st.sampled_from(["fifo", "device", "link", "dangling", "inside", "input", "stdout"]),
        overwrite=st.booleans(), cal=st.sampled_from([None, *range(len(CAL_EDITS))]))
 def test_special_shapes_exit_cleanly(command, inp, out, overwrite, cal):
     import json
@@ -246,7 +248,7 @@ def test_special_shapes_exit_cleanly(command, inp, out, overwrite, cal):
         special = {p: os.lstat(p).st_mode for p in folder.iterdir() if not stat.S_ISREG(os.lstat(p).st_mode)}
         args = [command, str(source)] + (["-o", str(target)] if target is not None else [])
         args += ["--overwrite"] if overwrite and command != "inspect" else []
-        if command == "orient":
+        if command in ("orient", "report"):  # report: the page goes through the same writer (issue 34)
             args += ["--method", "ecompass", "--accel-sign", "acceleration"]
             if cal is not None:
                 key, value = CAL_EDITS[cal]
@@ -254,7 +256,7 @@ def test_special_shapes_exit_cleanly(command, inp, out, overwrite, cal):
                 args += ["--mag-cal", str(folder / "cal.json")]
         before = tree(source.parent if source.is_file() else source)
         code, err = run_cli(args)
-        if target is not None:
+        if target is not None and out != "stdout":
             _release(box, target)
         event(f"{command} {out} exit {code}")
         assert code in (0, 1, 2), (args, err)
@@ -264,9 +266,11 @@ def test_special_shapes_exit_cleanly(command, inp, out, overwrite, cal):
         after = tree(source.parent if source.is_file() else source)
         changed = {n for n in set(before) | set(after) if before.get(n) != after.get(n)}
         replaces_input = out == "input" or (out == "inside" and source.is_dir())
-        allowed = {target.name, target.name + ".errors.csv"} if target is not None and not replaces_input else set()
+        writes = target is not None and not replaces_input and out != "stdout"
+        allowed = {target.name, target.name + ".errors.csv"} if writes else set()
         assert changed <= allowed, (args, changed, err)
         assert not [n for n in after if n.endswith(".part")]
+        assert out != "stdout" or not os.path.lexists("-")  # never a file named "-"
 
 
 @pytest.mark.parametrize("unit", [b"\0", b"\0\0\0x", b"no line end "])
