@@ -85,7 +85,7 @@ def _bounded(lo: int, hi: int):
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet; a device such as /dev/null is "
-                   "written to as it is); CSV on stdout if absent (sent when complete); an output folder with "
+                   "written to as it is); CSV on stdout if absent or - (sent when complete); an output folder with "
                    "--engine dask")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing OUTPUT (with --engine dask: a folder of Parquet files only)")
@@ -162,7 +162,7 @@ def _calibrate_parser(sub) -> None:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger "
                    "folder or zip; - for stdin)")
-    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
+    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent or -")
     k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     k.add_argument("--model", type=int, choices=(4, 7, 10),
                    help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
@@ -240,7 +240,7 @@ def _report_parser(sub) -> None:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _orient_options(r)
     _log_flags(r)
-    r.add_argument("-o", "--output", default="report.html", help="the HTML file (default report.html)")
+    r.add_argument("-o", "--output", default="report.html", help="the HTML file (default report.html; - for stdout)")
     r.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     r.add_argument("--continuous", action="store_true", help="continuous angle traces")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
