@@ -174,3 +174,13 @@ def test_finding_34_27_a_zip_member_is_streamed_not_read_whole(tmp_path, monkeyp
     assert got.column_names == want.column_names
     for name in want.column_names:  # NaN where a sensor's span ends: compared as equal
         np.testing.assert_array_equal(got.column(name).to_numpy(), want.column(name).to_numpy())
+
+
+def test_finding_34_22_an_empty_orientation_csv_is_a_note(tmp_path):
+    folder = tmp_path / "iphone"
+    shutil.copytree(LAYOUTS / "sensor_logger_ios", folder)
+    path = folder / "Orientation.csv"
+    path.write_text(path.read_text().splitlines()[0] + "\n")
+    table, notes, _, facts = _read(folder)
+    assert "quat" not in facts.columns and "qw" not in table.column_names
+    assert any(n.startswith("Orientation.csv holds no data rows") for n in notes), notes

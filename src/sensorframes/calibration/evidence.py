@@ -72,7 +72,7 @@ from typing import Any
 import numpy as np
 
 from .. import _arrays
-from ..units import ACCELERATION, ANGULAR_RATE
+from ..units import ACCELERATION, ANGULAR_RATE, units_choice
 from .evidence_math import (
     MIN_PART_WINDOWS,
     MIN_WINDOW_ROTATION,
@@ -343,9 +343,7 @@ def _rate(rate_hz: Any) -> float:
 
 
 def _choice(value: Any, table: dict, name: str) -> Any:
-    if not isinstance(value, str) or value not in table:
-        raise ValueError(f"{name} must be one of {', '.join(repr(k) for k in table)}, got {value!r}")
-    return table[value]
+    return table[units_choice(value, table, name)]  # the one units check (sensorframes.units)
 
 
 def score_calibration(calibration: Any, mag: Any, *, accel: Any = None, gyro: Any = None,
