@@ -18,6 +18,7 @@ from .filters import lpf_orientation
 from .frames import ANDROID, FRAMES, NED, WIN8, Frame, earth_axes, frame
 from .geomag import declination
 from .inspection.inspect import Inspection, inspect_arrays
+from .kernels.backends import get_backend, set_backend
 from .log.recording import OrientationTable, Recording
 from .log.settle import Origin
 from .orient.fusion import FusionResult, FusionStream, fuse
@@ -67,6 +68,8 @@ __all__ = [
     "score_calibration",
     "declination",
     "fuse",
+    "get_backend",
+    "set_backend",
     "geomag",
     "ANDROID",
     "FRAMES",

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _angles, _arrays
+from .kernels import backends as _backends
 from .kernels import euler as _kernels
 from .quaternion import matrix_from_quaternion
 
@@ -225,7 +226,7 @@ def angles_from_matrix(
     previous = _previous(previous)
     if R.ndim == 2 and R.dtype == np.float64 and not continuous:
         return Angles(*(np.array(v) for v in _kernels.angles_one(frame, R)))
-    outs = _kernels.angles_batch(frame, R.shape[:-2], R.dtype, _kernels.matrix_elements(R))
+    outs = _backends.matrix_angles(frame, R)
     return _finish(frame, outs, R.dtype, continuous, previous)
 
 
@@ -254,7 +255,7 @@ def angles_from_quaternion(
     previous = _previous(previous)
     if q.ndim == 1:
         return angles_from_matrix(frame, matrix_from_quaternion(q), continuous=continuous, previous=previous)
-    outs = _kernels.angles_batch(frame, q.shape[:-1], q.dtype, _kernels.quaternion_elements(frame, q))
+    outs = _backends.quaternion_angles(frame, q)
     return _finish(frame, outs, q.dtype, continuous, previous)
 
 
