@@ -412,8 +412,13 @@ def main(argv=None) -> int:
     mapping = check_scipy_mapping(Rotation, rng) if Rotation else {}
     _header(info, f"# timed with the {args.clock} clock; available: " + ", ".join(k for k, v in avail.items() if v)
             + "\n" + HEAD)
+    sf.set_backend("numpy")  # this table times the NumPy kernels; the backends section times both
     rows = run_batch(sizes, dtypes, max(1, args.repeats), args.loop_cap, rng, with_memory=True)
     rows += run_single(max(1, args.repeats), rng)
+    sf.set_backend(None)
+    from . import backends
+
+    backend_rows = backends.run(1_000 if args.quick else TARGET_N, dtypes, max(1, args.repeats), rng)
     from . import logs
 
     _header(environment.machine(), "# the real-log features (NED, float64)")
@@ -437,5 +442,6 @@ def main(argv=None) -> int:
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "clock": args.clock, "available": avail,
                                          "scipy_mapping_check": mapping, "rows": rows, "targets": targets,
+                                         "backends": backend_rows,
                                          "argv": sys.argv[1:] if argv is None else list(argv)}, indent=1))
     return 0

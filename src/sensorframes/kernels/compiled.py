@@ -182,12 +182,14 @@ def ranges(out, c, restricted, compass):
 @numba.njit(**_JIT)
 def block_angles(E, bad, m, out, lo, i, j, e, s, restricted, compass):
     """Angles of the ``m`` samples of block ``E`` (9, BLOCK; row 3 r + c is element (r, c), any positive
-    multiple of the matrix) into ``out[:, lo:lo + m]``; NaN in all five where ``bad[n]`` is not 0."""
+    multiple of the matrix) into ``out[:, lo:lo + m]``; NaN in all five for a sample with a NaN or
+    infinite element. ``bad`` is scratch (BLOCK,)."""
     k = 2
     rj, ri, rk = 3 * j, 3 * i, 3 * k
     ei = np.float64(e)
     mes = np.float64(-e * s)
     tiny = False
+    nonfinite = False
     base = np.uint64(lo)  # unsigned column numbers: no negative-index wraparound, which stops the vectoriser
     for n in range(m):
         rkk = E[rk + k, n]
@@ -200,7 +202,13 @@ def block_angles(E, bad, m, out, lo, i, j, e, s, restricted, compass):
         c = base + np.uint64(n)
         out[0, c], out[1, c], out[2, c], out[3, c] = a
         ranges(out, c, restricted, compass)
-    for n in range(m):
+        # a non-finite element makes the sum of the elements times 0 NaN (inf * 0 is NaN); 0 otherwise
+        bad[n] = ((E[0, n] * 0.0 + E[1, n] * 0.0) + (E[2, n] * 0.0 + E[3, n] * 0.0)
+                  + ((E[4, n] * 0.0 + E[5, n] * 0.0) + (E[6, n] * 0.0 + E[7, n] * 0.0)) + E[8, n] * 0.0)
+        nonfinite |= bad[n] != 0.0
+    if not (tiny or nonfinite):
+        return
+    for n in range(m):  # the rare samples, one by one
         c = lo + n
         if tiny:
             rkk, rjk = E[rk + k, n], E[rj + k, n]
@@ -214,7 +222,8 @@ def block_angles(E, bad, m, out, lo, i, j, e, s, restricted, compass):
 
 
 def _signatures(rank: int) -> list:
-    # the input typed read-only: writable arrays convert to it, and one signature per dtype takes both
+    # the input typed read-only and of any layout: writable and C-contiguous arrays convert to it, so that
+    # one signature per dtype (one compilation) takes them all
     return [numba.void(numba.types.Array(t, rank, "A", readonly=True), numba.types.Array(t, 2, "C"),
                        *(numba.int64,) * 6)
             for t in (numba.float64, numba.float32)]
@@ -234,13 +243,9 @@ def matrix_angles(R, out, i, j, e, s, restricted, compass):
         m = min(BLOCK, R.shape[0] - lo)
         for n in range(m):
             r = np.uint64(lo) + np.uint64(n)  # unsigned: no negative-index wraparound
-            z = 0.0  # a non-finite element makes the sum of the elements times 0 NaN (inf * 0 is NaN)
             for a in range(3):
                 for b in range(3):
-                    v = np.float64(R[r, a, b])
-                    E[3 * a + b, n] = v
-                    z += v * 0.0
-            bad[n] = z
+                    E[3 * a + b, n] = R[r, a, b]
         block_angles(E, bad, m, out, lo, i, j, e, s, restricted == 1, compass)
 
 
@@ -262,8 +267,8 @@ def quaternion_angles(q, out, i, j, e, s, restricted, compass):
             u = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
             odd = not ((u > SAFE_SMALL) & (u < SAFE_BIG))  # NaN fails both
             big = max(max(abs(q0), abs(q1)), max(abs(q2), abs(q3)))
-            d = big if odd else 1.0
-            q0, q1, q2, q3 = q0 / d, q1 / d, q2 / d, q3 / d  # zero and inf rows become NaN here
+            d = 1.0 / big if odd else 1.0  # a zero row becomes inf * 0 = NaN here, an inf row inf * 0 too
+            q0, q1, q2, q3 = q0 * d, q1 * d, q2 * d, q3 * d
             a, b, c, f = q0 * q0, q1 * q1, q2 * q2, q3 * q3
             E[0, n] = ((a + b) - (c + f)) * 0.5
             E[4, n] = ((a - b) + (c - f)) * 0.5
@@ -275,5 +280,4 @@ def quaternion_angles(q, out, i, j, e, s, restricted, compass):
             E[6, n] = q1 * q3 + q0 * q2
             E[5, n] = q2 * q3 + q0 * q1
             E[7, n] = q2 * q3 - q0 * q1
-            bad[n] = (q0 + q1 + q2 + q3) * 0.0
         block_angles(E, bad, m, out, lo, i, j, e, s, restricted == 1, compass)
