@@ -1,6 +1,6 @@
 """The two kernel backends side by side: NumPy (the default and the specification) and Numba (``[fast]``).
 
-``python -m benchmarks.backends`` (also a section of ``python -m benchmarks``). For each operation
+``python -m benchmarks.timing.backends`` (also a section of ``python -m benchmarks``). For each operation
 it times, in interleaved rounds (numpy, numba, one ``np.copy`` of the input, SciPy, then again),
 so that a change of load hits every contender alike, and reports the fastest round of each with
 the spread (slowest / fastest), the ratio to SciPy and to the copy, samples per second and the
@@ -21,7 +21,7 @@ import numpy as np
 import sensorframes as sf
 from sensorframes.kernels import backends
 
-from . import environment
+from ..tools import environment
 
 SEQ = {"ned": "ZYX", "android": "ZYX", "win8": "ZXY"}
 TARGETS = {"angles(R)": ("scipy", 25.0, "copy", 2.0), "angles_from_quaternion(q)": ("scipy", 3.0, None, None)}
@@ -148,7 +148,7 @@ def run(n: int, dtypes, rounds: int, rng) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.backends", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m benchmarks.timing.backends", description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=lambda s: int(float(s)), default=1_000_000)
     p.add_argument("--dtypes", default="float64,float32")
     p.add_argument("--rounds", type=int, default=7)
