@@ -115,6 +115,12 @@ def test_non_contiguous_and_read_only_matrices(frame, use):
     for view in views:
         assert not view.flags.c_contiguous or not view.flags.writeable
         _assert_same(*_both(use, frame.angles, view))
+    # longer than one of the contiguous chunks the backend copies a non-contiguous input in
+    long = np.empty((backends.CHUNK + 1000, 3, 4))[:, :, :3]
+    long[:] = np.concatenate([_awkward(random_rotations(long.shape[0] // 2, seed=8))] * 2)
+    _assert_same(*_both(use, frame.angles, long))
+    q = sf.quaternion_from_matrix(long)[::-1]
+    _assert_same(*_both(use, frame.angles_from_quaternion, q))
 
 
 @pytest.mark.parametrize("frame", FRAMES, ids=IDS)

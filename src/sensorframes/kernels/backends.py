@@ -130,6 +130,28 @@ def _split(out: np.ndarray, lead: tuple[int, ...]):
     return outer, middle, yaw, compass, tilt
 
 
+CHUNK = 65536
+"""Samples per contiguous copy of a non-contiguous input for the compiled kernels (4.5 MB of float64
+matrices): the copies stay small, and their cost is a fraction of the kernel's."""
+
+
+def _run_compiled(kernel, frame: Frame, flat: np.ndarray, lead: tuple[int, ...]):
+    """``kernel`` over the samples of ``flat`` (n, ...), C-contiguous chunk by chunk if it is not already."""
+    n = flat.shape[0]
+    out = np.empty((5, n), dtype=flat.dtype)
+    args = _frame_arguments(frame)
+    if flat.flags.c_contiguous:
+        kernel(flat, out, *args)
+    else:
+        part = np.empty((5, min(n, CHUNK)), dtype=flat.dtype)
+        for lo in range(0, n, CHUNK):
+            hi = min(n, lo + CHUNK)
+            buf = part if hi - lo == part.shape[1] else np.empty((5, hi - lo), dtype=flat.dtype)  # C-contiguous
+            kernel(np.ascontiguousarray(flat[lo:hi]), buf, *args)
+            out[:, lo:hi] = buf
+    return _split(out, lead)
+
+
 def matrix_angles(frame: Frame, R: np.ndarray):
     """``(outer, middle, yaw, compass, tilt)`` in degrees of float64 or float32 matrices ``R`` (..., 3, 3).
 
@@ -139,9 +161,7 @@ def matrix_angles(frame: Frame, R: np.ndarray):
     n = int(np.prod(lead, dtype=np.int64))
     if backend_for(n) == "numpy":
         return _euler.angles_batch(frame, lead, R.dtype, _euler.matrix_elements(R))
-    out = np.empty((5, n), dtype=R.dtype)
-    compiled().matrix_angles(R.reshape(n, 3, 3), out, *_frame_arguments(frame))
-    return _split(out, lead)
+    return _run_compiled(compiled().matrix_angles, frame, R.reshape(n, 3, 3), lead)
 
 
 def quaternion_angles(frame: Frame, q: np.ndarray):
@@ -150,6 +170,4 @@ def quaternion_angles(frame: Frame, q: np.ndarray):
     n = int(np.prod(lead, dtype=np.int64))
     if backend_for(n) == "numpy":
         return _euler.angles_batch(frame, lead, q.dtype, _euler.quaternion_elements(frame, q))
-    out = np.empty((5, n), dtype=q.dtype)
-    compiled().quaternion_angles(q.reshape(n, 4), out, *_frame_arguments(frame))
-    return _split(out, lead)
+    return _run_compiled(compiled().quaternion_angles, frame, q.reshape(n, 4), lead)

@@ -23,9 +23,9 @@ reads it, so that a restricted angle that rounds up to 90 takes the other soluti
 NumPy path; the values agree with the NumPy float32 path to its own float32 rounding (it computes
 in float32), and are closer to the float64 angles.
 
-The kernels are compiled for C- and non-contiguous float64 and float32 arrays (layout ``A``) when
-this module is imported, with ``cache=True`` so that later processes load the machine code from
-numba's cache instead of compiling again.
+The kernels are compiled for C-contiguous float64 and float32 arrays when this module is imported
+(:mod:`sensorframes.kernels.backends` copies other layouts chunk by chunk), with ``cache=True`` so
+that later processes load the machine code from numba's cache instead of compiling again.
 """
 
 from __future__ import annotations
@@ -222,9 +222,9 @@ def block_angles(E, bad, m, out, lo, i, j, e, s, restricted, compass):
 
 
 def _signatures(rank: int) -> list:
-    # the input typed read-only and of any layout: writable and C-contiguous arrays convert to it, so that
-    # one signature per dtype (one compilation) takes them all
-    return [numba.void(numba.types.Array(t, rank, "A", readonly=True), numba.types.Array(t, 2, "C"),
+    # C-contiguous input, typed read-only (writable arrays convert to it): a gather with run-time
+    # strides (layout "A") took twice as long; the caller makes other layouts contiguous in chunks
+    return [numba.void(numba.types.Array(t, rank, "C", readonly=True), numba.types.Array(t, 2, "C"),
                        *(numba.int64,) * 6)
             for t in (numba.float64, numba.float32)]
 
