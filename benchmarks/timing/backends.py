@@ -24,8 +24,10 @@ from sensorframes.kernels import backends
 from ..tools import environment
 
 SEQ = {"ned": "ZYX", "android": "ZYX", "win8": "ZXY"}
-TARGETS = {"angles(R)": ("scipy", 25.0, "copy", 2.0), "angles_from_quaternion(q)": ("scipy", 3.0, None, None)}
-"""Issue 33's targets at N = 1e6, float64: (peer, at least x faster, bound, at most x its time)."""
+TARGETS = {"angles(R)": ("scipy", 25.0, "copy", 2.0), "angles_from_quaternion(q)": ("scipy", 3.0, None, None),
+           "ecompass(accel, mag)": ("imufusion loop", 40.0, None, None)}
+"""Issue 33's targets at N = 1e6, float64: (peer, at least x faster, bound, at most x its time). The
+imufusion loop is timed on :data:`LOOP_SAMPLES` samples and scaled to N."""
 
 
 def _rotations(n: int, rng) -> np.ndarray:
@@ -58,6 +60,20 @@ def _scipy():
     return Rotation
 
 
+LOOP_SAMPLES = 20_000
+"""Samples the per-sample imufusion loop is timed on; its time is scaled to N (it is linear)."""
+
+
+def _imufusion_loop(accel: np.ndarray, mag: np.ndarray, n: int):
+    try:
+        import imufusion
+    except ImportError:
+        return None
+    k = min(n, LOOP_SAMPLES)
+    a, m = accel[:k].astype(np.float64), mag[:k].astype(np.float64)
+    return lambda: [imufusion.compass(a[i], m[i]) for i in range(k)], n / k
+
+
 def _use(name: str, call):
     def run():
         backends.set_backend(name)
@@ -81,30 +97,40 @@ def measure(n: int, dtype, rounds: int, rng) -> list[dict]:
               (lambda s, RT=RT: Rotation.from_matrix(RT).as_euler(s, degrees=True))) for name in SEQ]
     cases.append(("angles_from_quaternion(q)", "ned", q, (lambda f, x: f.angles_from_quaternion(x)),
                   (lambda s, qs=qs: Rotation.from_quat(qs).as_euler(s, degrees=True))))
+    accel = rng.normal(size=(n, 3)).astype(dtype)
+    mag = (rng.normal(size=(n, 3)) * 50.0).astype(dtype)
+    cases.append(("ecompass(accel, mag)", "ned", (accel, mag), (lambda f, x: f.ecompass(*x)), None))
+    loop = _imufusion_loop(accel, mag, n)
     rows = []
     for op, name, x, ours, theirs in cases:
         f = sf.frame(name)
         fns = {"numpy": _use("numpy", lambda f=f, x=x, ours=ours: ours(f, x))}
         if numba_ok:
             fns["numba"] = _use("numba", lambda f=f, x=x, ours=ours: ours(f, x))
-        fns["copy"] = lambda x=x: np.copy(x)
-        if Rotation is not None:
+        fns["copy"] = lambda x=x: [np.copy(v) for v in x] if isinstance(x, tuple) else np.copy(x)
+        scale = {}
+        if theirs is not None and Rotation is not None:
             fns["scipy"] = lambda s=SEQ[name], theirs=theirs: theirs(s)
+        elif theirs is None and loop is not None:
+            fns["imufusion loop"], scale["imufusion loop"] = loop
         t = interleaved(fns, rounds)
-        rows.append({"op": op, "frame": name, "n": n, "dtype": np.dtype(dtype).name, "input_bytes": x.nbytes,
-                     "seconds": {k: v[0] for k, v in t.items()}, "spread": {k: v[1] / v[0] for k, v in t.items()}})
+        nbytes = sum(v.nbytes for v in x) if isinstance(x, tuple) else x.nbytes
+        rows.append({"op": op, "frame": name, "n": n, "dtype": np.dtype(dtype).name, "input_bytes": nbytes,
+                     "seconds": {k: v[0] * scale.get(k, 1.0) for k, v in t.items()},
+                     "spread": {k: v[1] / v[0] for k, v in t.items()}})
     return rows
 
 
 def format_row(r: dict) -> str:
     s, spread = r["seconds"], r["spread"]
+    peer = next((k for k in ("scipy", "imufusion loop") if k in s), None)
     cells = [f"{r['op']:<26} {r['frame']:<8} {r['dtype']:<8}"]
-    for k in ("numpy", "numba", "copy", "scipy"):
+    for k in ("numpy", "numba", "copy", peer or "scipy"):
         cells.append(f"{k} {s[k] * 1e3:8.2f} ms (x{spread[k]:.2f})" if k in s else f"{k} {'-':>8}")
     for k in ("numpy", "numba"):
         if k in s:
             rate = r["n"] / s[k]
-            extra = f" {s['scipy'] / s[k]:5.1f}x SciPy" if "scipy" in s else ""
+            extra = f" {s[peer] / s[k]:5.1f}x {peer}" if peer else ""
             cells.append(f"{k}: {rate / 1e6:6.1f} M rows/s, {r['input_bytes'] / s[k] / 1e9:5.2f} GB/s, "
                          f"{s[k] / s['copy']:5.2f}x copy{extra}")
     cells.append(f"copy {2 * r['input_bytes'] / s['copy'] / 1e9:5.2f} GB/s read+write")
@@ -125,7 +151,7 @@ def targets(rows: list[dict]) -> list[str]:
         peer, at_least, bound, at_most = goal
         if peer in s:
             x = s[peer] / s["numba"]
-            out.append(f"{label} >= {at_least:g}x SciPy: {'met' if x >= at_least else 'NOT met'} ({x:.1f}x)")
+            out.append(f"{label} >= {at_least:g}x {peer}: {'met' if x >= at_least else 'NOT met'} ({x:.1f}x)")
         if bound:
             x = s["numba"] / s[bound]
             out.append(f"{label} <= {at_most:g}x one copy: {'met' if x <= at_most else 'NOT met'} ({x:.2f}x)")

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _arrays
+from .kernels import backends as _backends
 from .kernels import fastmath as _fastmath
 
 if TYPE_CHECKING:
@@ -232,6 +233,9 @@ def ecompass(
     t = np.empty((9, size), dtype=dtype)
     columns = _basis_columns(frame)
     sign = frame.accelerometer_sign
+    if _backends.backend_for(n) == "numba":  # the compiled per-sample loop of the same steps
+        _backends.ecompass(columns, sign, a, m, R, inclination, threshold, min_horizontal)
+        return R.reshape(shape + (3, 3)), inclination.reshape(shape)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
         for lo in range(0, n, _fastmath.BLOCK):
             hi = min(n, lo + _fastmath.BLOCK)

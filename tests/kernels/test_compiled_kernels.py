@@ -175,6 +175,40 @@ def test_agrees_with_the_math_reference_sample_by_sample(frame, use):
             assert abs((h - w + 180.0) % 360.0 - 180.0) <= 1e-12, (n, want, [v[n] for v in got])
 
 
+def _readings(n: int):
+    rng = np.random.default_rng(6)
+    a = rng.normal(size=(n, 3))
+    m = rng.normal(size=(n, 3)) * 50.0
+    a[3], a[4], m[5], m[8] = np.nan, 0.0, 0.0, np.inf
+    m[6] = 3.0 * a[6]  # the field along gravity: no heading
+    a[7] *= 0.05 / np.linalg.norm(a[7])  # free fall
+    a[9] *= 1e-200  # |a|² underflows
+    a[10] = [-0.0, 0.0, -1.0]
+    m[11] = [0.0, -0.0, 1.0]  # the field straight up: refused
+    return a, m
+
+
+@pytest.mark.parametrize("frame", FRAMES, ids=IDS)
+def test_ecompass_agrees_with_the_numpy_kernel(frame, use):
+    a, m = _readings(3000)
+    for dtype, tol in ((np.float64, 1e-12), (np.float32, None)):
+        (R0, i0), (R1, i1) = _both(use, frame.ecompass, a.astype(dtype), m.astype(dtype))
+        assert R1.dtype == R0.dtype == dtype and i1.dtype == dtype
+        assert np.array_equal(np.isnan(R0), np.isnan(R1)) and np.array_equal(np.isnan(i0), np.isnan(i1))
+        assert np.isnan(i1[:12]).sum() == 7  # NaN, zero, zero field, inf, along gravity, free fall, straight up
+        ok = ~np.isnan(i0)
+        if tol is not None:
+            assert np.abs(R1[ok] - R0[ok]).max() <= 1e-15 and np.abs(i1[ok] - i0[ok]).max() <= tol
+        else:  # float32: the compiled path (float64 inside) no further from float64 than NumPy's float32 path
+            R64, i64 = frame.ecompass(a.astype(np.float32).astype(np.float64), m.astype(np.float32).astype(np.float64))
+            assert np.abs(R1[ok] - R64[ok]).max() <= max(2 * np.abs(R0[ok] - R64[ok]).max(), 1e-6)
+            assert np.abs(i1[ok] - i64[ok]).max() <= max(2 * np.abs(i0[ok] - i64[ok]).max(), 1e-5)
+    # one accelerometer reading broadcast against every field: a stride-0 view, copied in chunks
+    (R0, i0), (R1, i1) = _both(use, frame.ecompass, a[0], m)
+    assert np.array_equal(np.isnan(i0), np.isnan(i1))
+    assert np.nanmax(np.abs(R1 - R0)) <= 1e-15
+
+
 def test_atan2_against_libm():
     specials = [0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 1e-300, 1e300, np.inf, -np.inf, np.nan, 1.7e308]
     for y in specials:

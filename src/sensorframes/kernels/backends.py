@@ -21,7 +21,8 @@ each call while :func:`set_backend` has not been called, or after ``set_backend(
 * ``"numba"``: always numba, whatever the size (an ImportError naming the extra if it is missing).
 
 Which operations have a compiled kernel: matrix -> angles and quaternion -> angles (every frame;
-``continuous=True`` unwraps their output in NumPy). The others run on NumPy under every setting.
+``continuous=True`` unwraps their output in NumPy) and the eCompass. The others run on NumPy
+under every setting.
 """
 
 from __future__ import annotations
@@ -171,3 +172,21 @@ def quaternion_angles(frame: Frame, q: np.ndarray):
     if backend_for(n) == "numpy":
         return _euler.angles_batch(frame, lead, q.dtype, _euler.quaternion_elements(frame, q))
     return _run_compiled(compiled().quaternion_angles, frame, q.reshape(n, 4), lead)
+
+
+def ecompass(columns, sign: float, a: np.ndarray, m: np.ndarray, R: np.ndarray, inclination: np.ndarray,
+             threshold: float, min_horizontal: float) -> None:
+    """The compiled eCompass: ``R`` (n, 3, 3) and ``inclination`` (n,), C-contiguous, from ``a`` and ``m`` (n, 3).
+
+    For :func:`sensorframes.ecompass.ecompass` when :func:`backend_for` says ``"numba"``;
+    ``columns`` are its ``(column, sign)`` of N, E and D, ``sign`` the accelerometer sign.
+    """
+    (cn, sn), (ce, se), (cd, sd) = columns
+    args = (cn, ce, cd, float(sn), float(se), float(sd), float(sign), float(threshold), float(min_horizontal))
+    kernel = compiled().ecompass
+    if a.flags.c_contiguous and m.flags.c_contiguous:
+        kernel(a, m, R, inclination, *args)
+        return
+    for lo in range(0, a.shape[0], CHUNK):  # e.g. one reading broadcast against many: contiguous chunks
+        hi = min(a.shape[0], lo + CHUNK)
+        kernel(np.ascontiguousarray(a[lo:hi]), np.ascontiguousarray(m[lo:hi]), R[lo:hi], inclination[lo:hi], *args)

@@ -1,12 +1,12 @@
-"""Numba-compiled fused kernels: matrix -> angles and quaternion -> angles in one pass over memory.
+"""Numba-compiled fused kernels: matrix -> angles, quaternion -> angles and the eCompass, one pass over memory.
 
 Imported only by :mod:`sensorframes.kernels.backends`, and only when the ``numba`` backend is
 chosen (the ``fast`` extra installed and a call large enough, or forced); ``import sensorframes``
 never reaches this module. The readable NumPy kernels of :mod:`sensorframes.kernels.euler` stay
 the specification: every step below is the step of ``natural_block``, ``ranges_in_place`` and
-``compass_in_place`` of the same name, written per sample so that one loop reads each matrix
-(or quaternion) once and writes its five angles once, where the NumPy kernels make one pass over
-a block per operation.
+``compass_in_place`` (or of ``sensorframes.ecompass._ecompass_block``) of the same name, written
+per sample so that one loop reads each matrix (quaternion, pair of readings) once and writes its
+results once, where the NumPy kernels make one pass over a block per operation.
 
 ``atan2`` is the polynomial of :mod:`sensorframes.kernels.fastmath` with its six partial
 fractions summed into one fraction ``N(z) / D(z)`` (one division instead of six): every ``w_i`` is
@@ -281,3 +281,75 @@ def quaternion_angles(q, out, i, j, e, s, restricted, compass):
             E[5, n] = q2 * q3 + q0 * q1
             E[7, n] = q2 * q3 - q0 * q1
         block_angles(E, bad, m, out, lo, i, j, e, s, restricted == 1, compass)
+
+
+@numba.njit(inline="always", **_JIT)
+def cross(u0, u1, u2, v0, v1, v2):
+    return u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+
+
+_ECOMPASS = [numba.void(numba.types.Array(t, 2, "C", readonly=True), numba.types.Array(t, 2, "C", readonly=True),
+                        numba.types.Array(t, 3, "C"), numba.types.Array(t, 1, "C"), *(numba.int64,) * 3,
+                        *(numba.float64,) * 6)
+             for t in (numba.float64, numba.float32)]
+
+
+@numba.njit(**_JIT)
+def ecompass_block(a, m, W, inclination, lo, k, cn, ce, cd, sn, se, sd, sign, threshold, min_horizontal):
+    """Samples ``lo`` to ``lo + k`` of :func:`ecompass` into the rows of ``W`` (9, BLOCK) and ``inclination``."""
+    scale = 2.0 * sd * _RAD
+    both = sn * se * sd > 0.0
+    base = np.uint64(lo)  # unsigned: no negative-index wraparound, which stops the vectoriser
+    for n in range(k):
+        r = base + np.uint64(n)
+        ax, ay, az = np.float64(a[r, 0]), np.float64(a[r, 1]), np.float64(a[r, 2])
+        mx, my, mz = np.float64(m[r, 0]), np.float64(m[r, 1]), np.float64(m[r, 2])
+        norm_a = math.sqrt(ax * ax + ay * ay + az * az)
+        w = sd * sign / norm_a
+        d0, d1, d2 = ax * w, ay * w, az * w
+        e0, e1, e2 = cross(d0, d1, d2, mx, my, mz)
+        c2 = e0 * e0 + e1 * e1 + e2 * e2
+        norm_c = math.sqrt(c2)
+        m_down = mx * d0 + my * d1 + mz * d2
+        field = m_down * m_down + c2
+        t = m_down / (math.sqrt(field) + norm_c)
+        z = t * t
+        num = ((((N0 * z + N1) * z + N2) * z + N3) * z + N4) * z + N5
+        den = (((((z + D1) * z + D2) * z + D3) * z + D4) * z + D5) * z + D6
+        inc = t * (scale + z * ((num / den) * (scale / _RAD)))
+        inc = 90.0 if inc > 90.0 else inc
+        inc = -90.0 if inc < -90.0 else inc
+        w = se * sd / norm_c
+        e0, e1, e2 = e0 * w, e1 * w, e2 * w
+        p0, p1, p2 = cross(e0, e1, e2, d0, d1, d2)
+        q0, q1, q2 = cross(d0, d1, d2, e0, e1, e2)  # not -p: the NumPy kernel's rounding of the zeros
+        n0, n1, n2 = (p0 if both else q0), (p1 if both else q1), (p2 if both else q2)
+        ok = (c2 - field * (min_horizontal * min_horizontal) > 0.0) & (norm_a >= threshold)
+        bad = 0.0 if ok else math.nan  # added to every output: NaN where the sample is degenerate
+        W[cn, n], W[3 + cn, n], W[6 + cn, n] = n0 + bad, n1 + bad, n2 + bad
+        W[ce, n], W[3 + ce, n], W[6 + ce, n] = e0 + bad, e1 + bad, e2 + bad
+        W[cd, n], W[3 + cd, n], W[6 + cd, n] = d0 + bad, d1 + bad, d2 + bad
+        inclination[r] = inc + bad
+
+
+@numba.njit(_ECOMPASS, **_JIT)
+def ecompass(a, m, R, inclination, cn, ce, cd, sn, se, sd, sign, threshold, min_horizontal):
+    """``sensorframes.ecompass._ecompass_block`` per sample: ``R`` (n, 3, 3) and ``inclination`` (n,) in degrees.
+
+    ``a`` and ``m`` (n, 3) are the readings; ``(cn, sn)``, ``(ce, se)``, ``(cd, sd)`` the column and
+    sign of N, E and D in R (``_basis_columns``), ``sign`` the frame's accelerometer sign,
+    ``threshold`` = free_fall g. The steps and their order are those of the NumPy kernel:
+    ``D' = sD sign a / |a|``, ``E' ∝ D' x m``, ``N' = ±(E' x D')``, the inclination as the half
+    angle ``2 atan((m.D) / (|m| + |D x m|))``; NaN in both outputs of a degenerate sample. Each
+    block is computed into contiguous rows (element (r, c) in row 3 r + c), which the compiler
+    vectorises, then copied into R sample by sample.
+    """
+    W = np.empty((9, BLOCK))
+    for lo in range(0, a.shape[0], BLOCK):
+        k = min(BLOCK, a.shape[0] - lo)
+        ecompass_block(a, m, W, inclination, lo, k, cn, ce, cd, sn, se, sd, sign, threshold, min_horizontal)
+        for n in range(k):
+            r = np.uint64(lo) + np.uint64(n)  # unsigned: no negative-index wraparound
+            for row in range(3):
+                for col in range(3):
+                    R[r, row, col] = W[3 * row + col, n]
