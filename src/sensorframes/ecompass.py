@@ -233,7 +233,7 @@ def ecompass(
     t = np.empty((9, size), dtype=dtype)
     columns = _basis_columns(frame)
     sign = frame.accelerometer_sign
-    if _backends.backend_for(n) == "numba":  # the compiled per-sample loop of the same steps
+    if _backends.backend_for(n, auto=dtype == np.float64) == "numba":  # the same steps, compiled per sample
         _backends.ecompass(columns, sign, a, m, R, inclination, threshold, min_horizontal)
         return R.reshape(shape + (3, 3)), inclination.reshape(shape)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):

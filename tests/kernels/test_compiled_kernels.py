@@ -243,10 +243,11 @@ def test_the_choice(use, monkeypatch):
     assert sf.get_backend() == "auto"
     assert backends.backend_for(backends.AUTO_MIN_SAMPLES - 1) == "numpy"
     assert backends.backend_for(backends.AUTO_MIN_SAMPLES) == "numba"
+    assert backends.backend_for(10**7, auto=False) == "numpy"  # the float32 eCompass stays on NumPy
     monkeypatch.setenv(backends.ENVIRONMENT_VARIABLE, "numpy")
     assert backends.backend_for(10**9) == "numpy"
     monkeypatch.setenv(backends.ENVIRONMENT_VARIABLE, "NUMBA")
-    assert backends.backend_for(1) == "numba"
+    assert backends.backend_for(1) == "numba" and backends.backend_for(1, auto=False) == "numba"
     use("numpy")  # the function wins over the environment
     assert backends.backend_for(10**9) == "numpy"
     monkeypatch.setenv(backends.ENVIRONMENT_VARIABLE, "fast")

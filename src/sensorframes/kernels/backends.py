@@ -75,15 +75,20 @@ def get_backend() -> str:
     return _check(os.environ.get(ENVIRONMENT_VARIABLE, "auto").strip().lower() or "auto", ENVIRONMENT_VARIABLE)
 
 
-def backend_for(samples: int) -> str:
-    """The backend a call of ``samples`` samples runs on, ``"numpy"`` or ``"numba"``."""
+def backend_for(samples: int, auto: bool = True) -> str:
+    """The backend a call of ``samples`` samples runs on, ``"numpy"`` or ``"numba"``.
+
+    ``auto=False``: the caller's compiled kernel is not the faster one for this input (the
+    float32 eCompass, which NumPy computes in float32 at twice the SIMD width), so ``"auto"``
+    keeps NumPy; a forced ``"numba"`` still takes it.
+    """
     setting = get_backend()
     if setting == "numpy" or samples == 0:
         return "numpy"
     if setting == "numba":
         compiled()
         return "numba"
-    if samples < AUTO_MIN_SAMPLES or not available():
+    if not auto or samples < AUTO_MIN_SAMPLES or not available():
         return "numpy"
     return "numba"
 
