@@ -43,11 +43,13 @@ ENVIRONMENT_VARIABLE = "SENSORFRAMES_BACKEND"
 
 CHOICES = ("auto", "numpy", "numba")
 
-AUTO_MIN_SAMPLES = 200_000
-"""Samples from which ``"auto"`` takes numba. Importing numba and loading the cached machine code
-costs a few tenths of a second once per process (compiling, on the very first use, some
-seconds); the NumPy kernels take about 10 ms for 2e5 matrices -> angles, so below this size
-the compiled kernels cannot repay a process that makes one call."""
+AUTO_MIN_SAMPLES = 1_000_000
+"""Samples from which ``"auto"`` takes numba. The first such call of a process pays once for
+importing numba and loading the cached machine code of every compiled kernel (measured on the
+AMD EPYC of the README: 0.5 s and 0.75 s of CPU time; on the very first use on a machine,
+compiling them, about 22 s of CPU), then every call saves about 70% of the NumPy kernels' time
+(240 ms of 337 ms for 1e6 matrices -> angles). A process that handles fewer samples than this in
+one call is not slowed down by a JIT; one that converts ~1e7 samples in all comes out ahead."""
 
 _chosen: str | None = None
 _compiled: ModuleType | None = None
