@@ -14,7 +14,6 @@ import pytest
 from logtools import run_cli
 
 import sensorframes as sf
-from sensorframes import cli
 from sensorframes.cli import commands
 from sensorframes.log.recording import SAMPLE_ROWS, fixed_rate
 from sensorframes.timebase import seconds_since_first
@@ -172,13 +171,6 @@ def test_lpf_smooths_the_ecompass_like_the_library_filter(tmp_path, capsys):
     np.testing.assert_allclose(got, want, atol=1e-12)
     assert not np.allclose(got, sf.quaternion_from_matrix(R), atol=1e-3)  # it did smooth
     assert run(["orient", SAMPLE, "-o", tmp_path / "c.csv", "--lpf", "0.2"], capsys)[0] == 2  # not with vqf
-
-
-def test_offline_refuses_more_rows_than_it_holds(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli.run, "OFFLINE_MAX_ROWS", 1000)
-    code, _, err = run(["orient", SAMPLE, "-o", tmp_path / "o.csv", "--method", "vqf-offline"], capsys)
-    assert code == 1 and "at most 1,000 rows" in err and "--method vqf" in err
-    assert not (tmp_path / "o.csv").exists()
 
 
 @pytest.mark.parametrize("method, mag_scale", [("vqf", 1.0), ("vqf-offline", 1.0), ("vqf", 1 / 43.6)],

@@ -127,9 +127,9 @@ def test_no_flags_fusion_equals_vqf_called_directly_on_the_files_readings(tmp_pa
     assert code == 0, err
     stack = {k: np.stack([cols[f"{k}[{i}]"] for i in range(3)], -1) for k in ("gyro_rad", "accelerometer_m_s2",
                                                                              "magnetometer_ga")}
-    # the file's gauss as they are: VQF reads the field's direction only (on this file its quaternions with the
-    # field x100 agree within the 1e-9 below), so this equality cannot see the unit; tests/orient/test_magnetometer_units.py
-    # checks the |B| in uT that readings() and the engine get
+    # the file's gauss as they are: VQF reads the field's direction only (on this file its quaternions with
+    # the field x100 agree within the 1e-9 below), so this equality cannot see the unit;
+    # tests/orient/test_magnetometer_units.py checks the |B| in uT that readings() and the engine get
     want = _vqf_direct(stack["gyro_rad"], stack["accelerometer_m_s2"], stack["magnetometer_ga"], RATE, "NED")
     np.testing.assert_allclose(sf.matrix_from_quaternion(quats(table(tmp_path / "p.csv"))), want, atol=1e-9)
 
