@@ -7,6 +7,8 @@ with the code under test), and from Android's ``getOrientation`` formula written
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pyarrow.csv as pacsv
 import pytest
@@ -168,6 +170,16 @@ CONVENTION = {"ned": ["--axes", "NED", "--accel-sign", "gravity"],
               "android": ["--axes", "ENU", "--accel-sign", "acceleration"]}
 
 
+README_RMSE = {"vqf": 0.055, "vqf-offline": 0.028}  # m/s², README: "within 0.055 m/s² RMSE with vqf and 0.028"
+README_ANDROID_GAP = 9.1  # deg, README: "they differ by up to 9.1 degrees on the bundled sample"
+
+
+def test_the_readme_states_these_figures():
+    text = " ".join((Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8").split())
+    assert "within 0.055 m/s² RMSE with `vqf` and 0.028 with `vqf-offline`" in text
+    assert "they differ by up to 9.1 degrees on the bundled sample with VQF's orientation" in text
+
+
 @pytest.mark.parametrize("method", ["vqf", "vqf-offline"])
 @pytest.mark.parametrize("frame", ["ned", "android"])
 def test_a_simulated_devices_earth_acceleration_is_recovered(tmp_path, capsys, frame, method):
@@ -179,7 +191,7 @@ def test_a_simulated_devices_earth_acceleration_is_recovered(tmp_path, capsys, f
     c = table(out)
     earth, lin = stack(c, EARTH), stack(c, LIN)
     rmse = np.sqrt(np.mean((earth - truth) ** 2))
-    assert rmse < 0.2, rmse
+    assert round(rmse, 3) == README_RMSE[method], rmse  # the README's figure, at its printed precision
     assert np.sqrt(np.mean(truth**2)) > 0.5  # there was something to recover
     np.testing.assert_allclose(np.linalg.norm(lin, axis=1), np.linalg.norm(earth, axis=1), rtol=1e-12, atol=1e-12)
     still = slice(int(1 * RATE), int(4 * RATE))  # zero at rest, within the accelerometer's noise
@@ -246,7 +258,7 @@ def test_the_compass_line_says_which_heading_the_compass_column_is(tmp_path, cap
     if frame == "android":
         assert "Android's legacy azimuth (Sensor.TYPE_ORIENTATION values[0]" in line
         assert "not the top edge's bearing (SensorManager.getOrientation's azimuth) when tilted" in line
-        assert 5.0 < gap.max() < 15.0  # 9.0 deg on the bundled sample (VQF's orientation)
+        assert round(gap.max(), 1) == README_ANDROID_GAP  # the README's "up to 9.1 degrees" (VQF's orientation)
     else:
         axis = "x" if frame == "ned" else "y"
         assert f"the top edge's bearing (sensor {axis} axis, north at the identity)" in line
