@@ -48,6 +48,26 @@ def pytest_report_header(config):
 def pytest_terminal_summary(terminalreporter):
     # printed under -q too (the header is not): which data the real-data tests ran on
     terminalreporter.write_line(f"x-io recording for the real-data tests: {xio_recording().label}")
+    # every skip with its reason, under -q too: a test that could not run here is never silent
+    # (README, Development, lists the skips a run can have and why)
+    skipped = skip_lines(terminalreporter.stats.get("skipped", []))
+    if skipped:
+        terminalreporter.write_line(f"skipped here, each with its reason ({sum(n for n, _ in skipped)}):")
+        for n, line in skipped:
+            terminalreporter.write_line(f"  {line}" + (f" (x{n})" if n > 1 else ""))
+
+
+def skip_lines(reports) -> list[tuple[int, str]]:
+    """(count, "test: reason") for the skipped reports, in the order first seen; parametrized cases of one
+    test with one reason are counted together."""
+    seen: dict[str, int] = {}
+    for rep in reports:
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        reason = reason.removeprefix("Skipped: ")
+        test = rep.nodeid.split("[")[0] or (rep.longrepr[0] if isinstance(rep.longrepr, tuple) else "?")
+        line = f"{test}: {reason}"
+        seen[line] = seen.get(line, 0) + 1
+    return [(n, line) for line, n in seen.items()]
 
 
 def random_rotations(n: int, seed: int = 0) -> np.ndarray:
