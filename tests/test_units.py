@@ -68,8 +68,9 @@ def test_header_spellings_are_read_as_their_unit(spelling, quantity, unit):
 
 
 @pytest.mark.parametrize("spelling, quantity", [("T", MAGNETIC_FIELD), ("m/s", ACCELERATION), ("Hz", TIME),
-                                                ("", ANGULAR_RATE)])
+                                                ("", ANGULAR_RATE), ("XuT", MAGNETIC_FIELD), ("uT.", MAGNETIC_FIELD)])
 def test_what_is_no_unit_of_the_quantity_is_none(spelling, quantity):
+    # only surrounding blanks and brackets are taken off a spelling, nothing else
     assert parse_unit(spelling, quantity) is None
 
 
@@ -80,7 +81,8 @@ def test_mg_in_lower_case_is_milligauss_not_gauss():
 
 @pytest.mark.parametrize("value, unit, text", [
     (2e7, "ns", "20 ms"), (1.5, "s", "1.5 s"), (999.0, "ns", "999 ns"), (0.5, "ns", "0.5 ns"),
-    (0.00125, "s", "1.25 ms"), (48300.0, "nT", "48.3 uT"), (1.0, "G", "1 G"), (0.5, "uT", "5 mG"), (0.05, "uT", "50 nT"),
+    (0.00125, "s", "1.25 ms"), (48300.0, "nT", "48.3 uT"), (1.0, "G", "1 G"), (0.5, "uT", "5 mG"),
+    (0.05, "uT", "50 nT"),
 ])
 def test_readable_uses_the_largest_unit_at_least_one(value, unit, text):
     quantity = TIME if unit in SECOND else MAGNETIC_FIELD

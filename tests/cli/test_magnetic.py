@@ -115,7 +115,7 @@ def pygeomag_declination(lat, lon, year):
 
 
 def test_location_and_date_use_wmm2025(tmp_path, capsys):
-    pytest.importorskip("wmm")
+    pytest.importorskip("wmm", reason="WMM2025 needs wmm-calculator (Python 3.11+)")
     code, _, err = run(["orient", SAMPLE, "--method", "ecompass", "--location", "51.45,-2.59", "--date",
                         "2026-07-02", "-o", tmp_path / "o.csv"], capsys)
     assert code == 0, err
@@ -133,7 +133,7 @@ def test_location_and_date_use_wmm2025(tmp_path, capsys):
 
 
 def test_latitude_longitude_columns_give_a_declination_per_row(tmp_path, capsys):
-    pytest.importorskip("wmm")
+    pytest.importorskip("wmm", reason="WMM2025 needs wmm-calculator (Python 3.11+)")
     c = columns(SAMPLE)
     n = 50
     cols = {k: v[:n] for k, v in c.items()}

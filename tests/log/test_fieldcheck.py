@@ -67,6 +67,111 @@ def test_dip_further_than_the_readme_tolerance_is_suspect(off, suspect):
     assert found.suspect is suspect and ("deg off" in found.why) is suspect
 
 
+def model_dip_deg() -> float:
+    b = model_ned_ut()
+    return float(np.degrees(np.arctan2(b[2], np.hypot(b[0], b[1]))))  # positive down
+
+
+@pytest.mark.parametrize("sign, scale", [("acceleration", 1.0), ("gravity", 1.0), ("acceleration", 9.80665),
+                                         ("gravity", 9.80665)])
+def test_measured_dip_reads_the_accelerometers_sign_in_any_unit(sign, scale):
+    """Level NED device: acceleration-positive reads -1 g on z (up), gravity-positive +1 g (down); g or m/s²."""
+    accel, mag = still(model_ned_ut())
+    accel = accel * scale * (1.0 if sign == "acceleration" else -1.0)
+    dip, strength, rows = fieldcheck.measured(accel, mag, sign)
+    assert rows == len(accel)
+    np.testing.assert_allclose(dip, model_dip_deg(), atol=1e-9)
+    np.testing.assert_allclose(strength, np.linalg.norm(model_ned_ut()), rtol=1e-12)
+    wrong = "gravity" if sign == "acceleration" else "acceleration"  # the other sign turns the dip over
+    np.testing.assert_allclose(fieldcheck.measured(accel, mag, wrong)[0], -model_dip_deg(), atol=1e-9)
+
+
+def test_measured_leaves_out_rows_any_sensor_lacks():
+    accel, mag = still(model_ned_ut(), rows=40)
+    accel[:5] = np.nan  # no accelerometer on 5 rows, no magnetometer on 7 others
+    mag[10:17] = [np.inf, 0.0, 0.0]
+    mag[20:22, 1] = np.nan
+    dip, strength, rows = fieldcheck.measured(accel, mag, "acceleration")
+    assert rows == 40 - 5 - 7 - 2
+    np.testing.assert_allclose([dip, strength], [model_dip_deg(), np.linalg.norm(model_ned_ut())], rtol=1e-9)
+
+
+def test_measured_needs_three_rows_and_a_field():
+    accel, mag = still(model_ned_ut(), rows=3)
+    assert fieldcheck.measured(accel, mag, "acceleration")[2] == 3
+    dip, strength, rows = fieldcheck.measured(accel[:2], mag[:2], "acceleration")
+    assert np.isnan(dip) and np.isnan(strength) and rows == 0
+    dip, strength, rows = fieldcheck.measured(accel, mag * 0.0, "acceleration")  # no field: no direction
+    assert np.isnan(dip) and np.isnan(strength) and rows == 0
+    assert fieldcheck.check(accel[:2], mag[:2], "acceleration", 1.0, LAT, LON, DATE) is None
+
+
+# a direction for which up . m / |m| rounds to 1 + 2.2e-16 in float64: the dip must still be +-90, not NaN
+ROUNDING_UP = np.array([3.5650758814519294, 8.475882561810497, 3.4088169473273924])
+
+
+@pytest.mark.parametrize("along, dip", [(-1.0, 90.0), (1.0, -90.0)])
+def test_a_vertical_field_is_90_degrees_even_where_the_cosine_rounds_past_one(along, dip):
+    accel = np.tile(ROUNDING_UP, (16, 1))  # acceleration-positive: the reading is up
+    up = ROUNDING_UP / np.linalg.norm(ROUNDING_UP)
+    got, strength, rows = fieldcheck.measured(accel, np.tile(along * up * 48.3, (16, 1)), "acceleration")
+    assert rows == 16 and got == dip and strength == pytest.approx(48.3, rel=1e-15)
+
+
+def test_describe_says_measured_against_modelled():
+    found = fieldcheck.FieldCheck(69.31, 43.66, 1500, 66.42, 48.96, "WMM2025", False, "")
+    assert found.describe() == ("measured dip 69.3 deg and |B| 43.7 uT (median of 1500 still rows) against "
+                                "66.4 deg and 49.0 uT of WMM2025")
+    unknown = fieldcheck.FieldCheck(69.31, None, 12, 66.42, 48.96, "IGRF-14", False, "")
+    assert unknown.describe() == ("measured dip 69.3 deg (median of 12 still rows) against 66.4 deg and 49.0 uT "
+                                  "of IGRF-14")
+
+
+def test_fewer_than_three_rows_with_both_sensors_measure_nothing():
+    accel, mag = still(model_ned_ut(), rows=30)
+    mag[2:] = np.nan  # the accelerometer on every row, the magnetometer on two
+    assert fieldcheck.measured(accel, mag, "acceleration")[2] == 0
+
+
+def test_each_reason_says_by_how_much_and_both_are_given():
+    b = model_ned_ut()
+    horizontal = np.array([np.hypot(b[0], b[1]), 0.0, b[2]])
+    accel, mag = still(tilted(horizontal, 16.0) * 0.59)
+    found = fieldcheck.check(accel, mag, "acceleration", 1.0, LAT, LON, DATE)
+    assert found.rows == 64
+    assert found.why == "the dip is 16 deg off; |B| is 0.59 times the model's"
+
+
+def test_unknown_units_compare_the_dip_only():
+    accel, mag = still(model_ned_ut() * 1e6)  # a million times the field, in no known unit
+    found = fieldcheck.check(accel, mag, "acceleration", None, LAT, LON, DATE)
+    assert found.strength is None and not found.suspect and found.why == ""
+    assert "|B|" not in found.describe()
+
+
+def test_the_band_includes_its_edges():
+    """README: a warning *outside* 0.6-1.6 of the model's |B|: exactly 0.6 and 1.6 are inside."""
+    model = fieldcheck.model_field(LAT, LON, DATE)[1]
+    for edge in (LOW, HIGH):
+        strength = edge * model
+        while strength / model != edge:  # the reading whose ratio is the edge itself, in float64
+            strength = np.nextafter(strength, np.inf if strength / model < edge else -np.inf)
+        accel, mag = still(np.array([0.0, 0.0, strength]))  # straight down: the dip is off, the strength is not
+        found = fieldcheck.check(accel, mag, "acceleration", 1.0, LAT, LON, DATE)
+        assert "times the model's" not in found.why, (edge, found.why)
+
+
+def test_the_field_model_at_a_pole_is_read_without_declination_warnings():
+    """Near the magnetic pole the declination is NaN with a warning (README); the dip and the strength
+    are all the check reads, so it warns of nothing."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        dip, strength, model = fieldcheck.model_field(86.0, 150.0, DATE)
+    assert model == "IGRF-14" and dip > 80 and 40 < strength < 70
+
+
 def test_the_readme_numbers_are_the_modules():
     assert fieldcheck.STRENGTH_RATIO == (LOW, HIGH) and fieldcheck.DIP_TOLERANCE_DEG == DIP_DEG
 
