@@ -18,6 +18,7 @@ import sys
 
 import sensorframes as sf
 
+from ..calibration.exports import export_text
 from ..errors import DataError, UsageError
 from ..log.conventions import settle_conventions
 from ..log.settle import Unsettled
@@ -78,7 +79,8 @@ def run_calibrate(args, path, label: str) -> int:
     model, model_why = magnetic.field_model(conv)
     rate = magnetic.sample_rate(conv, sample)
     cal = _fit(rows, units, args.model, magnetic.evidence_inputs(rows, rate, model))
-    text = json.dumps(cal.to_dict(), indent=2) + "\n"
+    export = getattr(args, "export", None)
+    text = json.dumps(cal.to_dict(), indent=2) + "\n" if export is None else export_text(cal, export)
     interrupts.check()  # a signal that landed where it could not be raised: nothing is written
     if out is not None:
         write_atomically(out, lambda fh: fh.write(text.encode()))
@@ -97,6 +99,8 @@ def run_calibrate(args, path, label: str) -> int:
                   "units and --mag-axes for the dip and gyroscope evidence)", file=err)
         for line in magnetic.figure_lines(cal.evidence):
             print(f"  {line}", file=err)
-        if out is not None:
+        if out is not None and export is not None:
+            print(f"  written:         {out} (the calibration in {export}'s form; see the README)", file=err)
+        elif out is not None:
             print(f"  written:         {out} (use: sensorframes orient LOG --mag-cal {out})", file=err)
     return 0

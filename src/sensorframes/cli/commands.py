@@ -19,7 +19,7 @@ from ..log import settle
 from ..orient.block import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
 from ..readers.read import MAX_LINE_BYTES, Reader
-from . import interrupts
+from . import exports, interrupts
 from .convert import convert_layout
 from .orient import orient_spec
 from .run import process_file
@@ -50,7 +50,7 @@ def _orient(args, source: LogSource):
     named = [args.time] if args.time else []
     named += [c.strip() for c in args.gyro.split(",")] if args.gyro else []
     _refuse_clashes(named, ORIENT_COLUMNS + HEADING_COLUMNS, source.label)  # bad usage before the data
-    return orient_spec(args, source)
+    return exports.wrap(args, orient_spec(args, source))  # an MCAP or ROS 2 bag output: its readings too
 
 
 def _convert(args, source: LogSource):
@@ -187,6 +187,9 @@ def open_reader(path: Path, label: str, **kw) -> Reader:
 
 def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
     """OUTPUT (atomic), a device or FIFO given as OUTPUT, or stdout (both spooled and copied at the end)."""
+    export = exports.sink(args, inputs)  # an MCAP or ROS 2 bag output, else None
+    if export is not None:
+        return export
     if args.output is None:
         if sys.stdout is None:
             raise UsageError("stdout is closed; give -o OUTPUT")

@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import DataError, UsageError
-from . import commands, interrupts
+from . import commands, exports, interrupts
 from .messages import one_line
 from .parser import build_parser
 
@@ -73,6 +73,7 @@ def _preload(args) -> None:
             with contextlib.suppress(ImportError):
                 __import__(engine_module)
 
+        exports.preload(args)  # the output writer's package (mcap, rosbags)
         if engine == "dask":
             from . import dask_engine  # noqa: F401
 

@@ -7,9 +7,11 @@ import argparse
 
 import sensorframes as sf
 
+from ..calibration.exports import PEERS
 from ..orient.block import OFFLINE_MAX_ROWS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
+from ..writers import WRITERS
 from . import commands
 from .convert import REPRESENTATIONS, convention_names
 from .orient import METHODS
@@ -161,6 +163,9 @@ def _calibrate_parser(sub) -> None:
                    "folder or zip; - for stdin)")
     k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
     k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
+    k.add_argument("--export", choices=tuple(PEERS),
+                   help="write the calibration in a peer's form instead of JSON: matlab (magcal's A, b; uT), "
+                        "fusion (x-io Fusion's softIronMatrix, hardIronOffset) or magneto (b, A-1)")
     k.add_argument("--model", type=int, choices=(4, 7, 10),
                    help="4: hard iron; 7: + diagonal soft iron; 10: + full soft iron (default: the largest the "
                         "data determine, trying 10, 7, 4)")
@@ -261,6 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _orient_options(o)
     _orient_outputs(o)
+    o.add_argument("--format", choices=tuple(WRITERS),
+                   help="write OUTPUT for other tools instead of a table: mcap (Foxglove; also chosen by a .mcap "
+                        "name) or ros2bag (a ROS 2 bag folder, REP-103 ENU/FLU); needs the extra of that name")
     _common(o)
     _log_flags(o)  # issue 12: log conventions, and the inspect command
     _inspect_parser(sub)
