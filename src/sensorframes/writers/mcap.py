@@ -21,6 +21,7 @@ schemas below are written here from its field list.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -72,13 +73,18 @@ IMU_SCHEMA = {
 """The readings' message, in the shape of ``sensor_msgs/Imu`` plus its magnetic field."""
 
 
-def _stamp(t: int) -> dict:
-    sec, nsec = divmod(int(t), 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
+def _stamp(t: int) -> str:
+    sec, nsec = divmod(t, 1_000_000_000)
+    return f'{{"sec":{sec},"nsec":{nsec}}}'
 
 
-def _vector(v: np.ndarray) -> dict:
-    return {k: (float(x) if np.isfinite(x) else None) for k, x in zip("xyz", v)}
+def _number(x: float) -> str:
+    # repr is json's own spelling of a finite float (shortest round trip); JSON has no NaN: null
+    return repr(x) if math.isfinite(x) else "null"
+
+
+def _vector(v: list) -> str:
+    return f'{{"x":{_number(v[0])},"y":{_number(v[1])},"z":{_number(v[2])}}}'
 
 
 class McapWriter:
@@ -112,24 +118,25 @@ class McapWriter:
         """Append one block: a transform per valid row, an IMU message per row."""
         if len(rows) and int(rows.time_ns.min()) < 0:
             raise ValueError("a row's time is before zero; MCAP's log time is unsigned nanoseconds")
-        valid = np.isfinite(rows.quaternion).all(axis=1)
-        for k in range(len(rows)):
-            t = int(rows.time_ns[k])
+        valid = np.isfinite(rows.quaternion).all(axis=1).tolist()
+        quaternions = rows.quaternion.tolist()  # Python floats: the messages are built as text, row by row
+        sensors = [(key, v.tolist()) for key, v in (("linear_acceleration", rows.accel),
+                                                      ("angular_velocity", rows.gyro), ("magnetic_field", rows.mag))
+                   if v is not None]
+        frames = f'"parent_frame_id":{json.dumps(self.parent)},"child_frame_id":{json.dumps(SENSOR_FRAME)}'
+        for k, t in enumerate(rows.time_ns.tolist()):
+            stamp = _stamp(t)
             if valid[k]:
-                w, x, y, z = (float(c) for c in rows.quaternion[k])
-                msg = {"timestamp": _stamp(t), "parent_frame_id": self.parent, "child_frame_id": SENSOR_FRAME,
-                       "translation": {"x": 0.0, "y": 0.0, "z": 0.0}, "rotation": {"x": x, "y": y, "z": z, "w": w}}
-                self._add(self._tf, ORIENTATION_TOPIC, t, msg)
-            imu = {"timestamp": _stamp(t), "frame_id": SENSOR_FRAME}
-            for key, v in (("linear_acceleration", rows.accel), ("angular_velocity", rows.gyro),
-                           ("magnetic_field", rows.mag)):
-                if v is not None:
-                    imu[key] = _vector(v[k])
-            self._add(self._imu, IMU_TOPIC, t, imu)
+                w, x, y, z = quaternions[k]
+                self._add(self._tf, ORIENTATION_TOPIC, t,
+                          f'{{"timestamp":{stamp},{frames},"translation":{{"x":0.0,"y":0.0,"z":0.0}},'
+                          f'"rotation":{{"x":{x!r},"y":{y!r},"z":{z!r},"w":{w!r}}}}}')
+            fields = "".join(f',"{key}":{_vector(v[k])}' for key, v in sensors)
+            self._add(self._imu, IMU_TOPIC, t, f'{{"timestamp":{stamp},"frame_id":{json.dumps(SENSOR_FRAME)}{fields}}}')
 
-    def _add(self, channel: int, topic: str, t: int, msg: dict) -> None:
-        data = json.dumps(msg, allow_nan=False, separators=(",", ":")).encode()
-        self._writer.add_message(channel, log_time=t, data=data, publish_time=t, sequence=self.messages[topic])
+    def _add(self, channel: int, topic: str, t: int, text: str) -> None:
+        self._writer.add_message(channel, log_time=t, data=text.encode(), publish_time=t,
+                                 sequence=self.messages[topic])
         self.messages[topic] += 1
 
     def close(self) -> None:

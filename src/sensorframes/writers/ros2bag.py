@@ -58,8 +58,8 @@ class Ros2BagWriter:
         self._mag = None
         self.messages = {IMU_TOPIC: 0, MAG_TOPIC: 0}
 
-    def _vector(self, v) -> object:
-        return self._types["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    def _vector(self, v: list) -> object:
+        return self._types["geometry_msgs/msg/Vector3"](x=v[0], y=v[1], z=v[2])
 
     def _header(self, t: int) -> object:
         sec, nanosec = divmod(int(t), 1_000_000_000)
@@ -79,24 +79,26 @@ class Ros2BagWriter:
         if mag is not None and self._mag is None:
             self._mag = self._writer.add_connection(MAG_TOPIC, "sensor_msgs/msg/MagneticField", typestore=self._ts)
         imu_type = self._types["sensor_msgs/msg/Imu"]
+        field_type = self._types["sensor_msgs/msg/MagneticField"]
         quaternion = self._types["geometry_msgs/msg/Quaternion"]
-        for k in range(n):
-            t = int(rows.time_ns[k])
+        has_q = np.isfinite(q).all(axis=1).tolist()
+        has_gyro = np.isfinite(gyro).all(axis=1).tolist()
+        q, gyro, accel = q.tolist(), gyro.tolist(), accel.tolist()  # Python floats, row by row
+        mag = None if mag is None else mag.tolist()
+        for k, t in enumerate(rows.time_ns.tolist()):
             header = self._header(t)
-            has_q = bool(np.isfinite(q[k]).all())
-            has_gyro = bool(np.isfinite(gyro[k]).all())
-            x, y, z, w = (float(c) for c in q[k])
+            x, y, z, w = q[k]
             msg = imu_type(header=header, orientation=quaternion(x=x, y=y, z=z, w=w),
-                           orientation_covariance=_UNKNOWN if has_q else _ABSENT,
+                           orientation_covariance=_UNKNOWN if has_q[k] else _ABSENT,
                            angular_velocity=self._vector(gyro[k]),
-                           angular_velocity_covariance=_UNKNOWN if has_gyro else _ABSENT,
+                           angular_velocity_covariance=_UNKNOWN if has_gyro[k] else _ABSENT,
                            linear_acceleration=self._vector(accel[k]), linear_acceleration_covariance=_UNKNOWN)
             self._writer.write(self._imu, t, self._ts.serialize_cdr(msg, imu_type.__msgtype__))
             self.messages[IMU_TOPIC] += 1
             if mag is not None:
-                field = self._types["sensor_msgs/msg/MagneticField"](
-                    header=header, magnetic_field=self._vector(mag[k]), magnetic_field_covariance=_UNKNOWN)
-                self._writer.write(self._mag, t, self._ts.serialize_cdr(field, field.__msgtype__))
+                field = field_type(header=header, magnetic_field=self._vector(mag[k]),
+                                   magnetic_field_covariance=_UNKNOWN)
+                self._writer.write(self._mag, t, self._ts.serialize_cdr(field, field_type.__msgtype__))
                 self.messages[MAG_TOPIC] += 1
 
     def close(self) -> None:
