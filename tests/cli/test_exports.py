@@ -225,8 +225,9 @@ def test_output_contract(tmp_path, capsys):
     assert code == 2 and "FIFO" in err
     code, _, err = run_cli(["orient", SAMPLE, "-o", SAMPLE, "--format", "mcap", "--overwrite"], capsys)
     assert code == 2 and "input" in err
-    code, _, err = run_cli(["orient", SAMPLE, "--format", "mcap"], capsys)
-    assert code == 2 and "-o OUTPUT" in err
+    for stdout in ([], ["-o", "-"]):
+        code, _, err = run_cli(["orient", SAMPLE, "--format", "mcap", *stdout], capsys)
+        assert code == 2 and "-o OUTPUT" in err
 
 
 @pytest.mark.parametrize("fmt", ["mcap", "ros2bag"])

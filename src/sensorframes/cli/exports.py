@@ -27,7 +27,7 @@ from .. import writers
 from ..errors import UsageError
 from . import interrupts
 from .streams import is_stream_target
-from .write import AtomicFile, check_output, created_meanwhile, remove_stale, temp_prefix
+from .write import AtomicFile, check_output, created_meanwhile, is_stdout, remove_stale, temp_prefix
 
 PREFIX = "sensorframes.export."
 """Prefix of the columns an :class:`ExportSpec` chunk adds for its sink (never a log's or a table's name)."""
@@ -227,7 +227,7 @@ def sink(args, inputs: Sequence[str | os.PathLike]) -> ExportSink | None:
     writer = chosen(args)
     if writer is None:
         return None
-    if args.output is None:
+    if is_stdout(args.output):
         raise UsageError(f"--format {writer.name} needs -o OUTPUT (it is never written to stdout)")
     out = Path(args.output)
     if is_stream_target(out):

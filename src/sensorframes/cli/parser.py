@@ -4,6 +4,9 @@
 from __future__ import annotations
 
 import argparse
+import re
+import sys
+from collections.abc import Sequence
 
 import sensorframes as sf
 
@@ -84,7 +87,7 @@ def _bounded(lo: int, hi: int):
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="output file (.csv, .csv.gz, .parquet; a device such as /dev/null is "
-                   "written to as it is); CSV on stdout if absent (sent when complete); an output folder with "
+                   "written to as it is); CSV on stdout if absent or - (sent when complete); an output folder with "
                    "--engine dask")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing OUTPUT (with --engine dask: a folder of Parquet files only)")
@@ -161,7 +164,7 @@ def _calibrate_parser(sub) -> None:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger "
                    "folder or zip; - for stdin)")
-    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent")
+    k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent or -")
     k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     k.add_argument("--export", choices=tuple(PEERS),
                    help="write the calibration in a peer's form instead of JSON: matlab (magcal's A, b; uT), "
@@ -243,7 +246,7 @@ def _report_parser(sub) -> None:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     _orient_options(r)
     _log_flags(r)
-    r.add_argument("-o", "--output", default="report.html", help="the HTML file (default report.html)")
+    r.add_argument("-o", "--output", default="report.html", help="the HTML file (default report.html; - for stdout)")
     r.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     r.add_argument("--continuous", action="store_true", help="continuous angle traces")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
@@ -251,8 +254,38 @@ def _report_parser(sub) -> None:
     r.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
+SIGNED_VALUE_FLAGS = ("--location", "--mag-axes", "--declination")
+"""Flags whose value may start with a minus sign (a southern latitude, ``-y,x,z``, a western declination)."""
+_SIGNED_VALUE = re.compile(r"-(\d|\.\d|[xyzXYZ],)|-[^-\s]*,")
+
+
+def join_signed_values(argv: Sequence[str]) -> list[str]:
+    """``--location -33.9,18.4`` as ``--location=-33.9,18.4``: argparse takes a value that starts with ``-``
+    and is not a plain negative number for an option ("expected one argument"); a value of a
+    :data:`SIGNED_VALUE_FLAGS` flag that starts with a minus and a digit, or holds a comma, is joined to it."""
+    out: list[str] = []
+    args = list(argv)
+    k = 0
+    while k < len(args):
+        a = args[k]
+        if a in SIGNED_VALUE_FLAGS and k + 1 < len(args) and _SIGNED_VALUE.match(args[k + 1]):
+            out.append(f"{a}={args[k + 1]}")
+            k += 2
+            continue
+        out.append(a)
+        k += 1
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that accepts the space form of a signed value (:func:`join_signed_values`)."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        return super().parse_known_args(join_signed_values(sys.argv[1:] if args is None else args), namespace)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Sensor orientation in the Aerospace (NED), Android and Windows 8 coordinate systems.",
         epilog="examples:\n  sensorframes orient\n  sensorframes orient log.csv -o out.parquet\n"
