@@ -114,7 +114,7 @@ def test_the_core_never_imports_the_command_line():
     assert not bad, bad
 
 
-LAYERS = {"sensorframes.cli": 3, "sensorframes.report": 2, "sensorframes.readers": 1}
+LAYERS = {"sensorframes.cli": 3, "sensorframes.report": 2, "sensorframes.writers": 2, "sensorframes.readers": 1}
 """The layers above the NumPy core (0), each importing only layers below it (docs/architecture.md).
 The package facade ``sensorframes/__init__.py`` reaches the readers only inside ``read_log``."""
 
