@@ -281,6 +281,8 @@ def _usage(call, *a, **kw):
     """``call``, its refusal of a value given being bad usage (exit 2)."""
     try:
         return call(*a, **kw)
+    except DataError:  # the data cannot tell what is needed (the sample rate): bad data, exit 1
+        raise
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

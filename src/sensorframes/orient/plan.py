@@ -13,7 +13,8 @@ declination; else the field model at a given place, which wins over the log's ow
 log's one place; else per row from its GPS columns) and the extra outputs.
 
 What cannot be meant is refused by name (:func:`~sensorframes.log.settle.spell`): ValueError for a
-value given, :class:`~sensorframes.errors.DataError` for data that cannot tell what is needed.
+value given, :class:`RateUnknown` (a :class:`~sensorframes.errors.DataError` and a ValueError) for time
+stamps that cannot tell the sample rate.
 """
 
 from __future__ import annotations
@@ -38,6 +39,12 @@ from ..timebase import StepStatistics
 from ..units import TIME
 from .block import OFFLINE_MAX_ROWS, OrientSettings
 from .engines import METHODS, Method
+
+
+class RateUnknown(DataError, ValueError):
+    """The log's time stamps cannot tell the sample rate the filters need: bad data to the command line
+    (exit 1), a ValueError to Python, as :meth:`sensorframes.Recording.rate_hz` raises."""
+
 
 MAX_RATE_HZ = 1e6
 """The highest sample rate accepted (an IMU samples at a few kHz at most)."""
@@ -195,20 +202,20 @@ def rate_of(conv: LogConventions, asked: Asked, method: Method, stamps, label: s
         raise ValueError(f"{what} needs the sample rate and the log has no time column; {give} "
                          f"(or {spell('time')} NAME)")
     if stamps is None:
-        raise DataError(f"no row of the time column {conv.time!r} could be read to tell the sample rate; {give}",
+        raise RateUnknown(f"no row of the time column {conv.time!r} could be read to tell the sample rate; {give}",
                         label)
     t = np.asarray(stamps)[:SAMPLE_ROWS]
     if t.dtype == object:
-        raise DataError(f"the time column {conv.time!r} holds text, not numbers; {give}", label)
+        raise RateUnknown(f"the time column {conv.time!r} holds text, not numbers; {give}", label)
     if conv.time_unit is None:  # never assumed: a column of sample counts read as seconds is 1 Hz
-        raise DataError(f"{what} needs the sample rate, and the unit of the time column {conv.time!r} is not known "
+        raise RateUnknown(f"{what} needs the sample rate, and the unit of the time column {conv.time!r} is not known "
                         "(neither its name nor its steps tell it: see `sensorframes inspect`); give "
                         f"{spell('time_units')} {'|'.join(TIME.units)} or {spell('rate_hz')} HZ", label)
     unit = conv.time_unit.value
     try:
         hz, stats = fixed_rate(t, unit, conv.time)
     except ValueError as exc:
-        raise DataError(f"{exc}: {give} (or resample the log)", label) from None
+        raise RateUnknown(f"{exc}: {give} (or resample the log)", label) from None
     return Rate(hz, False, conv.time, unit, stats)
 
 
