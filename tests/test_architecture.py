@@ -116,7 +116,7 @@ def test_the_core_never_imports_the_command_line():
 
 LAYERS = {"sensorframes.cli": 3, "sensorframes.report": 2, "sensorframes.readers": 1}
 """The layers above the NumPy core (0), each importing only layers below it (docs/architecture.md).
-The package facade ``sensorframes/__init__.py`` reaches the readers only inside ``read_log``."""
+The package facade ``sensorframes/__init__.py`` reaches the readers only inside ``read_log`` and ``listen``."""
 
 
 def layer(name: str) -> int:
@@ -140,7 +140,8 @@ def test_dependencies_point_one_way():
     bad = [b for name in NAMES if name != "sensorframes" for b in upward(name)]
     assert not bad, bad
     facade = [target for _, target, _ in imports("sensorframes") if layer(target) > 0]
-    assert facade == ["sensorframes.readers.log"], facade  # read_log, imported when called
+    # read_log and listen, each imported when called
+    assert facade == ["sensorframes.readers.log", "sensorframes.readers.listen"], facade
 
 
 def test_the_command_line_uses_only_public_core_names():

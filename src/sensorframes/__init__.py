@@ -44,11 +44,22 @@ def read_log(path, **given) -> Recording:
     return read(path, **given)
 
 
+def listen(source: str, **keywords):
+    """Orientation batches of a live source as it streams, an iterator of :class:`OrientationTable`
+    (see :func:`sensorframes.readers.listen.listen` for the keywords): ``"sensor-logger://HOST:PORT"``
+    serves Sensor Logger's HTTP push, ``"mavlink://udp:HOST:PORT"`` reads MAVLink. Imports the
+    readers (and pymavlink for MAVLink) only when called."""
+    from .readers.listen import listen as run
+
+    return run(source, **keywords)
+
+
 __all__ = [
     "OrientationTable",
     "Recording",
     "errors",
     "read_log",
+    "listen",
     "units",
     "Inspection",
     "inspect_arrays",

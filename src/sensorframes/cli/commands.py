@@ -333,6 +333,12 @@ def run_calibrate(args) -> int:
         return calibrate(args, inp, label)
 
 
+def run_listen(args) -> int:
+    from .listen import run_listen as listen  # the live sources load only when asked for
+
+    return listen(args)
+
+
 def _print_warnings(args, spec, notes=None) -> None:
     """Flags or layouts the data contradict (issue 12): printed at once, even with -q. ``notes``: those of a
     finished run's summary (a calibration the evidence does not support), else ``spec``'s."""

@@ -79,6 +79,14 @@ def check() -> None:
         raise _exception(STATE["signal"])
 
 
+def taken() -> int | None:
+    """The signal received (None: none), handled by the command itself (``listen`` stops on it cleanly, exit 0):
+    forgotten, so that nothing raises it later. A third signal still ends the process at once."""
+    signum = STATE["signal"]
+    STATE.update(signal=None, pending=False)
+    return signum
+
+
 def raise_pending() -> None:
     """Raise a signal that was recorded but not raised yet (deferred, or before arming)."""
     if STATE["pending"] and STATE["armed"] and not STATE["defer"]:

@@ -233,7 +233,7 @@ def _run_table(args) -> int:
 
 
 RUNNERS = {"orient": _run_table, "convert": _run_table, "calibrate": commands.run_calibrate,
-           "report": commands.run_report,
+           "report": commands.run_report, "listen": commands.run_listen,
            "figures": commands.run_figures, "inspect": commands.run_inspect, "plot": commands.run_plot}
 """The run function of each command."""
 

@@ -10,7 +10,7 @@ import sensorframes as sf
 from ..orient.block import OFFLINE_MAX_ROWS
 from ..readers.read import BATCH_ROWS, BLOCK_BYTES
 from ..units import ACCELERATION, ANGULAR_RATE, MAGNETIC_FIELD, TIME
-from . import commands
+from . import commands, listen
 from .convert import REPRESENTATIONS, convention_names
 from .orient import METHODS
 from .run import default_threads
@@ -286,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _calibrate_parser(sub)
     _report_parser(sub)
+    listen.add_parser(sub, _orient_options, _orient_outputs)
 
     f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
                        description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "

@@ -255,6 +255,20 @@ class Recording:
         vqf_state : add VQF's gyroscope bias estimate and its sigma (deg/s), rest and magnetic disturbance
             detection (:data:`~sensorframes.orient.block.VQF_STATE_COLUMNS`); fused methods only.
         """
+        settings = self.orient_settings(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
+                                        mag_cal=mag_cal, declination=declination, date=date,
+                                        linear_acceleration=linear_acceleration, vqf_state=vqf_state)
+        conv, chosen = self.conventions, settings.method
+        passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
+        out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
+        return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
+
+    def orient_settings(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
+                        rate_hz: float | None = None, lpf: float | None = None, mag_cal=None,
+                        declination: float | None = None, date: datetime.date | None = None,
+                        linear_acceleration: bool = False, vqf_state: bool = False) -> OrientSettings:
+        """How :meth:`orient` orients this recording (its keywords): the method, the rate (Hz, from the
+        time column unless given), the declination (deg); a live stream's first rows settle its batches so."""
         conv = self.conventions
         chosen = self.method_of(method)
         if chosen.fused and conv.gyro is None:
@@ -267,13 +281,10 @@ class Recording:
         if (declination is None and conv.mag is not None and conv.position is not None and not conv.position_columns
                 and when is not None):
             declination = place_declination(conv.position.value, when)
-        settings = OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
-                                  rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
-                                  position_columns=conv.position_columns if declination is None else None,
-                                  date=when, linear_acceleration=linear_acceleration, vqf_state=vqf_state)
-        passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
-        out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
-        return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
+        return OrientSettings(frame=frame_named(frame).name, method=chosen, continuous=continuous,
+                              rate_hz=rate_hz, lpf=lpf, mag_cal=mag_cal, declination=declination,
+                              position_columns=conv.position_columns if declination is None else None,
+                              date=when, linear_acceleration=linear_acceleration, vqf_state=vqf_state)
 
 
 def sensor_line(sensor) -> str:

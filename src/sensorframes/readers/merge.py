@@ -176,7 +176,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
         up = _sign_from_orientation(files, acc, label)
         if up is not None:
             evidence["accel_sign"] = up
-    facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
+    facts = dataclasses.replace(layout_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
     return pa.table(cols), notes, meta, facts
 
 
@@ -237,7 +237,11 @@ def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], 
                 f"Orientation.csv's vertical against {which} ({100 * share:.0f}% of {int(ok.sum())} samples)")
 
 
-def _facts(cols: dict, meta: dict) -> LayoutFacts:
+def layout_facts(cols: dict, meta: dict) -> LayoutFacts:
+    """What a Sensor Logger table says of itself: the merged columns ``cols`` holds (named as
+    :func:`read_sensor_logger` names them), their units (m/s^2, rad/s, uT), the phone's ENU axes, the
+    ``time`` column in ns since the epoch and ``meta["location"]``; the sign is left to the caller (it
+    differs by platform). The live HTTP push (:mod:`.live_sensorlogger`) states its table with it too."""
     columns = {"accel": tuple(f"TotalAcceleration {c} (m/s^2)" for c in "xyz")}
     units = {"accel": "m/s^2"}
     for name, (sensor, unit) in SENSORS.items():

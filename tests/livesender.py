@@ -1,0 +1,89 @@
+"""A loopback sender for the live tests: a Sensor Logger export replayed as the app's HTTP push.
+
+The export's CSV files are read with the ``csv`` module (not the package's readers); every sample
+becomes a push entry ``{name, time, values}``, all sensors interleaved in time order, several per
+message; some neighbouring messages are swapped (out of order). Messages are posted with
+``http.client`` (a timeout on every socket), faster than real time.
+"""
+
+from __future__ import annotations
+
+import csv
+import http.client
+import json
+import socket
+from pathlib import Path
+
+DATA = Path(__file__).resolve().parent / "data" / "layouts"
+EXPORT = DATA / "sensor_logger"
+FILES = {"TotalAcceleration.csv": ("totalacceleration", ("x", "y", "z")),
+         "Accelerometer.csv": ("accelerometer", ("x", "y", "z")), "Gravity.csv": ("gravity", ("x", "y", "z")),
+         "Gyroscope.csv": ("gyroscope", ("x", "y", "z")), "Magnetometer.csv": ("magnetometer", ("x", "y", "z")),
+         "Orientation.csv": ("orientation", ("qw", "qx", "qy", "qz", "roll", "pitch", "yaw")),
+         "Location.csv": ("location", ("latitude", "longitude", "altitude"))}
+
+
+def entries(folder: Path = EXPORT) -> list[dict]:
+    """Every sample of the export as a push entry, in time order (the location first)."""
+    out = []
+    for name, (sensor, fields) in FILES.items():
+        path = folder / name
+        if not path.exists():
+            continue
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                values = {k: float(row[k]) for k in fields if row.get(k) not in (None, "")}
+                out.append({"name": sensor, "time": int(row["time"]), "values": values})
+    return sorted(out, key=lambda e: (e["name"] != "location", e["time"]))
+
+
+def messages(folder: Path = EXPORT, per_message: int = 7, swap_every: int = 5, session: str = "s1") -> list[dict]:
+    """The push messages of an export: ``per_message`` entries each (sensors interleaved), and every
+    ``swap_every``-th message sent after the one that follows it."""
+    e = entries(folder)
+    msgs = [{"messageId": k, "sessionId": session, "deviceId": "test", "payload": e[i:i + per_message]}
+            for k, i in enumerate(range(0, len(e), per_message))]
+    for k in range(1, len(msgs) - 1, swap_every):
+        msgs[k], msgs[k + 1] = msgs[k + 1], msgs[k]
+    return msgs
+
+
+def post(host: str, port: int, body: bytes, timeout: float = 5.0, conn=None) -> int:
+    """POST ``body`` to ``http://host:port/``; the status code."""
+    own = conn is None
+    conn = conn or http.client.HTTPConnection(host, port, timeout=timeout)
+    try:
+        conn.request("POST", "/", body=body, headers={"Content-Type": "application/json"})
+        response = conn.getresponse()
+        response.read()
+        return response.status
+    finally:
+        if own:
+            conn.close()
+
+
+def replay(host: str, port: int, msgs: list[dict], timeout: float = 5.0) -> list[int]:
+    """Post every message on one kept-alive connection; their status codes."""
+    conn = http.client.HTTPConnection(host, port, timeout=timeout)
+    try:
+        return [post(host, port, json.dumps(m).encode(), conn=conn) for m in msgs]
+    finally:
+        conn.close()
+
+
+def raw(host: str, port: int, data: bytes, timeout: float = 5.0) -> bytes:
+    """Send ``data`` as it is (a half-sent request, a lie about the length), close the sending side;
+    what the server answered (b"" when it closed without a word)."""
+    with socket.create_connection((host, port), timeout=timeout) as s:
+        s.sendall(data)
+        s.shutdown(socket.SHUT_WR)
+        got = b""
+        for _ in range(64):  # bounded: at most 64 reads of the answer
+            try:
+                part = s.recv(65536)
+            except (ConnectionResetError, TimeoutError):
+                break
+            if not part:
+                break
+            got += part
+        return got
