@@ -63,12 +63,18 @@ def post(host: str, port: int, body: bytes, timeout: float = 5.0, conn=None) -> 
 
 
 def replay(host: str, port: int, msgs: list[dict], timeout: float = 5.0) -> list[int]:
-    """Post every message on one kept-alive connection; their status codes."""
+    """Post every message on one kept-alive connection; their status codes (fewer when the listener
+    stopped and closed the connection on the way, as a run with --max-rows does)."""
     conn = http.client.HTTPConnection(host, port, timeout=timeout)
+    codes = []
     try:
-        return [post(host, port, json.dumps(m).encode(), conn=conn) for m in msgs]
+        for m in msgs:
+            codes.append(post(host, port, json.dumps(m).encode(), conn=conn))
+    except (ConnectionError, http.client.HTTPException):
+        pass
     finally:
         conn.close()
+    return codes
 
 
 def raw(host: str, port: int, data: bytes, timeout: float = 5.0) -> bytes:

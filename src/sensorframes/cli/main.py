@@ -4,7 +4,8 @@ Subcommands: ``orient`` (a log's orientation: VQF fusion with a gyroscope, the e
 ``inspect`` (a log's units and conventions told from its data), ``calibrate`` (the magnetometer's
 hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML page of a log),
 ``convert`` (re-express orientation columns in another frame, convention or representation),
-``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
+``figures`` (the note's sweep figures), ``plot`` (time series of an ``orient`` output) and ``listen``
+(a live stream's orientation as it comes: Sensor Logger's HTTP push, MAVLink over UDP).
 
 Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
 usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143

@@ -32,12 +32,13 @@ def open_source(url: str):
         host, port = _host_port(rest, url)
         return PushSource(host, port)
     if scheme == "mavlink":
-        from .live_mavlink import MavlinkSource
-
         kind, _, address = rest.partition(":")
         if kind != "udp":
             raise UsageError(f"{url!r}: MAVLink is read over UDP: mavlink://udp:HOST:PORT")
-        return MavlinkSource(*_host_port(address, url))
+        host, port = _host_port(address, url)
+        from .live_mavlink import MavlinkSource
+
+        return MavlinkSource(host, port)
     raise UsageError(f"{url!r}: unknown live source {scheme!r}; sensor-logger://HOST:PORT or mavlink://udp:HOST:PORT")
 
 

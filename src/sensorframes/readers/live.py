@@ -163,6 +163,9 @@ class Aligner:
 
     def __init__(self, plan: StreamPlan, max_lag: int):
         self.plan, self.max_lag = plan, max_lag
+        self.width = {k: len(names) for k, names in plan.columns.items()}
+        if plan.added:
+            self.width[plan.added] = self.width[plan.clock]
         self.times: dict[str, list] = {}
         self.values: dict[str, list] = {}
         self.last: int | None = None  # the last stamp written
@@ -179,7 +182,7 @@ class Aligner:
 
     def _arrays(self, key: str) -> tuple[np.ndarray, np.ndarray]:
         t = np.asarray(self.times.get(key, []), dtype=np.int64)
-        v = np.asarray(self.values.get(key, []), dtype=np.float64).reshape(len(t), -1)
+        v = np.asarray(self.values.get(key, []), dtype=np.float64).reshape(len(t), self.width[key])
         order = np.argsort(t, kind="stable")
         t, v = t[order], v[order]
         self.times[key], self.values[key] = list(t), [tuple(r) for r in v]

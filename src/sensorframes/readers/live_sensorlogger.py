@@ -195,6 +195,7 @@ class PushSource:
     port: int
     server: PushServer | None = None
     thread: threading.Thread | None = None
+    final_counts: dict = dataclasses.field(default_factory=dict)  # the server's, once it is closed
 
     @property
     def label(self) -> str:
@@ -225,12 +226,13 @@ class PushSource:
 
     @property
     def counts(self) -> dict[str, int]:
-        return dict(self.server.counts) if self.server else {}
+        return dict(self.server.counts) if self.server else dict(self.final_counts)
 
     def close(self) -> None:
         if self.server is not None:
             self.server.shutdown()
             self.server.server_close()
+            self.final_counts = dict(self.server.counts)
             self.server = None
 
     def plan(self, seen: set[str]) -> StreamPlan:
