@@ -211,7 +211,7 @@ def test_a_stream_that_stops_does_not_hold_the_rows_back():
 class QueueSource:
     """A live source without a network: packets put in its queue by hand."""
 
-    label, time_unit, counts = "test://", "ns", {}
+    label, time_unit, counts, clocks = "test://", "ns", {}, ("accel",)
 
     def __init__(self, packets):
         import queue

@@ -35,7 +35,7 @@ PROG = "sensorframes listen"
 _EPILOG = """\
 examples:
   sensorframes listen sensor-logger://0.0.0.0:8000 -o phone.csv
-      # in Sensor Logger: Settings > Data Streaming > HTTP Push, URL http://THIS-COMPUTER'S-IP:8000/
+      # in Sensor Logger (gear icon on the Logger page): HTTP Push to http://THIS-COMPUTER'S-IP:8000/
   sensorframes listen sensor-logger://127.0.0.1:8000 --duration 60 --max-rows 6000
   sensorframes listen mavlink://udp:127.0.0.1:14550 -o drone.csv     # needs the mavlink extra
 

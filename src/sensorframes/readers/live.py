@@ -321,7 +321,7 @@ class LiveStream:
             self._take(p)
 
     def _settled(self, final: bool) -> bool:
-        clock_key = "accel" if "accel" in self.early else "linear" if "linear" in self.early else None
+        clock_key = next((k for k in self.source.clocks if k in self.early), None)
         stamps = sorted(t for t, _ in self.early.get(clock_key, ())) if clock_key else []
         if final:
             return len(stamps) >= 3

@@ -1,6 +1,7 @@
 """Sensor Logger's HTTP push, live: a small HTTP server the app posts its readings to.
 
-The app (Settings > Data Streaming > HTTP Push, its URL ``http://HOST:PORT/``) POSTs JSON messages
+The app (the gear icon on its Logger page: HTTP Push, to ``http://HOST:PORT/``; its documentation,
+awesome-sensor-logger's PUSHING.md) POSTs JSON messages, once every batch period,
 ``{"messageId": int, "sessionId": str, "deviceId": str, "payload": [{"name": str, "time": int,
 "values": {...}}, ...]}``: ``time`` in ns since the Unix epoch, ``values`` ``{x, y, z}`` for the
 vector sensors and ``{qw, qx, qy, qz, roll, pitch, yaw}`` for ``orientation``; several sensors and
@@ -196,6 +197,7 @@ class PushSource:
     server: PushServer | None = None
     thread: threading.Thread | None = None
     final_counts: dict = dataclasses.field(default_factory=dict)  # the server's, once it is closed
+    clocks = ("accel", "linear")  # the streams whose stamps can be the rows, in order of preference
 
     @property
     def label(self) -> str:
