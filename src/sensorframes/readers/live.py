@@ -166,13 +166,16 @@ class Aligner:
         self.width = {k: len(names) for k, names in plan.columns.items()}
         if plan.added:
             self.width[plan.added] = self.width[plan.clock]
+        # each stream: its samples so far, sorted (arrays), and those added since (lists, sorted when next read)
+        self.sorted: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.times: dict[str, list] = {}
         self.values: dict[str, list] = {}
         self.last: int | None = None  # the last stamp written
         self.late = 0
+        self.read = {plan.clock, *plan.waited}  # the streams kept
 
     def add(self, key: str, t: int, values: tuple) -> None:
-        if key != self.plan.clock and key not in self.plan.waited:
+        if key not in self.read:
             return
         if key == self.plan.clock and self.last is not None and t <= self.last:
             self.late += 1  # its row is written already
@@ -181,11 +184,16 @@ class Aligner:
         self.values.setdefault(key, []).append(values)
 
     def _arrays(self, key: str) -> tuple[np.ndarray, np.ndarray]:
-        t = np.asarray(self.times.get(key, []), dtype=np.int64)
-        v = np.asarray(self.values.get(key, []), dtype=np.float64).reshape(len(t), self.width[key])
-        order = np.argsort(t, kind="stable")
-        t, v = t[order], v[order]
-        self.times[key], self.values[key] = list(t), [tuple(r) for r in v]
+        width = self.width[key]
+        t, v = self.sorted.get(key, (np.zeros(0, dtype=np.int64), np.zeros((0, width))))
+        if self.times.get(key):
+            t = np.concatenate([t, np.asarray(self.times[key], dtype=np.int64)])
+            v = np.concatenate([v, np.asarray(self.values[key], dtype=np.float64).reshape(-1, width)])
+            self.times[key], self.values[key] = [], []
+            if np.any(np.diff(t) < 0):  # a sample came out of order: a stable sort keeps equal stamps in order
+                order = np.argsort(t, kind="stable")
+                t, v = t[order], v[order]
+            self.sorted[key] = (t, v)
         return t, v
 
     def rows(self, final: bool = False, consume: bool = True) -> dict[str, np.ndarray] | None:
@@ -222,11 +230,11 @@ class Aligner:
 
     def _consume(self, last: int, n: int, streams: dict) -> None:
         self.last = int(last)
-        key = self.plan.clock
-        self.times[key], self.values[key] = self.times[key][n:], self.values[key][n:]
-        for k, (ts, _) in streams.items():
+        t, v = self.sorted[self.plan.clock]
+        self.sorted[self.plan.clock] = (t[n:], v[n:])
+        for k, (ts, vs) in streams.items():
             keep = max(int(np.searchsorted(ts, last, side="right")) - 1, 0)  # the sample before the next row too
-            self.times[k], self.values[k] = self.times[k][keep:], self.values[k][keep:]
+            self.sorted[k] = (ts[keep:], vs[keep:])
 
 
 @dataclasses.dataclass

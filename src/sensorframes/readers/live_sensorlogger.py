@@ -94,12 +94,16 @@ def _sample(entry: dict, key: str, names: tuple[str, ...]):
     t, values = entry.get("time"), entry.get("values")
     if isinstance(t, str) and t.isdigit():
         t = int(t)
-    if isinstance(t, bool) or not isinstance(t, int) or not isinstance(values, dict):
+    if type(t) is not int or not isinstance(values, dict):
         return None
-    v = [values.get(n) for n in names]
-    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v):
+    try:
+        v = tuple([float(values[n]) for n in names])
+    except (KeyError, TypeError, ValueError):
         return None
-    return key, t, tuple(float(x) for x in v)
+    # float() takes True and "1.5" too: only JSON numbers are readings
+    if not all(type(values[n]) in (int, float) for n in names) or not all(map(math.isfinite, v)):
+        return None
+    return key, t, v
 
 
 class _Handler(http.server.BaseHTTPRequestHandler):
