@@ -66,6 +66,8 @@ def add_parser(sub, orient_options, orient_outputs) -> None:
     p.add_argument("--continuous", action="store_true", help="continuous angle traces (no wrap-around jumps)")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (wall clock)")
     p.add_argument("--max-rows", type=int, metavar="N", help="stop after exactly N rows")
+    p.add_argument("--view", metavar="HOST:PORT", help="also serve a live page there (heading, tilt, roll, pitch, "
+                   "the 3D device, the last 30 s), e.g. 127.0.0.1:8050; it loads nothing from the network")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary (the listening line is still printed)")
 
 
@@ -126,6 +128,7 @@ def run_listen(args) -> int:
     _check(args)
     out = _Out(args)
     source = open_source(args.input)
+    view = _view(args, source)
     started = time.monotonic()
     end = None if args.duration is None else started + args.duration
 
@@ -138,16 +141,22 @@ def run_listen(args) -> int:
             source.start()
             where = f" (in Sensor Logger, HTTP push to {source.url})" if hasattr(source, "url") else ""
             _say(f"{PROG}: listening on {source.label}{where}")
+            if view is not None:
+                view.label = source.label  # its port, now that it is bound
+                view.start()
+                _say(f"{PROG}: live page at {view.url}")
             stream = LiveStream(source)
             window = stream.window(stopped)
             spec = summary = None
             if window is not None:
                 spec = dataclasses.replace(orient_spec(args, window), mag_cal_file=None)  # nothing to score it on
                 _warn(spec.notes)
-                summary = _stream(args, spec, stream, out, stopped)
+                summary = _stream(args, spec, stream, out, stopped, view)
         finally:
             out.close()
             source.close()
+            if view is not None:
+                view.close()
             signum = interrupts.taken()  # stopped cleanly: the run ends with 0
     if not args.quiet:
         with contextlib.suppress(OSError):
@@ -155,7 +164,21 @@ def run_listen(args) -> int:
     return 0
 
 
-def _stream(args, spec, stream, out: _Out, stopped) -> Summary:
+def _view(args, source):
+    """The live page of ``--view HOST:PORT`` (not started), or None."""
+    if args.view is None:
+        return None
+    from ..frames import frame
+    from ..report.live_view import LiveView
+
+    host, _, port = args.view.rpartition(":")
+    if not host or not port.isdigit() or int(port) > 65535:
+        raise UsageError(f"--view takes HOST:PORT (e.g. 127.0.0.1:8050), got {args.view!r}")
+    return LiveView(host.strip("[]"), int(port), frame_axes=frame(args.frame).axes, time_unit=source.time_unit,
+                    label=source.label)
+
+
+def _stream(args, spec, stream, out: _Out, stopped, view=None) -> Summary:
     from .run import to_table
 
     summary = Summary(files=1)
@@ -169,6 +192,8 @@ def _stream(args, spec, stream, out: _Out, stopped) -> Summary:
         if table.num_rows:
             summary.update(result, spec.time_column)
             out.write(table)
+            if view is not None:
+                view.publish(result, spec.time_column)
     summary.notes = spec.summary_lines(state)
     return summary
 
