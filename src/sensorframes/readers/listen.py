@@ -9,6 +9,7 @@ the same rows as ``orient`` of the same data read from a file.
 
 from __future__ import annotations
 
+import datetime
 import time as clock
 from collections.abc import Callable, Iterator
 
@@ -52,7 +53,9 @@ def _host_port(text: str, url: str) -> tuple[str, int]:
 def listen(source: str, *, duration: float | None = None, max_rows: int | None = None, frame: str = "ned",
            method: str | None = None, continuous: bool = False, lpf: float | None = None, mag_cal=None,
            declination: float | None = None, linear_acceleration: bool = False, vqf_state: bool = False,
-           axes: str | None = None, accel_sign: str | None = None, location: tuple[float, ...] | None = None,
+           axes: str | None = None, accel_sign: str | None = None, accel_units: str | None = None,
+           gyro_units: str | None = None, mag_units: str | None = None, mag_axes: str | None = None,
+           location: tuple[float, ...] | None = None, date: datetime.date | str | None = None,
            on_start: Callable[[object], None] | None = None, stop: Callable[[], bool] | None = None
            ) -> Iterator[OrientationTable]:
     """Orientation batches of a live source as they stream (see the module notes).
@@ -60,7 +63,9 @@ def listen(source: str, *, duration: float | None = None, max_rows: int | None =
     ``source``: ``"sensor-logger://HOST:PORT"`` (an HTTP server for the app's push; port 0: a free one)
     or ``"mavlink://udp:HOST:PORT"``. ``duration`` (s, wall clock) and ``max_rows`` (exactly that many
     rows) end it, as does ``stop()`` returning True; the other keywords are those of
-    :meth:`sensorframes.Recording.orient` and :func:`sensorframes.read_log`. ``on_start(source)`` is
+    :meth:`sensorframes.Recording.orient` (the orientation) and :func:`sensorframes.read_log` (what the
+    stream's own convention does not say, or overriding it: ``accel_sign="gravity"`` for an iOS phone
+    that does not standardise). The first rows wait until the sample rate can be read. ``on_start(source)`` is
     called once it listens (``source.url``: where to send). Each batch is an
     :class:`~sensorframes.log.recording.OrientationTable` with the columns ``orient`` writes.
     """
@@ -83,7 +88,9 @@ def listen(source: str, *, duration: float | None = None, max_rows: int | None =
         if win is None:
             return
         where = None if location is None else (tuple(float(v) for v in location) + (0.0,))[:3]
-        given = Given(axes=axes, accel_sign=accel_sign, location=where)
+        when = datetime.date.fromisoformat(date) if isinstance(date, str) else date
+        given = Given(axes=axes, accel_sign=accel_sign, accel_units=accel_units, gyro_units=gyro_units,
+                      mag_units=mag_units, mag_axes=mag_axes, location=where, date=when)
         conv = settle_conventions(win.facts(given), given, win.sample(win.layout, given), label=live.label)
         settings = Recording(conv, win.columns, live.label).orient_settings(
             frame=frame, method=method, continuous=continuous, lpf=lpf, mag_cal=mag_cal, declination=declination,
