@@ -56,6 +56,7 @@ def test_highres_imu_replay_agrees_with_the_ulog():
         if ready.wait(WAIT_S):
             with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
                 s.sendto(b"\xfd\x09garbage that is no MAVLink frame", ("127.0.0.1", box["port"]))
+                s.sendto(datagrams[5][:30], ("127.0.0.1", box["port"]))  # a frame cut short: its datagram only
                 for k, d in enumerate(datagrams):
                     s.sendto(d, ("127.0.0.1", box["port"]))
                     if k % 50 == 0:
@@ -73,7 +74,7 @@ def test_highres_imu_replay_agrees_with_the_ulog():
     assert list(live)[0] == "time_usec"
     assert list(live)[1:] == list(ref.columns)[1:]  # the columns orient writes for the ULog, time renamed
     assert np.allclose(live["declination"], ref["declination"])  # GPS and date as the log's own
-    assert np.array_equal(live["time_usec"], ref["timestamp"])
+    assert np.array_equal(live["time_usec"], ref["timestamp"])  # every row: none lost after the cut frame
     late = live["time_usec"] >= live["time_usec"][0] + 1_000_000
     assert late.sum() > 300
     assert np.nanmax(np.abs(live["tilt"] - ref["tilt"])[late]) < 0.1

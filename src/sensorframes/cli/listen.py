@@ -184,11 +184,12 @@ def _stream(args, spec, stream, out: _Out, stopped, view=None) -> Summary:
     summary = Summary(files=1)
     state = None
     for batch in stream.batches(stopped):
+        if args.max_rows is not None:  # the rows beyond N are not even fused: the summary is of the N
+            batch = {k: v[: max(args.max_rows - out.rows, 0)] for k, v in batch.items()}
+            if not len(batch[spec.time_column]):
+                continue
         result, state = spec.chunk(batch, state)
         table = to_table(result)
-        if args.max_rows is not None:
-            table = table.slice(0, max(args.max_rows - out.rows, 0))
-            result = {k: v[: table.num_rows] for k, v in result.items()}
         if table.num_rows:
             summary.update(result, spec.time_column)
             out.write(table)

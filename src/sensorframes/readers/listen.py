@@ -98,9 +98,11 @@ def listen(source: str, *, duration: float | None = None, max_rows: int | None =
         passthrough = (conv.time,) + (conv.gyro.columns if conv.gyro else ())
         state = OrientState()
         for batch in stream.batches(stopped):
+            if max_rows is not None:  # the rows beyond max_rows are not fused
+                batch = {k: v[: max_rows - written[0]] for k, v in batch.items()}
+                if not len(batch[conv.time]):
+                    continue
             out, state = orient_block(conv, settings, batch, state, passthrough)
-            if max_rows is not None:
-                out = {k: np.asarray(v)[: max_rows - written[0]] for k, v in out.items()}
             n = len(out[conv.time])
             if n:
                 written[0] += n

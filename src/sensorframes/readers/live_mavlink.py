@@ -42,14 +42,20 @@ EPOCH_US = 10 ** 15
 MAX_QUEUED = 65536
 
 
-def _parser():
+def _dialect():
     try:
         from pymavlink.dialects.v20 import common
     except ImportError:
         raise UsageError("mavlink:// needs pymavlink: pip install 'sensorframes[mavlink]'") from None
-    mav = common.MAVLink(None)
+    return common
+
+
+def _parse(dialect, data: bytes) -> list:
+    """The messages of one datagram. A datagram holds whole frames, so each gets a parser of its own
+    (10 us): a frame cut short is bad data of its datagram alone, never glued onto the next one's."""
+    mav = dialect.MAVLink(None)
     mav.robust_parsing = True  # bad bytes become MAVLink_bad_data messages, never an exception
-    return mav
+    return mav.parse_buffer(data) or []
 
 
 @dataclasses.dataclass
@@ -83,7 +89,7 @@ class MavlinkSource:
         self.tally[what] = self.tally.get(what, 0) + n
 
     def start(self) -> None:
-        mav = _parser()
+        dialect = _dialect()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind((self.host, self.port))
@@ -93,10 +99,10 @@ class MavlinkSource:
         self.port = self.sock.getsockname()[1]
         self.sock.settimeout(0.1)  # the loop looks at its stop flag this often
         self.running.set()
-        self.thread = threading.Thread(target=self._run, args=(mav,), name="sensorframes-mavlink", daemon=True)
+        self.thread = threading.Thread(target=self._run, args=(dialect,), name="sensorframes-mavlink", daemon=True)
         self.thread.start()
 
-    def _run(self, mav) -> None:
+    def _run(self, dialect) -> None:
         while self.running.is_set():
             try:
                 data, _ = self.sock.recvfrom(65535)
@@ -105,7 +111,7 @@ class MavlinkSource:
             except OSError:
                 break
             try:
-                decoded = mav.parse_buffer(data) or []
+                decoded = _parse(dialect, data)
             except Exception:  # noqa: BLE001 - a datagram pymavlink cannot decode is counted, never raised
                 self._count("bad")
                 continue
