@@ -1,4 +1,5 @@
-"""A loopback sender for the live tests: a Sensor Logger export replayed as the app's HTTP push.
+"""Loopback senders for the live tests: a Sensor Logger export replayed as the app's HTTP push, a PX4
+log as MAVLink datagrams.
 
 The export's CSV files are read with the ``csv`` module (not the package's readers); every sample
 becomes a push entry ``{name, time, values}``, all sensors interleaved in time order, several per
@@ -9,10 +10,13 @@ message; some neighbouring messages are swapped (out of order). Messages are pos
 from __future__ import annotations
 
 import csv
+import datetime
 import http.client
 import json
 import socket
 from pathlib import Path
+
+import numpy as np
 
 DATA = Path(__file__).resolve().parent / "data" / "layouts"
 EXPORT = DATA / "sensor_logger"
@@ -93,3 +97,27 @@ def raw(host: str, port: int, data: bytes, timeout: float = 5.0) -> bytes:
                 break
             got += part
         return got
+
+
+def highres_imu(rec) -> list[bytes]:
+    """A PX4 recording (``sensorframes.read_log`` of a ULog) as MAVLink datagrams packed by pymavlink:
+    SYSTEM_TIME (its date), GPS_RAW_INT (its place), then every row as one HIGHRES_IMU (m/s^2, rad/s,
+    gauss; body FRD)."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    c = rec.columns
+    lat, lon, _ = rec.conventions.position.value
+    day = rec.conventions.date.value
+    unix_us = int(datetime.datetime(day.year, day.month, day.day, 12, tzinfo=datetime.timezone.utc).timestamp() * 1e6)
+    t0 = int(c["timestamp"][0])
+    out = [mavlink.MAVLink_system_time_message(unix_us, t0 // 1000).pack(mav),
+           mavlink.MAVLink_gps_raw_int_message(t0, 3, round(lat * 1e7), round(lon * 1e7), 400000, 100, 100, 0, 0,
+                                               9).pack(mav)]
+    for k, t in enumerate(np.asarray(c["timestamp"])):
+        acc = [float(c[f"accelerometer_m_s2[{j}]"][k]) for j in range(3)]
+        gyr = [float(c[f"gyro_rad[{j}]"][k]) for j in range(3)]
+        mag = [float(c[f"magnetometer_ga[{j}]"][k]) for j in range(3)]
+        msg = mavlink.MAVLink_highres_imu_message(int(t), *acc, *gyr, *mag, 1013.0, 0.0, 0.0, 20.0, 0x1FF, 0)
+        out.append(msg.pack(mav))
+    return out

@@ -62,8 +62,8 @@ def table(text: str) -> tuple[list[str], dict[str, np.ndarray]]:
     header, body = rows[0], rows[1:]
     assert all(len(r) == len(header) for r in body), "a line cut short"
     def value(text: str, name: str):
-        if name == "time":
-            return int(text)  # epoch ns: exact
+        if name in ("time", "time_usec"):
+            return int(text)  # exact
         return text == "true" if text in ("true", "false") else float(text)
 
     cols = {h: np.array([value(r[k], h) for r in body]) for k, h in enumerate(header)}
@@ -159,3 +159,27 @@ def test_json_of_a_message_round_trips():
     m = livesender.messages()[0]
     assert set(m) == {"messageId", "sessionId", "deviceId", "payload"}
     assert json.loads(json.dumps(m))["payload"][0]["name"] == "location"
+
+
+def test_mavlink_max_rows(tmp_path):
+    pytest.importorskip("pymavlink")
+    import socket
+
+    import sensorframes as sf
+
+    ulog = livesender.DATA / "px4_new.ulg"
+    datagrams = livesender.highres_imu(sf.read_log(ulog))
+    proc = subprocess.Popen([sys.executable, "-m", "sensorframes.cli", "listen", "mavlink://udp:127.0.0.1:0",
+                             "--max-rows", "120", "--duration", str(LIMIT_S)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    port = int(re.search(r"127\.0\.0\.1:(\d+)", proc.stderr.readline()).group(1))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for k, d in enumerate(datagrams):
+            s.sendto(d, ("127.0.0.1", port))
+            if k % 50 == 0:
+                time.sleep(0.005)  # a breath now and then: loopback UDP drops nothing then
+    code, out, err = finish(proc)
+    assert code == 0, err
+    header, cols = table(out)
+    assert header[0] == "time_usec" and "true_heading" in header
+    assert len(cols["time_usec"]) == 120

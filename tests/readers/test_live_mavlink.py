@@ -7,42 +7,22 @@ messages are packed by pymavlink itself.
 
 from __future__ import annotations
 
-import datetime
 import socket
 import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
+from livesender import highres_imu
 
 import sensorframes as sf
 
 pytest.importorskip("vqf")
 pytest.importorskip("pyulog")
-mavlink = pytest.importorskip("pymavlink.dialects.v20.common")
+pytest.importorskip("pymavlink")
 
 ULOG = Path(__file__).resolve().parents[1] / "data" / "layouts" / "px4_new.ulg"
 WAIT_S = 20.0
-
-
-def highres_imu(rec) -> list[bytes]:
-    """Every row of a PX4 recording as one HIGHRES_IMU datagram (m/s^2, rad/s, gauss; body FRD)."""
-    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    c = rec.columns
-    lat, lon, _ = rec.conventions.position.value
-    day = rec.conventions.date.value
-    unix_us = int(datetime.datetime(day.year, day.month, day.day, 12, tzinfo=datetime.timezone.utc).timestamp() * 1e6)
-    t0 = int(c["timestamp"][0])
-    out = [mavlink.MAVLink_system_time_message(unix_us, t0 // 1000).pack(mav),
-           mavlink.MAVLink_gps_raw_int_message(t0, 3, round(lat * 1e7), round(lon * 1e7), 400000, 100, 100, 0, 0,
-                                               9).pack(mav)]
-    for k, t in enumerate(np.asarray(c["timestamp"])):
-        acc = [float(c[f"accelerometer_m_s2[{j}]"][k]) for j in range(3)]
-        gyr = [float(c[f"gyro_rad[{j}]"][k]) for j in range(3)]
-        mag = [float(c[f"magnetometer_ga[{j}]"][k]) for j in range(3)]
-        msg = mavlink.MAVLink_highres_imu_message(int(t), *acc, *gyr, *mag, 1013.0, 0.0, 0.0, 20.0, 0x1FF, 0)
-        out.append(msg.pack(mav))
-    return out
 
 
 def test_highres_imu_replay_agrees_with_the_ulog():
