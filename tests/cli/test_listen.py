@@ -183,3 +183,11 @@ def test_mavlink_max_rows(tmp_path):
     header, cols = table(out)
     assert header[0] == "time_usec" and "true_heading" in header
     assert len(cols["time_usec"]) == 120
+
+
+def test_mavlink_without_pymavlink_exits_3_naming_the_extra(capsys, monkeypatch):
+    for name in ("pymavlink", "pymavlink.dialects", "pymavlink.dialects.v20", "pymavlink.dialects.v20.common"):
+        monkeypatch.setitem(sys.modules, name, None)  # as on a machine without it
+    code, _, err = run_cli(["listen", "mavlink://udp:127.0.0.1:0", "--duration", "0.2"], capsys)
+    assert code == 3, err
+    assert 'pip install "sensorframes[mavlink]"' in err

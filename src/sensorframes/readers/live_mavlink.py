@@ -46,7 +46,7 @@ def _dialect():
     try:
         from pymavlink.dialects.v20 import common
     except ImportError:
-        raise UsageError("mavlink:// needs pymavlink: pip install 'sensorframes[mavlink]'") from None
+        raise ImportError('reading MAVLink (mavlink://) needs pymavlink: pip install "sensorframes[mavlink]"') from None
     return common
 
 
