@@ -12,8 +12,8 @@ The sensor names are those of the app's export files, in lower case, and mean wh
 excludes it, so ``gravity`` is summed onto it (interpolated onto its stamps) and the accelerometer
 alone is refused. The push is the app's standardised convention (Android's: the applied force,
 acceleration-positive), so no flag is needed; the table it makes has the columns and facts of a
-Sensor Logger export read from files (:func:`.merge.layout_facts`): ENU device axes, m/s^2, rad/s,
-uT, ``time`` in ns since the epoch.
+Sensor Logger export read from files (its layout, :data:`.layouts.LAYOUTS`' ``sensor-logger``): ENU
+device axes, m/s^2, rad/s, uT, ``time`` in ns since the epoch.
 
 Every request is answered: 200 (exactly; the app counts any other code as a failure) for a message
 taken, 4xx for a malformed, oversized or unlengthed one, and the server goes on; nothing is printed
@@ -32,8 +32,8 @@ import threading
 
 from ..errors import DataError, UsageError
 from ..log.conventions import LayoutFacts
+from .layouts import header_facts
 from .live import Packet, StreamPlan
-from .merge import layout_facts
 
 SCHEME = "sensor-logger"
 MAX_BODY_BYTES = 8 << 20
@@ -263,11 +263,13 @@ class PushSource:
                           time="time", notes=tuple(notes))
 
     def facts(self, plan: StreamPlan, location: tuple[float, float] | None) -> LayoutFacts:
-        """The facts of the table ``plan`` makes: an export's (:func:`.merge.layout_facts`), acceleration-positive."""
-        names = {c: None for cols in plan.columns.values() for c in cols}
-        meta = {"location": location} if location is not None else {}
+        """The facts of the table ``plan`` makes: what Sensor Logger's layout states of an export's merged
+        columns (:func:`.layouts.header_facts`: ENU device axes, the units in the names, the quaternion
+        columns), its ``time`` in ns since the epoch, acceleration-positive (the push's convention)."""
+        names = [c for cols in plan.columns.values() for c in cols] + [plan.time]
         said = {"accel_sign": SIGN_WHY}
         if location is not None:
             said["location"] = "Sensor Logger's location stream (median of the fixes before the first row)"
-        return dataclasses.replace(layout_facts(names, meta), name="sensor-logger push", accel_sign="acceleration",
+        return dataclasses.replace(header_facts(names, self.label, require=("accel",)), name="sensor-logger push",
+                                   time_unit="ns", accel_sign="acceleration", location=location,
                                    from_metadata=said)

@@ -249,7 +249,7 @@ def _merged(files: dict[str, _Member], label: str):
         up = _sign_from_orientation(files, acc, label)
         if up is not None:
             evidence["accel_sign"] = up
-    facts = dataclasses.replace(layout_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
+    facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
     return pa.table(cols), notes, meta, facts
 
 
@@ -328,11 +328,7 @@ def _sign_from_orientation(files: dict[str, _Member], acc: dict[str, np.ndarray]
                 f"Orientation.csv's vertical against {which} ({100 * share:.0f}% of {int(ok.sum())} samples)")
 
 
-def layout_facts(cols: dict, meta: dict) -> LayoutFacts:
-    """What a Sensor Logger table says of itself: the merged columns ``cols`` holds (named as
-    :func:`read_sensor_logger` names them), their units (m/s^2, rad/s, uT), the phone's ENU axes, the
-    ``time`` column in ns since the epoch and ``meta["location"]``; the sign is left to the caller (it
-    differs by platform). The live HTTP push (:mod:`.live_sensorlogger`) states its table with it too."""
+def _facts(cols: dict, meta: dict) -> LayoutFacts:
     columns = {"accel": tuple(f"TotalAcceleration {c} (m/s^2)" for c in "xyz")}
     units = {"accel": "m/s^2"}
     for name, (sensor, unit) in SENSORS.items():
