@@ -20,7 +20,7 @@ from ..log import settle
 from ..orient.block import HEADING_COLUMNS, ORIENT_COLUMNS
 from ..readers.log import LogSource
 from ..readers.read import MAX_LINE_BYTES, Reader
-from . import interrupts
+from . import exports, interrupts
 from .convert import convert_layout, settled_source_convention
 from .orient import orient_spec
 from .run import process_file
@@ -53,7 +53,7 @@ def _orient(args, source: LogSource):
     named = [args.time] if args.time else []
     named += [c.strip() for c in args.gyro.split(",")] if args.gyro else []
     _refuse_clashes(named, ORIENT_COLUMNS + HEADING_COLUMNS, source.label)  # bad usage before the data
-    return orient_spec(args, source)
+    return exports.wrap(args, orient_spec(args, source))  # an MCAP or ROS 2 bag output: its readings too
 
 
 def _convert(args, source: LogSource):
@@ -203,6 +203,9 @@ def open_reader(path: Path, label: str, **kw) -> Reader:
 def _sink(args, inputs: Sequence[Path]) -> AtomicOutput:
     """OUTPUT (atomic), a device or FIFO given as OUTPUT, or stdout (no ``-o``, or ``-o -``; both spooled
     and copied at the end)."""
+    export = exports.sink(args, inputs)  # an MCAP or ROS 2 bag output, else None
+    if export is not None:
+        return export
     if is_stdout(args.output):
         return AtomicOutput(None, stream=stdout_stream())
     out = check_output(args.output, inputs, args.overwrite)
