@@ -9,7 +9,8 @@ hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML p
 
 Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
 usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143
-terminated (SIGTERM; ``listen`` is stopped by either, with 0 and its output complete), 141 stdout closed by its reader (broken pipe), 3 an optional package the run
+terminated (SIGTERM; ``listen`` is stopped by either, with 0 and its output complete), 141 stdout
+closed by its reader (broken pipe), 3 an optional package the run
 needs is not installed (the message names the extra; a package for something not asked for, such as
 the field model of a true north the log's own place would give, is a note instead). Errors go to stderr as one line
 naming the file, line and column. Outputs are written to a temporary file beside the destination
