@@ -4,11 +4,13 @@ Subcommands: ``orient`` (a log's orientation: VQF fusion with a gyroscope, the e
 ``inspect`` (a log's units and conventions told from its data), ``calibrate`` (the magnetometer's
 hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML page of a log),
 ``convert`` (re-express orientation columns in another frame, convention or representation),
-``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
+``figures`` (the note's sweep figures), ``plot`` (time series of an ``orient`` output) and ``listen``
+(a live stream's orientation as it comes: Sensor Logger's HTTP push, MAVLink over UDP).
 
 Exit codes: 0 success, 1 bad data (malformed row, truncated or empty file) or a failed write, 2 bad
 usage (unknown option or layout, missing input, refused output), 130 interrupted (SIGINT), 143
-terminated (SIGTERM), 141 stdout closed by its reader (broken pipe), 3 an optional package the run
+terminated (SIGTERM; ``listen`` is stopped by either, with 0 and its output complete), 141 stdout
+closed by its reader (broken pipe), 3 an optional package the run
 needs is not installed (the message names the extra; a package for something not asked for, such as
 the field model of a true north the log's own place would give, is a note instead). Errors go to stderr as one line
 naming the file, line and column. Outputs are written to a temporary file beside the destination
@@ -236,7 +238,7 @@ def _run_table(args) -> int:
 
 
 RUNNERS = {"orient": _run_table, "convert": _run_table, "calibrate": commands.run_calibrate,
-           "report": commands.run_report,
+           "report": commands.run_report, "listen": commands.run_listen,
            "figures": commands.run_figures, "inspect": commands.run_inspect, "plot": commands.run_plot}
 """The run function of each command."""
 

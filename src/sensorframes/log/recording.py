@@ -269,20 +269,36 @@ class Recording:
 
         The table's ``notes`` say what was decided; its warnings are issued as Python warnings too.
         """
-        planned = self.plan(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
-                            mag_cal=mag_cal, declination=declination, date=date,
-                            linear_acceleration=linear_acceleration, vqf_state=vqf_state)
-        settings, notes = planned.settings, ()
-        if planned.mag_cal_auto:
-            cal, notes = self._fit_auto(planned.conventions, planned.evidence_rate)
-            settings = dataclasses.replace(settings, mag_cal=cal)
-        notes = north_notes(planned.north) + notes
+        planned, settings, notes = self._planned(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz,
+                                                 lpf=lpf, mag_cal=mag_cal, declination=declination, date=date,
+                                                 linear_acceleration=linear_acceleration, vqf_state=vqf_state)
         issue(notes)
         conv = planned.conventions
         passthrough = ((conv.time,) if conv.time else ()) + (conv.gyro.columns if conv.gyro else ())
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, settings.method,
                                 notes=notes, settings=settings)
+
+    def orient_settings(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
+                        rate_hz: float | None = None, lpf: float | None = None,
+                        mag_cal: MagCalibration | str | None = None, declination: float | None = None,
+                        date: datetime.date | str | None = None, linear_acceleration: bool = False,
+                        vqf_state: bool = False) -> OrientSettings:
+        """How :meth:`orient` orients this recording (its keywords, the same plan): the method, the rate (Hz,
+        from the time column unless given), the declination (deg), the calibration (``"auto"``: fitted); a
+        live stream's first rows settle its batches so."""
+        return self._planned(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
+                             mag_cal=mag_cal, declination=declination, date=date,
+                             linear_acceleration=linear_acceleration, vqf_state=vqf_state)[1]
+
+    def _planned(self, **asked: Any) -> tuple[Plan, OrientSettings, tuple[Note, ...]]:
+        """(the plan, its settings with the calibration ``"auto"`` kept, what was decided as notes)."""
+        planned = self.plan(**asked)
+        settings, notes = planned.settings, ()
+        if planned.mag_cal_auto:
+            cal, notes = self._fit_auto(planned.conventions, planned.evidence_rate)
+            settings = dataclasses.replace(settings, mag_cal=cal)
+        return planned, settings, north_notes(planned.north) + notes
 
 
 def sensor_line(sensor) -> str:
