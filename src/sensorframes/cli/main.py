@@ -22,6 +22,7 @@ from collections.abc import Sequence
 
 from ..errors import DataError, UsageError
 from . import commands, interrupts
+from .compare import run_compare
 from .messages import one_line
 from .parser import build_parser
 
@@ -54,7 +55,7 @@ def _preload(args) -> None:
     # the first Arrow scalar (``pc.fill_null`` in every CSV block) imports pandas through pyarrow's
     # pandas shim when pandas is installed (0.3-1 s): here, not where an interrupt may land in it
     pyarrow.scalar(0.0)
-    if command in ("orient", "convert", "calibrate", "inspect"):
+    if command in ("orient", "convert", "calibrate", "inspect", "compare"):
         import pyarrow.compute  # noqa: F401
         import pyarrow.csv  # noqa: F401
         import pyarrow.parquet  # noqa: F401
@@ -65,7 +66,7 @@ def _preload(args) -> None:
         "".encode("utf-8-sig")  # the header's codec, looked up (imported) on first use
 
         wanted = []  # the engines this run may call (each costs 50-100 ms to import)
-        if command == "orient" and getattr(args, "method", None) != "ecompass":
+        if command in ("orient", "compare") and getattr(args, "method", None) != "ecompass":
             wanted.append("vqf")
         if command == "orient" and (getattr(args, "location", None) or getattr(args, "date", None)):
             wanted.append("wmm")
@@ -231,7 +232,7 @@ def _run_table(args) -> int:
 
 
 RUNNERS = {"orient": _run_table, "convert": _run_table, "calibrate": commands.run_calibrate,
-           "report": commands.run_report,
+           "report": commands.run_report, "compare": run_compare,
            "figures": commands.run_figures, "inspect": commands.run_inspect, "plot": commands.run_plot}
 """The run function of each command."""
 

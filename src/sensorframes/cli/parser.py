@@ -245,6 +245,30 @@ def _report_parser(sub) -> None:
     r.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
 
 
+def _compare_parser(sub) -> None:
+    """The ``compare`` sub-command's arguments: ``orient``'s input and convention flags, and the estimate's."""
+    c = sub.add_parser("compare", help="our orientation against the device's own estimate in the log",
+                       description="Orient a log exactly as `orient` does (the same flags) and compare it with the "
+                       "device's own estimate in the log (PX4 vehicle_attitude, Sensor Logger Orientation.csv, "
+                       "SensorLog motionQuaternion, quaternion columns): tilt error (the angle between the two "
+                       "verticals), heading error raw and after removing the constant offset, and the offset; "
+                       "RMSE, median, 95th percentile and the worst 10 s, over the whole log and its moving and "
+                       "still stretches. A log without an estimate is refused (exit 1).",
+                       epilog="examples:\n  sensorframes compare flight.ulg\n  sensorframes compare phone/ --json",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    _orient_options(c)
+    _log_flags(c)
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_argument("--quat-order", choices=("wxyz", "xyzw"),
+                   help="the estimate's component order, when neither its layout nor its data tell it")
+    c.add_argument("--quat-direction", choices=("sensor->earth", "earth->sensor"),
+                   help="the estimate's direction (docs/quaternions.md), when neither its layout nor its data tell it")
+    c.add_argument("--quat-earth", metavar="AXES", help="the estimate's earth frame as axis letters (e.g. ENU)")
+    c.set_defaults(continuous=False)
+    c.add_argument("--block-size", type=_bounded(64, 1 << 30), default=BLOCK_BYTES, help=argparse.SUPPRESS)
+    c.add_argument("--batch-rows", type=_bounded(1, 1 << 24), default=BATCH_ROWS, help=argparse.SUPPRESS)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -285,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _calibrate_parser(sub)
     _report_parser(sub)
+    _compare_parser(sub)
 
     f = sub.add_parser("figures", help="draw the note's 360-degree sweep figures as PNG files",
                        description="Draw the roll, pitch and yaw sweeps (Figures 2-2 to 4-4) of each system, "

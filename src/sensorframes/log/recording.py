@@ -275,6 +275,30 @@ class Recording:
         out, _ = orient_block(conv, settings, self.columns, OrientState(), passthrough)
         return OrientationTable({k: np.asarray(v) for k, v in out.items()}, settings.frame, chosen, settings=settings)
 
+    def compare(self, *, quat_order: str | None = None, quat_direction: str | None = None,
+                quat_earth: str | None = None, **orient: Any):
+        """Our orientation (:meth:`orient`, with ``orient``'s keywords) against the device's own estimate in the
+        log, the same figures as ``sensorframes compare``: a :class:`~sensorframes.orient.compare.Comparison`
+        (tilt and heading errors in degrees, per stretch; ``.to_json()``). With fusion, VQF's rest detection
+        splits the log into still and moving stretches. ``quat_order`` ("wxyz", "xyzw"), ``quat_direction``
+        ("sensor->earth", "earth->sensor") and ``quat_earth`` (axis letters) state the estimate's convention
+        where neither its layout nor its data tell it. Raises ValueError without an estimate."""
+        from .comparison import compare_with_estimate, no_estimate
+
+        if self.conventions.quat is None:
+            raise no_estimate(self.label or "the recording")
+        table = self.orient(**{"vqf_state": self.method_of(orient.get("method")).fused, **orient})
+        try:
+            seconds = self.seconds
+        except ValueError:  # no time unit: the rows at the sample rate the orientation used
+            rate = table.settings.rate_hz if table.settings is not None else None
+            seconds = np.arange(len(self)) / rate if rate else np.arange(len(self), dtype=float)
+        declination = table.settings.declination if table.settings is not None else None
+        return compare_with_estimate(self.conventions, self.columns, table.quaternion, table.frame, seconds,
+                                     table.columns.get("rest_detected"), declination=declination,
+                                     label=self.label or "the recording", quat_order=quat_order,
+                                     quat_direction=quat_direction, quat_earth=quat_earth)
+
 
 def sensor_line(sensor) -> str:
     """One sensor of a :class:`~sensorframes.log.conventions.LogConventions`: its columns, then each
