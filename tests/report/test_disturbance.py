@@ -1,6 +1,7 @@
 """VQF's magnetic disturbance flag on the report page: the ``mag_dist_detected`` column that
 ``orient --vqf-state`` writes (read back with the csv module), drawn as the field figure's
-"VQF disturbance" line; kept through decimation (every stretch of disturbed rows keeps one).
+"VQF disturbance" line where VQF accepted a reference field at some row (a flag set on every row says
+nothing, and the page says so instead); kept through decimation (every stretch of disturbed rows keeps one).
 """
 
 from __future__ import annotations
@@ -31,10 +32,10 @@ def test_the_page_draws_orients_disturbance_flag(tmp_path, capsys):
     assert code == 0, err
     flags = [row[DISTURBED] == "true" for row in csv.DictReader(open(tmp_path / "o.csv", newline=""))]
     assert run_cli(["report", "-o", tmp_path / "r.html", "-q"], capsys)[0] == 0
-    drawn = _disturbance_trace((tmp_path / "r.html").read_text(encoding="utf-8"))
-    assert drawn is not None
-    # the bundled sample never gets a reference field accepted: flagged on every row, drawn as 1 throughout
-    assert all(flags) and set(np.unique(drawn[np.isfinite(drawn)])) == {1.0}
+    page = (tmp_path / "r.html").read_text(encoding="utf-8")
+    # the bundled sample never gets a reference field accepted: flagged on every row, so not drawn but said
+    assert all(flags) and _disturbance_trace(page) is None
+    assert "it never accepted a reference field in this log, so its flag says nothing here" in page
     assert run_cli(["report", "--method", "ecompass", "-o", tmp_path / "e.html", "-q"], capsys)[0] == 0
     assert _disturbance_trace((tmp_path / "e.html").read_text(encoding="utf-8")) is None  # no VQF, no flag
 
@@ -64,3 +65,7 @@ def test_a_decimated_log_keeps_every_disturbed_stretch():
     for a, b in stretches:
         assert np.any((rows >= a) & (rows < b)), (a, b)
     np.testing.assert_array_equal(data.disturbed, disturbed[data.row])
+    from sensorframes.report.html import render
+
+    drawn = _disturbance_trace(render(data))  # clear on most rows: the flag means something, and is drawn
+    assert drawn is not None and set(np.unique(drawn[np.isfinite(drawn)])) == {0.0, 1.0}

@@ -181,8 +181,8 @@ def test_a_million_rows_fit_in_20_mb_and_say_they_were_decimated(tmp_path):
     size = path.stat().st_size
     assert size < MAX_BYTES, size
     page = path.read_text(encoding="utf-8")
-    assert "This log has 1,000,000 rows; decimated for the page" in page
-    assert "4,000 runs of 250 rows" in page
+    assert "This log has 1,000,000 rows, more than the page draws whole" in page
+    assert "the highest value of every 250 rows" in page
     roll = figure_json(page, "attitude")["data"][0]
     assert len(decode(roll["y"])) <= 3 * 4000 + 3 * 50  # the envelope and a few wrap breaks
     assert [p.name for p in tmp_path.iterdir()] == ["big.html"]  # no temporary left behind

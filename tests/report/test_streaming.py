@@ -83,12 +83,12 @@ def test_a_big_logs_page_is_bounded_in_points_and_says_it_was_decimated(tmp_path
     out = tmp_path / "long.html"
     assert cli.main(["report", str(log), "--method", "ecompass", "-o", str(out), "-q", "--batch-rows", "2048"]) == 0
     page = out.read_text(encoding="utf-8")
-    note = re.search(r'<p class="decimated">This log has ([\d,]+) rows; decimated for the page: while the log was '
-                     r"read it was cut into runs of ([\d,]+) rows.*?\(([\d,]+) rows kept\)", page)
-    assert note, "the page does not say it was decimated while read"
-    rows, run, kept = (int(g.replace(",", "")) for g in note.groups())
-    assert rows == n and run == 64  # 150,000 rows in at most 4096 runs: 64 rows each
-    assert kept <= -(-n // run) * (2 + 2 * len(TRACKED)) and kept < n / 4
+    note = re.search(r'<p class="decimated">This log has ([\d,]+) rows, more than the page draws whole: each line '
+                     r"shows the lowest and the highest value of every ([\d,]+) rows, and every gap", page)
+    assert note, "the page does not say, in one sentence, that it was decimated"
+    rows, stretch = (int(g.replace(",", "")) for g in note.groups())
+    # 150,000 rows in at most 4096 runs while read: 64 rows each, at least
+    assert rows == n and 64 <= stretch <= 64 * (2 + 2 * len(TRACKED))
     assert "1 invalid row " in page
     figures = page_figures(page)
     lines = [tr for name in ("heading", "attitude", "field") for tr in figures[name]["data"]]

@@ -77,13 +77,14 @@ def wrap_breaks(x: np.ndarray, y: np.ndarray, lo: float, hi: float) -> tuple[np.
     return xs, ys
 
 
-def heading_axis(headings: list[np.ndarray]) -> dict:
+def heading_axis(headings: list[np.ndarray], cardinal: bool = True) -> dict:
     """A wrap-aware heading axis for the given heading columns (degrees in [0, 360), NaN gaps).
 
     The axis spans one turn centred on the headings' circular mean rounded to N, E, S or W (``centre``),
     ``lo = centre - 180`` to ``hi = centre + 180``, so a line breaks only where the heading crosses
     the direction opposite that, at least 135 degrees from the mean; its ticks are labelled modulo
-    360 (with N, E, S, W). The range shown is the headings' extent (at least :data:`MIN_HEADING_SPAN`).
+    360 (with N, E, S, W when ``cardinal``: a heading from north; plain degrees for a heading relative to
+    the first sample, which has no north). The range shown is the headings' extent (at least :data:`MIN_HEADING_SPAN`).
 
     Returns
     -------
@@ -99,5 +100,5 @@ def heading_axis(headings: list[np.ndarray]) -> dict:
     a, b = max(lo - 5.0, mid - half), min(hi + 5.0, mid + half)
     step = 10.0 if b - a <= 60 else 30.0 if b - a <= 150 else 45.0
     ticks = np.arange(np.ceil(a / step) * step, b + 1e-9, step)
-    text = [f"{CARDINAL[int(v % 360)]} {v % 360:g}" if v % 90 == 0 else f"{v % 360:g}" for v in ticks]
+    text = [f"{CARDINAL[int(v % 360)]} {v % 360:g}" if cardinal and v % 90 == 0 else f"{v % 360:g}" for v in ticks]
     return {"lo": lo, "hi": hi, "range": [a, b], "tickvals": ticks.tolist(), "ticktext": text}

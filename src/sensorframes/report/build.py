@@ -26,7 +26,7 @@ from ..orient.block import ANGLE_COLUMNS, HEADING_COLUMNS, mag_reading
 from ..timebase import as_numbers
 from ..units import TIME
 from .data import ANGLE_NAMES, QUATERNION_NAMES, Decimation, Finding, ReportData
-from .decimate import KEEP_RUNS, RowKeeper
+from .decimate import KEEP_RUNS, WHOLE_ROWS, RowKeeper
 
 DISTURBED = "mag_dist_detected"
 """VQF's magnetic disturbance flag among ``orient --vqf-state``'s columns, drawn as ``disturbed``."""
@@ -92,12 +92,13 @@ class ReportBuilder:
     frame : the output frame's name; method : ``orient``'s method name.
     mag_cal : the calibration applied to the raw magnetometer (``mag_calibrated`` rows), or None.
     runs : the most runs the log is cut into (see :data:`~sensorframes.report.decimate.KEEP_RUNS`).
+    whole : the rows kept whole before the log is cut (:data:`~sensorframes.report.decimate.WHOLE_ROWS`).
     """
 
     def __init__(self, conventions: LogConventions, frame: str, method: str, mag_cal=None,
-                 runs: int = KEEP_RUNS) -> None:
+                 runs: int = KEEP_RUNS, whole: int = WHOLE_ROWS) -> None:
         self.conventions, self.frame, self.method, self.mag_cal = conventions, frame_named(frame), method, mag_cal
-        self.keeper = RowKeeper(TRACKED, "valid", runs)
+        self.keeper = RowKeeper(TRACKED, "valid", runs, whole)
         self.invalid = 0
         self._t0 = None
         self._times = conventions.time is not None and conventions.time_unit is not None
@@ -169,5 +170,12 @@ class ReportBuilder:
             time=time, field_intensity=intensity, field_inclination=inclination,
             findings=findings_of(self.conventions) + tuple(findings), summary=lines + tuple(summary), notes=notes,
             row=kept["index"] if decimated or time is None else None,
-            decimation=Decimation(self.keeper.seen, self.invalid, self.keeper.run) if decimated else None, **extra)
+            decimation=Decimation(self.keeper.seen, self.invalid, self.keeper.run) if decimated else None,
+            heading_from=self._heading_from(), **extra)
+
+    def _heading_from(self) -> str:
+        """What the heading is measured from: the magnetometer's north, the first sample (6-axis), or nothing."""
+        if self.conventions.mag is not None:
+            return "magnetic north"
+        return "nothing" if self.method == "ecompass" else "the first sample"
 

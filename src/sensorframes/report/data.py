@@ -25,6 +25,9 @@ QUATERNION_NAMES = ("q0", "q1", "q2", "q3")
 """The quaternion columns of ``sensorframes orient``: scalar first, global->sensor."""
 
 
+HEADING_FROM = ("magnetic north", "the first sample", "nothing")
+"""What a page's heading can be measured from (:attr:`ReportData.heading_from`)."""
+
 @dataclasses.dataclass(frozen=True)
 class Finding:
     """One fact about the log: what it is, its value, where it comes from and how sure it is.
@@ -156,6 +159,9 @@ class ReportData:
         every row in order.
     decimation : Decimation or None
         How these rows were chosen from a longer log (None: they are all of it).
+    heading_from : str
+        What the heading is measured from, as the page says it: ``"magnetic north"`` (a magnetometer),
+        ``"the first sample"`` (6-axis fusion: no magnetometer) or ``"nothing"`` (tilt only: no heading).
     """
 
     log: str
@@ -183,6 +189,7 @@ class ReportData:
     notes: tuple[Note, ...] = ()
     row: np.ndarray | None = None
     decimation: Decimation | None = None
+    heading_from: str = "magnetic north"
 
     def __post_init__(self) -> None:
         if self.frame not in FRAMES:
@@ -216,6 +223,8 @@ class ReportData:
             raise ValueError("row must increase (the rows' numbers in the log)")
         if self.decimation is not None and not isinstance(self.decimation, Decimation):
             raise TypeError("decimation must be a Decimation or None")
+        if self.heading_from not in HEADING_FROM:
+            raise ValueError(f"heading_from must be one of {', '.join(HEADING_FROM)}, got {self.heading_from!r}")
 
     @property
     def log_rows(self) -> int:

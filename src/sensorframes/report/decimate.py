@@ -59,7 +59,9 @@ def even_index(n: int, count: int) -> np.ndarray:
 
 
 KEEP_RUNS = 4096
-"""The most runs :class:`RowKeeper` cuts a log into while it is read (a log of up to this many rows is kept whole)."""
+"""The most runs :class:`RowKeeper` cuts a log longer than :data:`WHOLE_ROWS` into while it is read."""
+WHOLE_ROWS = 20_000
+"""A log of up to this many rows is kept and drawn whole: decimated only above it."""
 MAX_PARTS = 64
 """Chunks :class:`RowKeeper` holds apart before it picks again from them (a run cut by a chunk's end is
 picked from twice until then)."""
@@ -104,9 +106,9 @@ def run_picks(index: np.ndarray, series: Sequence[np.ndarray], gap: np.ndarray, 
 class RowKeeper:
     """Rows of a log read chunk by chunk, kept bounded: at most ``runs`` runs of equal length.
 
-    The run length starts at one row (everything kept) and doubles whenever the rows seen would make
-    more than ``runs`` runs; each run then keeps what :func:`run_picks` keeps (its first row, first
-    invalid row and the extremes of each ``tracked`` series). So memory holds at most about
+    The run length starts at one row (everything kept) and, once more than ``whole`` rows were seen,
+    doubles whenever they would make more than ``runs`` runs; each run then keeps what :func:`run_picks`
+    keeps (its first row, first invalid row and the extremes of each ``tracked`` series). So memory holds at most about
     ``runs * (2 + 2 * len(tracked))`` rows plus one chunk, whatever the log's length, and a line drawn
     through the kept rows has the envelope and the gaps of the whole log.
 
@@ -115,12 +117,14 @@ class RowKeeper:
     tracked : names of the (n,) float columns whose extremes each run keeps.
     gap : the name of the (n,) bool column that is False on an invalid row.
     runs : the most runs (at least 1).
+    whole : the rows kept whole (every row) before the log is cut into runs.
     """
 
-    def __init__(self, tracked: Sequence[str], gap: str = "valid", runs: int = KEEP_RUNS) -> None:
+    def __init__(self, tracked: Sequence[str], gap: str = "valid", runs: int = KEEP_RUNS,
+                 whole: int = 0) -> None:
         if runs < 1:
             raise ValueError(f"runs must be at least 1, got {runs}")
-        self.tracked, self.gap, self.runs = tuple(tracked), gap, int(runs)
+        self.tracked, self.gap, self.runs, self.whole = tuple(tracked), gap, int(runs), int(whole)
         self.run = 1
         self.seen = 0
         self._picked_at = 1  # the run length every kept row was picked with
@@ -136,7 +140,7 @@ class RowKeeper:
         n = len(rows[self.gap])
         index = np.arange(self.seen, self.seen + n, dtype=np.int64)
         self.seen += n
-        while -(-self.seen // self.run) > self.runs:
+        while self.seen > self.whole and -(-self.seen // self.run) > self.runs:
             self.run *= 2
         keep = self._pick(index, rows)
         self._index.append(index[keep])

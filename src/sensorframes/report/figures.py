@@ -75,10 +75,12 @@ def heading_figure(data: ReportData, buckets: int):
     go, make_subplots = plotly_modules()
     x, xtitle = time_axis(data)
     fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08, row_heights=[0.6, 0.4])
-    named = [("compass", "compass heading (magnetic north)", masked(data, "compass"))]
+    label = {"magnetic north": "compass heading (magnetic north)",
+             "the first sample": "heading relative to the first sample"}.get(data.heading_from, "heading")
+    named = [("compass", label, masked(data, "compass"))]
     if data.true_heading is not None:
         named.append(("true_heading", "true heading (true north)", np.where(data.valid, data.true_heading, np.nan)))
-    axis = heading_axis([y for _, _, y in named])
+    axis = heading_axis([y for _, _, y in named], cardinal=data.heading_from == "magnetic north")
     for name, label, y in named:
         xs, ys = series(x, wrapped(y, axis["lo"]), buckets, wrap=(axis["lo"], axis["hi"]))
         fig.add_trace(go.Scatter(x=xs, y=ys, name=label, mode="lines", line=dict(color=COLOURS[name], width=1.4,
@@ -113,12 +115,24 @@ def _norms(v: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("ij,ij->i", v, v))
 
 
+def disturbance_drawn(data: ReportData) -> bool:
+    """Whether VQF's disturbance flag is drawn: given, and clear on some row. A flag set on every row means
+    VQF never accepted a reference field in this log, so it tells nothing of a disturbance there."""
+    return data.disturbed is not None and not bool(data.disturbed.all())
+
+
+def has_field(data: ReportData) -> bool:
+    """Whether the log has a field to draw over time: magnetometer readings in uT or a finite dip."""
+    return (data.mag_raw is not None or data.mag_calibrated is not None
+            or bool(np.isfinite(data.inclination[data.valid]).any()))
+
+
 def field_figure(data: ReportData, buckets: int):
     """|B| (raw, calibrated, the field model's F), the dip against the model's, and VQF's disturbance flag."""
     go, make_subplots = plotly_modules()
     x, xtitle = time_axis(data)
     rows = (["magnitude"] if data.mag_raw is not None or data.mag_calibrated is not None else []) + ["dip"]
-    rows += ["disturbed"] if data.disturbed is not None else []
+    rows += ["disturbed"] if disturbance_drawn(data) else []
     heights = {"magnitude": 0.42, "dip": 0.38, "disturbed": 0.2}
     fig = make_subplots(rows=len(rows), cols=1, shared_xaxes=True, vertical_spacing=0.07,
                         row_heights=[heights[r] for r in rows])

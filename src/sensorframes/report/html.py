@@ -19,13 +19,14 @@ from .. import __version__
 from ..frames import FRAMES
 from . import figures
 from .data import Finding, ReportData
-from .decimate import bucket_size
+from .decimate import WHOLE_ROWS, bucket_size
 from .replay import earth_labels, screen_face
 
 MAX_POINTS = 4000
-"""Default runs per time series (each keeps its minimum, maximum and first gap: at most 3 points per run)."""
+"""Runs per time series of a log longer than :data:`~sensorframes.report.decimate.WHOLE_ROWS` (each keeps its
+minimum, maximum and first gap: at most 3 points per run); a shorter log is drawn whole."""
 SPHERE_POINTS = 3000
-"""Default readings of each magnetometer series on the sphere."""
+"""Readings of each magnetometer series on the sphere, for a log longer than ``WHOLE_ROWS`` (else all of them)."""
 REPLAY_STEPS = 3000
 """Default steps of the time slider."""
 
@@ -67,30 +68,22 @@ def _duration(data: ReportData) -> str:
     return f"over {data.time[-1] - data.time[0]:.6g} s"
 
 
-def decimation_note(data: ReportData, max_points: int, sphere_points: int, steps: int) -> str:
-    """What the page leaves out of a large log, with the counts (empty when it shows every row)."""
+def decimation_note(data: ReportData, max_points: int, sphere_points: int) -> str:
+    """One plain sentence on what the page leaves out of a long log (empty when it draws every row)."""
     n = data.rows
     k = bucket_size(n, max_points)
-    parts = []
-    d = data.decimation
-    if d is not None:
-        parts.append(f"while the log was read it was cut into runs of {d.run:,} rows, each keeping its first row, "
-                     "its first invalid row and the rows of each plotted series' smallest and largest value "
-                     f"({n:,} rows kept)")
-    if k > 1:
-        runs = -(-n // k)
-        parts.append(f"the time plots keep, of each of {runs:,} runs of {k:,} {'kept ' if d else ''}rows, the smallest "
-                     "and the largest value and the first invalid row (at most "
-                     f"{3 * runs:,} points per line; the envelope and every gap stay visible)")
     mags = [m for m in (data.mag_raw, data.mag_calibrated) if m is not None]
-    if mags and n > sphere_points:
-        parts.append(f"the sphere shows {sphere_points:,} evenly spaced readings of each series")
-    if n > steps:
-        parts.append(f"the replay steps through {steps:,} evenly spaced rows")
-    if not parts:
+    sphere = bool(mags) and n > sphere_points
+    if data.decimation is None and k == 1 and not sphere:
         return ""
-    return (f"<p class=\"decimated\">This log has {data.log_rows:,} rows; decimated for the page: {'; '.join(parts)}. "
-            "The summary is computed from every row.</p>")
+    # the log's rows per plotted run: the runs cut while the log was read, or the page's own when coarser
+    stretch = max(data.decimation.run if data.decimation is not None else 1, -(-data.log_rows // -(-n // k)))
+    said = [f"each line shows the lowest and the highest value of every {stretch:,} rows, and every gap, so "
+            "peaks stay visible"] if stretch > 1 else []
+    if sphere:
+        said.append(f"the sphere shows {sphere_points:,} evenly spaced readings")
+    return (f"<p class=\"decimated\">This log has {data.log_rows:,} rows, more than the page draws whole: "
+            f"{' and '.join(said)}; the summary counts every row.</p>")
 
 
 def _figure(div_id: str, fig, *, timeplot: bool) -> str:
@@ -102,11 +95,13 @@ def _figure(div_id: str, fig, *, timeplot: bool) -> str:
 def _header(data: ReportData) -> str:
     f = FRAMES[data.frame]
     invalid = data.log_invalid
-    north = "magnetic north" + (", and true north (true_heading)" if data.true_heading is not None else "")
+    north = {"magnetic north": "headings from magnetic north", "the first sample": "headings relative to the first "
+             "sample (no magnetometer)", "nothing": "no heading (no magnetometer)"}[data.heading_from]
+    north += ", and true north (true_heading)" if data.true_heading is not None else ""
     return (f"<header class=\"page\"><h1>sensorframes report: <span class=\"log\">{html.escape(data.log)}</span></h1>"
             f"<p>{data.log_rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
             f"frame <b>{html.escape(f.title)}</b> &middot; method <b>{html.escape(data.method)}</b> &middot; "
-            f"{invalid:,} invalid row{'' if invalid == 1 else 's'} &middot; headings from {north}</p></header>")
+            f"{invalid:,} invalid row{'' if invalid == 1 else 's'} &middot; {north}</p></header>")
 
 
 def _notes(data: ReportData) -> str:
@@ -118,9 +113,15 @@ def _notes(data: ReportData) -> str:
 
 
 def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> str:
+    if not figures.has_field(data):
+        return ("<div class=\"row\"><section><h2>Magnetometer</h2><p class=\"caption\">This log has no "
+                "magnetometer readings: there is no field to draw.</p></section></div>")
     field = _figure("field", figures.field_figure(data, max_points), timeplot=True)
     field_caption = ("|B| of the readings against the field model's total intensity, the dip (the orientation's "
                      "inclination column) against the model's, and VQF's disturbance flag where given.")
+    if data.disturbed is not None and not figures.disturbance_drawn(data):
+        field_caption += (" VQF flagged every row as magnetically disturbed: it never accepted a reference field "
+                          "in this log, so its flag says nothing here and is not drawn.")
     right = f"<section><h2>The field over time</h2><p class=\"caption\">{field_caption}</p>{field}</section>"
     if data.mag_raw is None and data.mag_calibrated is None:
         return f"<div class=\"row\">{right}<section><h2>Magnetometer</h2><p class=\"caption\">No magnetometer " \
@@ -132,6 +133,12 @@ def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> 
             f"{sphere}</section>{right}</div>")
 
 
+def _heading_words(data: ReportData) -> str:
+    return {"magnetic north": "Heading from magnetic north", "the first sample": "Heading relative to the first "
+            "sample (no magnetometer: 6-axis fusion)", "nothing": "No heading (no magnetometer): tilt only"}[
+        data.heading_from]
+
+
 def _time_control(data: ReportData, frames_json: dict) -> str:
     last = len(frames_json["t"]) - 1
     return ("<div class=\"controls\"><button id=\"play\" type=\"button\">Play</button>"
@@ -139,7 +146,7 @@ def _time_control(data: ReportData, frames_json: dict) -> str:
             "aria-label=\"time\"><output id=\"time-readout\" for=\"time-slider\"></output></div>")
 
 
-def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int = SPHERE_POINTS,
+def render(data: ReportData, *, max_points: int | None = None, sphere_points: int | None = None,
            replay_steps: int = REPLAY_STEPS) -> str:
     """The report page of ``data`` as one HTML string (UTF-8 text, plotly.js embedded).
 
@@ -148,7 +155,9 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     data : ReportData
     max_points : runs per time series; each keeps at most 3 rows (minimum, maximum, first gap), so a
         line has at most ``3 * max_points`` points (a log of up to ``max_points`` rows is drawn whole).
-    sphere_points : readings of each magnetometer series on the 3D sphere (evenly spaced).
+        Default: every row up to ``WHOLE_ROWS`` rows, else :data:`MAX_POINTS`.
+    sphere_points : readings of each magnetometer series on the 3D sphere (evenly spaced). Default: every
+        reading up to ``WHOLE_ROWS`` rows, else :data:`SPHERE_POINTS`.
     replay_steps : steps of the time slider (evenly spaced rows, first and last included).
 
     Returns
@@ -160,6 +169,9 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     """
     from plotly.offline import get_plotlyjs
 
+    whole = data.log_rows <= WHOLE_ROWS
+    max_points = max_points or (max(data.rows, 1) if whole else MAX_POINTS)
+    sphere_points = sphere_points or (max(data.rows, 1) if whole else SPHERE_POINTS)
     rows = figures.replay_steps(data, replay_steps)
     frames_json = figures.replay_frames(data, rows)
     frames_json.update(time_label="t =" if data.time is not None else "sample", time_unit=" s" if data.time
@@ -171,15 +183,18 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     replay_caption = (f"The device at the slider's time: a phone-shaped box, dark face its screen "
                       f"({screen_face(data.frame)}; up, top edge north, at the identity), with frame "
                       f"{html.escape(data.frame)}'s earth axes ({', '.join(earth_labels(data.frame))}).")
+    if len(rows) < data.rows:
+        replay_caption += f" The slider steps through {len(rows):,} evenly spaced rows."
     body = f"""{_header(data)}
 {_time_control(data, frames_json)}
 <main>
-{decimation_note(data, max_points, sphere_points, len(rows))}
+{decimation_note(data, max_points, sphere_points)}
 <div class="row"><section><h2>What was read and inferred</h2>{findings_table(data.findings)}{_notes(data)}</section>
 <section><h2>3D replay</h2><p class="caption">{replay_caption}</p>{replay}</section></div>
-<section><h2>Heading and tilt</h2><p class="caption">Heading on one turn centred on the log's mean direction
-(rounded to N, E, S or W), ticks labelled modulo 360&deg;: the line breaks where the heading crosses the opposite
-direction, never across the plot. Invalid rows are gaps. Click a plot to move the slider there.</p>{heading}</section>
+<section><h2>Heading and tilt</h2><p class="caption">{_heading_words(data)} on one turn centred on the log's
+mean direction (rounded to a multiple of 90&deg;), ticks labelled modulo 360&deg;: the line breaks where the
+heading crosses the opposite direction, never across the plot. Invalid rows are gaps. Click a plot to move the
+slider there.</p>{heading}</section>
 <section><h2>Roll and pitch</h2><p class="caption">In frame {html.escape(data.frame)}'s ranges; a wrap at
 &plusmn;180&deg; breaks the line.</p>{attitude}</section>
 {_magnetometer_row(data, max_points, sphere_points)}
