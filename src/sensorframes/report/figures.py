@@ -228,6 +228,7 @@ def replay_figure(data: ReportData, step: int):
     for k, a in enumerate("xyz"):
         fig.add_trace(go.Scatter3d(x=[0, axes[k, 0]], y=[0, axes[k, 1]], z=[0, axes[k, 2]], mode="lines+text",
                                    text=["", f"device {a}"], textfont=dict(color=COLOURS[a], size=13),
+                                   textposition="top center",
                                    line=dict(color=COLOURS[a], width=7), name=f"device {a}", hoverinfo="skip"))
     reach = 1.2
     earth = to_scene(data.frame) * 0.95 * reach  # the frame's axes, labelled inside the scene's box
@@ -236,6 +237,7 @@ def replay_figure(data: ReportData, step: int):
         line = np.outer([-1.0, 0.0, 0.75, 1.0], earth[:, k])  # labelled three quarters out: text is not clipped
         fig.add_trace(go.Scatter3d(x=line[:, 0], y=line[:, 1], z=line[:, 2], mode="lines+text",
                                    text=["", "", f"{direction} ({axis})", ""], textfont=dict(color="#555555", size=12),
+                                   textposition="bottom center",
                                    line=dict(color="#888888", width=2, dash="dash"), name=title,
                                    showlegend=False, hoverinfo="skip"))
     ranges = dict(range=[-reach, reach], showbackground=True, backgroundcolor="#f6f7f9", zeroline=False,

@@ -117,8 +117,9 @@ def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> 
         return ("<div class=\"row\"><section><h2>Magnetometer</h2><p class=\"caption\">This log has no "
                 "magnetometer readings: there is no field to draw.</p></section></div>")
     field = _figure("field", figures.field_figure(data, max_points), timeplot=True)
-    field_caption = ("|B| of the readings against the field model's total intensity, the dip (the orientation's "
-                     "inclination column) against the model's, and VQF's disturbance flag where given.")
+    field_caption = ("|B| of the readings against the field model's total intensity and the dip (the orientation's "
+                     "inclination column) against the model's")
+    field_caption += (", and VQF's magnetic disturbance flag." if figures.disturbance_drawn(data) else ".")
     if data.disturbed is not None and not figures.disturbance_drawn(data):
         field_caption += (" VQF flagged every row as magnetically disturbed: it never accepted a reference field "
                           "in this log, so its flag says nothing here and is not drawn.")
