@@ -72,7 +72,9 @@ def test_report_of_each_kind_of_log_is_one_self_contained_page(kind, tmp_path):
     assert (findings["accelerometer sign"], sources["accelerometer sign"]) == (sign, sign_from)
     assert (findings["magnetometer units"], sources["magnetometer units"]) == (units, units_from)
     assert findings["heading"].startswith(heading) and sources["heading"] == heading_from
-    assert set(page_figures(page)) == {"heading", "attitude", "field", "sphere", "replay"}
+    # px4_old carries the autopilot's own attitude (vehicle_attitude): ours is drawn against it
+    versus = {"versus"} if kind == "px4_old" else set()
+    assert set(page_figures(page)) == {"heading", "attitude", "field", "sphere", "replay"} | versus
 
 
 def test_the_flags_log_is_the_excerpt_fused_offline_in_android(tmp_path):

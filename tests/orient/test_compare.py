@@ -47,7 +47,7 @@ def test_a_known_tilt_and_heading_offset_across_the_seam():
     assert c.whole.tilt_rmse_deg == pytest.approx(np.sqrt(np.mean(tilt**2)), abs=1e-9)
     assert c.whole.tilt_median_deg == pytest.approx(1.0, abs=1e-9)
     assert c.heading_offset_deg == pytest.approx(179.0 + 2.0 * np.mean(np.sign(np.sin(t))), abs=0.5)
-    assert 3.99 < c.worst_tilt.start_s < 12.01  # a 10 s window holding the whole burst starts from 4 to 12 s
+    assert 103.99 < c.worst_tilt.start_s < 112.01  # on the clock given: a window holding the whole burst (4-12 s)
     assert c.worst_tilt.rmse_deg == pytest.approx(np.sqrt((2 * 25 + 8 * 1) / 10), abs=1e-6)
     assert c.stretches["still"].rows == int(still.sum())
     assert c.stretches["still"].tilt_rmse_deg == pytest.approx(1.0, abs=1e-9)

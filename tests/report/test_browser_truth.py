@@ -11,6 +11,8 @@ Expected values: the page's own figures as the browser holds them (``gd.data``),
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -25,7 +27,19 @@ from reportpages import LAYOUTS, make_page  # noqa: E402
 from sensorframes.report import ReportData, write  # noqa: E402
 
 browser = chromium.browser  # the module's headless Chromium (a fixture)
-open_page, DRAWN = chromium.open_page, chromium.DRAWN
+DRAWN = chromium.DRAWN
+
+
+def open_page(driver, path) -> list[dict]:
+    """As test_browser's, with a longer bound: a page of five time plots on a loaded machine takes longer."""
+    driver.get(path.as_uri())
+    deadline = time.monotonic() + 120
+    while driver.execute_script("return document.body && document.body.getAttribute('data-ready')") != "true":
+        errors = driver.execute_script("return window.__errors || []")
+        assert not errors, errors
+        assert time.monotonic() < deadline, "the page did not finish drawing within 120 s"
+        time.sleep(0.1)
+    return driver.get_log("browser")
 
 FIGURES = """
 return Array.from(document.querySelectorAll('.js-plotly-plot')).map(function (gd) {
@@ -98,3 +112,18 @@ def test_decimation_only_above_20000_rows_said_in_one_sentence(browser, tmp_path
         assert sentence.startswith(f"This log has {n:,} rows, more than the page draws whole:")
         assert sentence.count(". ") == 0 and sentence.endswith(".")  # one sentence
         assert "runs of" not in sentence and max(points) < n
+
+
+def test_the_comparison_with_the_devices_estimate_is_drawn(browser, tmp_path):
+    out, _, code = make_page("px4_old", tmp_path)  # PX4's vehicle_attitude in the log
+    assert code == 0
+    _no_severe(open_page(browser, out))
+    by_id = {d["id"]: d for d in browser.execute_script(DRAWN)}
+    assert by_id["versus"]["lines"] >= 2  # the tilt error and the heading error after the offset
+    figures = {f["id"]: f for f in browser.execute_script(FIGURES)}
+    assert figures["versus"]["traces"] == ["tilt error", "heading error after the offset"]
+    assert "the device's heading (vehicle_attitude)" in figures["heading"]["traces"]
+    assert "the device's tilt (vehicle_attitude)" in figures["heading"]["traces"]
+    assert by_id["heading"]["lines"] >= 4
+    text = browser.find_element("tag name", "body").text
+    assert "Ours against the device's estimate" in text and "tilt error" in text

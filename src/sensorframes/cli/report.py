@@ -22,13 +22,14 @@ from .run import computed, spec_chunks
 
 def report_data(spec: OrientSpec, source: LogSource, label: str) -> ReportData:
     """Every chunk of the log oriented by ``spec``, fed to a :class:`ReportBuilder` (with VQF's
-    magnetic disturbance flag when VQF fuses a magnetometer)."""
-    if spec.settings.method.fused and spec.conventions.mag is not None:
+    magnetic disturbance flag when VQF fuses a magnetometer, and its rest detection beside the device's
+    own estimate), the estimate's columns read too."""
+    if spec.settings.method.fused and (spec.conventions.mag is not None or spec.conventions.quat is not None):
         spec = dataclasses.replace(spec, settings=dataclasses.replace(spec.settings, vqf_state=True))
     spec, prepared = spec.prepare(source)
-    chunks = spec_chunks(spec, source.reader)
+    chunks = spec_chunks(spec, source.reader, extra=spec.conventions.quat or ())  # the device's estimate too
     s = spec.settings
-    builder = ReportBuilder(spec.conventions, s.frame, s.method.value, s.mag_cal)
+    builder = ReportBuilder(spec.conventions, s.frame, s.method.value, s.mag_cal, declination=s.declination)
     box: dict = {}
     for chunk, out, _table, _ in computed(spec, chunks, 1, None, box):
         builder.add(chunk.columns, out)

@@ -99,10 +99,12 @@ def default_threads() -> int:
     return max(1, min(n, 4))
 
 
-def spec_chunks(spec, reader, **options) -> Iterator[Chunk]:
-    """The chunks ``spec`` reads from ``reader`` (``options``: those of ``reader.chunks``); one chunk of
-    the whole log for a whole-file method (``--method vqf-offline``, at most ``OFFLINE_MAX_ROWS``)."""
-    chunks = reader.chunks(spec.numeric, spec.passthrough, **options)
+def spec_chunks(spec, reader, extra: tuple[str, ...] = (), **options) -> Iterator[Chunk]:
+    """The chunks ``spec`` reads from ``reader`` (``extra``: more numeric columns; ``options``: those of
+    ``reader.chunks``); one chunk of the whole log for a whole-file method (``--method vqf-offline``, at
+    most ``OFFLINE_MAX_ROWS``)."""
+    numeric = tuple(dict.fromkeys((*spec.numeric, *extra))) if extra else spec.numeric
+    chunks = reader.chunks(numeric, spec.passthrough, **options)
     return iter([whole(chunks, OFFLINE_MAX_ROWS, "--method vqf-offline")]) if spec.whole_file else chunks
 
 

@@ -75,8 +75,8 @@ class ErrorFigures:
 
 @dataclasses.dataclass(frozen=True)
 class WorstWindow:
-    """The :data:`WINDOW_S` s window with the largest RMS of one error: its start (s since the first
-    row), its length (shorter when the log is) and its RMS (deg)."""
+    """The :data:`WINDOW_S` s window with the largest RMS of one error: its start (s, on the clock of the
+    ``seconds`` given: since the log's first sample), its length (shorter when the log is) and its RMS (deg)."""
 
     start_s: float
     seconds: float
@@ -222,7 +222,8 @@ def compare_orientations(ours: np.ndarray, device: np.ndarray, seconds: np.ndarr
     ----------
     ours, device : (n, 4) global->sensor quaternions, scalar first, in NED axes (the same sensor
         axes); rows not finite in either are left out.
-    seconds : (n,) time of each row in seconds (any origin; reported from the first compared row).
+    seconds : (n,) time of each row in seconds (since the log's first sample: the worst windows' starts are
+        on this clock).
     still : (n,) bool, True where the sensor is still (e.g. VQF's rest detection); None: no stretches.
     reference : the estimate's name. offset : what its heading offset is. convention, notes : as
         :class:`Comparison`.
@@ -235,14 +236,24 @@ def compare_orientations(ours: np.ndarray, device: np.ndarray, seconds: np.ndarr
     ok = np.isfinite(ours).all(axis=1) & np.isfinite(device).all(axis=1) & np.isfinite(seconds)
     ok &= (np.abs(ours).sum(axis=1) > 0) & (np.abs(device).sum(axis=1) > 0)
     tilt, heading = tilt_and_heading_errors(ours[ok], device[ok])
-    t = seconds[ok] - (seconds[ok][0] if ok.any() else 0.0)
+    return comparison_of_errors(seconds[ok], tilt, heading, None if still is None else np.asarray(still)[ok],
+                                reference=reference, offset=offset, convention=convention, notes=notes)
+
+
+def comparison_of_errors(seconds: np.ndarray, tilt: np.ndarray, heading: np.ndarray, still: np.ndarray | None = None,
+                         *, reference: str, offset: HeadingOffset, convention: dict[str, str] | None = None,
+                         notes: tuple[str, ...] = ()) -> Comparison:
+    """The :class:`Comparison` of per-row errors (deg) of :func:`tilt_and_heading_errors` at ``seconds``
+    (rows compared only: finite quaternions on both sides); the other parameters as
+    :func:`compare_orientations`."""
+    t = np.asarray(seconds, dtype=np.float64)
     off = circular_mean_deg(heading)
     after = _wrap_deg(heading - off) if off is not None else np.full_like(heading, np.nan)
     stretches: dict[str, ErrorFigures] = {}
     if still is not None:
-        s = np.asarray(still, dtype=bool)[ok]
+        s = np.asarray(still, dtype=bool)
         for name, rows in (("moving", ~s), ("still", s)):
             stretches[name] = figures(tilt[rows], heading[rows], after[rows])
-    return Comparison(reference, int(ok.sum()), figures(tilt, heading, after), off, offset,
+    return Comparison(reference, int(t.size), figures(tilt, heading, after), off, offset,
                       worst_window(t, tilt), worst_window(t, after), stretches, dict(convention or {}),
                       tuple(notes), t, tilt, heading)

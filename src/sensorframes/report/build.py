@@ -25,13 +25,14 @@ from ..log.settle import Origin, warning
 from ..orient.block import ANGLE_COLUMNS, HEADING_COLUMNS, mag_reading
 from ..timebase import as_numbers
 from ..units import TIME
+from . import versus
 from .data import ANGLE_NAMES, QUATERNION_NAMES, Decimation, Finding, ReportData
 from .decimate import KEEP_RUNS, WHOLE_ROWS, RowKeeper
 
 DISTURBED = "mag_dist_detected"
 """VQF's magnetic disturbance flag among ``orient --vqf-state``'s columns, drawn as ``disturbed``."""
 
-TRACKED = (*ANGLE_NAMES, "true_heading", "mag_raw_norm", "mag_calibrated_norm", "disturbed")
+TRACKED = (*ANGLE_NAMES, "true_heading", "mag_raw_norm", "mag_calibrated_norm", "disturbed", *versus.SERIES)
 """The series whose extremes every run of a decimated log keeps (the lines the page draws over time)."""
 
 
@@ -93,12 +94,16 @@ class ReportBuilder:
     mag_cal : the calibration applied to the raw magnetometer (``mag_calibrated`` rows), or None.
     runs : the most runs the log is cut into (see :data:`~sensorframes.report.decimate.KEEP_RUNS`).
     whole : the rows kept whole before the log is cut (:data:`~sensorframes.report.decimate.WHOLE_ROWS`).
+    estimate : the convention of the log's own orientation estimate (None: read from the first chunk);
+    declination : degrees east, where the log was recorded (explains the comparison's heading offset).
     """
 
     def __init__(self, conventions: LogConventions, frame: str, method: str, mag_cal=None,
-                 runs: int = KEEP_RUNS, whole: int = WHOLE_ROWS) -> None:
+                 runs: int = KEEP_RUNS, whole: int = WHOLE_ROWS, estimate=None,
+                 declination: float | None = None) -> None:
         self.conventions, self.frame, self.method, self.mag_cal = conventions, frame_named(frame), method, mag_cal
         self.keeper = RowKeeper(TRACKED, "valid", runs, whole)
+        self.versus = versus.EstimateTrack(conventions, self.frame, estimate, declination)
         self.invalid = 0
         self._t0 = None
         self._times = conventions.time is not None and conventions.time_unit is not None
@@ -142,6 +147,9 @@ class ReportBuilder:
         if t is not None:
             rows["time"] = t
         self._magnetometer(block, rows)
+        still = np.asarray(out["rest_detected"], dtype=bool) if "rest_detected" in out else None
+        when = t if t is not None else np.arange(self.keeper.seen, self.keeper.seen + len(rows["valid"]), dtype=float)
+        rows.update(self.versus.rows(block, rows["quaternion"], when, still))
         if DISTURBED in out:  # tracked as 0/1: every run that holds a disturbed row keeps one
             rows["disturbed"] = np.asarray(out[DISTURBED], dtype=np.float64)
         self.invalid += int(np.count_nonzero(~rows["valid"]))
@@ -164,6 +172,13 @@ class ReportBuilder:
         extra = {name: kept[name] for name in ("mag_raw", "mag_calibrated") if name in kept}
         if "disturbed" in kept:
             extra["disturbed"] = kept["disturbed"] > 0.5
+        extra.update({name: kept[name] for name in versus.SERIES if name in kept})
+        comparison = self.versus.comparison()
+        if comparison is not None:
+            findings = tuple(findings) + versus.findings(comparison, self.versus.estimate)
+            extra["comparison"] = comparison
+        elif self.versus.refused:
+            notes += (warning(f"the device's own estimate is not shown: {self.versus.refused}"),)
         lines = (f"rows:            {self.keeper.seen:,}", f"invalid rows:    {self.invalid:,}")
         return ReportData.from_columns(
             columns, log=log, layout=self.conventions.layout, frame=self.frame.name, method=self.method,

@@ -159,6 +159,14 @@ class ReportData:
         every row in order.
     decimation : Decimation or None
         How these rows were chosen from a longer log (None: they are all of it).
+    device_compass, device_tilt : (n,) float64 or None
+        The device's own estimate in the log (PX4's vehicle_attitude, Sensor Logger's Orientation.csv, ...):
+        its compass heading and tilt in degrees, in ``frame``.
+    tilt_error, heading_error : (n,) float64 or None
+        Degrees, ours against the device's: the angle between the two verticals, and the device's heading
+        minus ours in (-180, 180] (:func:`sensorframes.orient.compare.tilt_and_heading_errors`).
+    comparison : sensorframes.orient.compare.Comparison or None
+        The figures of the comparison, over every row of the log.
     heading_from : str
         What the heading is measured from, as the page says it: ``"magnetic north"`` (a magnetometer),
         ``"the first sample"`` (6-axis fusion: no magnetometer) or ``"nothing"`` (tilt only: no heading).
@@ -190,6 +198,11 @@ class ReportData:
     row: np.ndarray | None = None
     decimation: Decimation | None = None
     heading_from: str = "magnetic north"
+    device_compass: np.ndarray | None = None
+    device_tilt: np.ndarray | None = None
+    tilt_error: np.ndarray | None = None
+    heading_error: np.ndarray | None = None
+    comparison: object = None
 
     def __post_init__(self) -> None:
         if self.frame not in FRAMES:
@@ -205,7 +218,7 @@ class ReportData:
         put(self, "time", _optional(self.time, "time", n, np.float64))
         if self.time is not None and np.any(np.diff(self.time[np.isfinite(self.time)]) < 0):
             raise ValueError("time must not decrease (seconds since the first sample)")
-        for name in ("true_heading", "declination"):
+        for name in ("true_heading", "declination", "device_compass", "device_tilt", "tilt_error", "heading_error"):
             put(self, name, _optional(getattr(self, name), name, n, np.float64))
         for name in ("mag_raw", "mag_calibrated"):
             put(self, name, _optional(getattr(self, name), name, n, np.float64, 3))

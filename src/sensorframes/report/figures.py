@@ -13,8 +13,9 @@ from .angles import heading_axis, unwrapped, wrap_breaks, wrapped
 from .data import ReportData
 from .decimate import envelope_index, even_index
 from .replay import AXIS_LENGTH, FACES, TRIANGLES, axes_in_scene, box_in_scene, earth_labels, screen_face, to_scene
+from .versus import SHOWN_RAW
 
-COLOURS = {"compass": "#7b3fa0", "true_heading": "#1b7837", "tilt": "#0f7c8c", "roll": "#1f6fb4",
+COLOURS = {"device": "#8c6d1f", "compass": "#7b3fa0", "true_heading": "#1b7837", "tilt": "#0f7c8c", "roll": "#1f6fb4",
            "pitch": "#e07b18", "raw": "#9a9a9a", "calibrated": "#1f6fb4", "model": "#222222",
            "disturbed": "#c0392b", "x": "#d62728", "y": "#2ca02c", "z": "#1f4fd6"}
 FONT = "system-ui, -apple-system, 'Segoe UI', Roboto, 'Helvetica Neue', Arial, sans-serif"
@@ -80,19 +81,64 @@ def heading_figure(data: ReportData, buckets: int):
     named = [("compass", label, masked(data, "compass"))]
     if data.true_heading is not None:
         named.append(("true_heading", "true heading (true north)", np.where(data.valid, data.true_heading, np.nan)))
+    device = device_heading(data)
+    if device is not None:
+        named.append(("device", device[0], device[1]))
     axis = heading_axis([y for _, _, y in named], cardinal=data.heading_from == "magnetic north")
     for name, label, y in named:
         xs, ys = series(x, wrapped(y, axis["lo"]), buckets, wrap=(axis["lo"], axis["hi"]))
         fig.add_trace(go.Scatter(x=xs, y=ys, name=label, mode="lines", line=dict(color=COLOURS[name], width=1.4,
-                                 dash="solid" if name == "compass" else "dash")), row=1, col=1)
-    xs, ys = series(x, masked(data, "tilt"), buckets)
-    fig.add_trace(go.Scatter(x=xs, y=ys, name="tilt", mode="lines", line=dict(color=COLOURS["tilt"], width=1.4)),
-                  row=2, col=1)
+                                 dash={"compass": "solid", "device": "dot"}.get(name, "dash"))), row=1, col=1)
+    tilts = [("tilt", "tilt", masked(data, "tilt"))]
+    if data.device_tilt is not None:
+        tilts.append(("device", f"the device's tilt ({data.comparison.reference})", data.device_tilt))
+    for name, label, y in tilts:
+        xs, ys = series(x, y, buckets)
+        fig.add_trace(go.Scatter(x=xs, y=ys, name=label, mode="lines", line=dict(
+            color=COLOURS[name], width=1.4, dash="dot" if name == "device" else "solid")), row=2, col=1)
     fig.update_yaxes(title_text="heading (deg)", range=axis["range"], tickvals=axis["tickvals"],
                      ticktext=axis["ticktext"], row=1, col=1)
     fig.update_yaxes(title_text="tilt (deg)", rangemode="tozero", row=2, col=1)
     fig.update_xaxes(title_text=xtitle, row=2, col=1)
     fig.update_layout(**base_layout(430, shapes=[cursor(float(x[0]))]))
+    return fig
+
+
+def device_heading(data: ReportData) -> tuple[str, np.ndarray] | None:
+    """(legend, heading in [0, 360)) of the device's own estimate: as it is when its north is known to be
+    magnetic or true, else less the comparison's constant offset (its north is arbitrary or not known)."""
+    c = data.comparison
+    if data.device_compass is None or c is None:
+        return None
+    if c.offset.cause in SHOWN_RAW or c.heading_offset_deg is None:
+        return f"the device's heading ({c.reference})", data.device_compass
+    return (f"the device's heading ({c.reference}) less the offset {c.heading_offset_deg:+.1f}\u00b0",
+            np.mod(data.device_compass - c.heading_offset_deg, 360.0))
+
+
+def versus_figure(data: ReportData, buckets: int):
+    """Ours against the device's estimate over time: the tilt error and the heading error after the offset,
+    each worst window shaded."""
+    go, make_subplots = plotly_modules()
+    x, xtitle = time_axis(data)
+    c = data.comparison
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
+    after = np.mod(data.heading_error - (c.heading_offset_deg or 0.0) + 180.0, 360.0) - 180.0
+    for row, name, label, y in ((1, "tilt", "tilt error", data.tilt_error),
+                                (2, "compass", "heading error after the offset", after)):
+        xs, ys = series(x, y, buckets)
+        fig.add_trace(go.Scatter(x=xs, y=ys, name=label, mode="lines", line=dict(color=COLOURS[name], width=1.2)),
+                      row=row, col=1)
+    fig.update_yaxes(title_text="tilt error (deg)", rangemode="tozero", row=1, col=1)
+    fig.update_yaxes(title_text="heading error (deg)", row=2, col=1)
+    fig.update_xaxes(title_text=xtitle, row=2, col=1)
+    shapes = [cursor(float(x[0]))]
+    for axis, window in (("y", c.worst_tilt), ("y2", c.worst_heading)):
+        if window is not None and data.time is not None:
+            shapes.append(dict(type="rect", xref="x", yref=f"{axis} domain", x0=window.start_s,
+                               x1=window.start_s + window.seconds, y0=0, y1=1, line=dict(width=0),
+                               fillcolor="rgba(214, 51, 108, 0.10)"))
+    fig.update_layout(**base_layout(380, shapes=shapes))
     return fig
 
 

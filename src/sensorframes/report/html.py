@@ -134,6 +134,21 @@ def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> 
             f"{sphere}</section>{right}</div>")
 
 
+def _versus(data: ReportData, max_points: int) -> str:
+    """The section of ours against the device's own estimate (empty without one)."""
+    c = data.comparison
+    if c is None or data.tilt_error is None:
+        return ""
+    fig = _figure("versus", figures.versus_figure(data, max_points), timeplot=True)
+    offset = "n/a" if c.heading_offset_deg is None else f"{c.heading_offset_deg:+.2f}&deg;"
+    caption = (f"Our orientation against the device's own estimate, {html.escape(c.reference)}, row for row "
+               f"({c.rows_compared:,} rows): the tilt error is the angle between the two verticals; the heading "
+               f"error is the device's heading minus ours, less their constant offset of {offset} "
+               f"({html.escape(c.offset.message)}). Shaded: the worst {c.worst_tilt.seconds:.3g} s of each. "
+               "The figures are in the findings above.")
+    return f"<section><h2>Ours against the device's estimate</h2><p class=\"caption\">{caption}</p>{fig}</section>"
+
+
 def _heading_words(data: ReportData) -> str:
     return {"magnetic north": "Heading from magnetic north", "the first sample": "Heading relative to the first "
             "sample (no magnetometer: 6-axis fusion)", "nothing": "No heading (no magnetometer): tilt only"}[
@@ -196,6 +211,7 @@ def render(data: ReportData, *, max_points: int | None = None, sphere_points: in
 mean direction (rounded to a multiple of 90&deg;), ticks labelled modulo 360&deg;: the line breaks where the
 heading crosses the opposite direction, never across the plot. Invalid rows are gaps. Click a plot to move the
 slider there.</p>{heading}</section>
+{_versus(data, max_points)}
 <section><h2>Roll and pitch</h2><p class="caption">In frame {html.escape(data.frame)}'s ranges; a wrap at
 &plusmn;180&deg; breaks the line.</p>{attitude}</section>
 {_magnetometer_row(data, max_points, sphere_points)}

@@ -33,10 +33,10 @@ def page(recording: Recording, *, frame: str = "ned", method: str | None = None,
     fused = recording.method_of(method).fused
     table = recording.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
                              mag_cal=mag_cal, declination=declination, date=date,
-                             vqf_state=fused and conv.mag is not None)  # VQF's disturbance flag, drawn
-    builder = ReportBuilder(conv, table.frame, table.method.value, mag_cal)
-    builder.add(recording.columns, table.columns)
+                             vqf_state=fused and (conv.mag is not None or conv.quat is not None))  # VQF's flags
     s = table.settings
+    builder = ReportBuilder(conv, table.frame, table.method.value, mag_cal, declination=s.declination)
+    builder.add(recording.columns, table.columns)
     heading = heading_finding(conv, table.method.value, s.declination, s.position_columns, s.date)
     notes = tuple(recording.notes) + tuple(table.notes)
     return Report(builder.data(log=recording.label or "recording", findings=(heading,),
