@@ -3,6 +3,7 @@
 Subcommands: ``orient`` (a log's orientation: VQF fusion with a gyroscope, the eCompass without),
 ``inspect`` (a log's units and conventions told from its data), ``calibrate`` (the magnetometer's
 hard and soft iron, kept only on the log's own evidence), ``report`` (one HTML page of a log),
+``compare`` (the log's orientation against the device's own estimate in it),
 ``convert`` (re-express orientation columns in another frame, convention or representation),
 ``figures`` (the note's sweep figures) and ``plot`` (time series of an ``orient`` output).
 
