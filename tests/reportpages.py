@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import gzip
 import json
 import re
 from pathlib import Path
@@ -73,7 +74,13 @@ def decoded(values) -> np.ndarray:
     return np.asarray([np.nan if v is None else v for v in values], dtype=float)
 
 
+def unpacked(text: str) -> str:
+    """A compressed script's text (``application/gzip;base64``: base64 of gzip, undone with the standard
+    library), or a plain one's."""
+    return gzip.decompress(base64.b64decode(text)).decode("utf-8")
+
+
 def page_figures(page: str) -> dict[str, dict]:
-    """The figures' JSON embedded in a page, by the id of their element."""
-    found = re.findall(r'<script type="application/json" id="([a-z]+)-json">(.*?)</script>', page, re.S)
-    return {name: json.loads(text.replace("<\\/", "</")) for name, text in found}
+    """The figures' JSON embedded in a page (compressed), by the id of their element."""
+    found = re.findall(r'<script type="application/gzip;base64" id="([a-z]+)-json">(.*?)</script>', page, re.S)
+    return {name: json.loads(unpacked(text)) for name, text in found}

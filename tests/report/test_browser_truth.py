@@ -127,3 +127,15 @@ def test_the_comparison_with_the_devices_estimate_is_drawn(browser, tmp_path):
     assert by_id["heading"]["lines"] >= 4
     text = browser.find_element("tag name", "body").text
     assert "Ours against the device's estimate" in text and "tilt error" in text
+
+
+def test_a_small_logs_page_is_at_most_3_mb_and_draws_offline(browser, tmp_path):
+    """plotly.js and the figures' data ship compressed inside the page and are inflated by the browser."""
+    out, _, code = make_page("px4_new", tmp_path)  # 400 rows
+    assert code == 0
+    assert out.stat().st_size <= 3_000_000, out.stat().st_size
+    _no_severe(open_page(browser, out))
+    assert browser.execute_script("return window.__errors") == []
+    assert browser.execute_script("return performance.getEntriesByType('resource').length") == 0  # nothing fetched
+    drawn = browser.execute_script(DRAWN)
+    assert sum(1 for d in drawn if d["lines"] or d["canvas"]) >= 5

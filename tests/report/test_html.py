@@ -77,9 +77,11 @@ def test_a_page_with_a_remote_script_would_be_caught():
 
 
 def figure_json(page: str, div: str) -> dict:
-    m = re.search(rf'<script type="application/json" id="{div}-json">(.*?)</script>', page, re.S)
+    from reportpages import unpacked
+
+    m = re.search(rf'<script type="application/gzip;base64" id="{div}-json">(.*?)</script>', page, re.S)
     assert m, div
-    return json.loads(m.group(1))
+    return json.loads(unpacked(m.group(1)))
 
 
 def decode(value) -> np.ndarray:

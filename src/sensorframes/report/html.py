@@ -1,13 +1,19 @@
 """One self-contained HTML page from a :class:`~sensorframes.report.data.ReportData`.
 
 The page embeds plotly.js, its own script and style and every figure's data: it fetches nothing (no
-``src``/``href`` to the network, no web font), so it opens offline with a double click. A time slider
+``src``/``href`` to the network, no web font), so it opens offline with a double click. plotly.js, the
+page's script and the figures' data are gzip-compressed and base64-encoded in the page (a small page is
+about 2 MB instead of 6), and ``assets/inflate.js`` inflates them with the browser's own
+``DecompressionStream`` before they run (a current Chromium, Firefox or Safari). A time slider
 turns the 3D device and moves a cursor line on every time plot. plotly is imported only when a page
 is rendered (``pip install 'sensorframes[report]'``).
 """
 
 from __future__ import annotations
 
+import base64
+import functools
+import gzip
 import html
 import json
 import os
@@ -33,6 +39,22 @@ REPLAY_STEPS = 3000
 
 def _asset(name: str) -> str:
     return (files("sensorframes.report") / "assets" / name).read_text(encoding="utf-8")
+
+
+PACKED = "application/gzip;base64"
+"""The type of the page's compressed scripts: gzip, then base64 (``assets/inflate.js`` inflates them)."""
+
+
+def packed(text: str) -> str:
+    """``text`` gzip-compressed (UTF-8, no time stamp: the same page for the same data) and base64-encoded."""
+    return base64.b64encode(gzip.compress(text.encode("utf-8"), 9, mtime=0)).decode("ascii")
+
+
+@functools.lru_cache(maxsize=1)
+def _plotly_packed() -> str:
+    from plotly.offline import get_plotlyjs
+
+    return packed(get_plotlyjs())
 
 
 def _script_json(value) -> str:
@@ -89,7 +111,7 @@ def decimation_note(data: ReportData, max_points: int, sphere_points: int) -> st
 def _figure(div_id: str, fig, *, timeplot: bool) -> str:
     attr = " data-timeplot" if timeplot else ""
     return (f"<div id=\"{div_id}\" class=\"figure\" data-figure=\"{div_id}-json\"{attr}></div>"
-            f"<script type=\"application/json\" id=\"{div_id}-json\">{_script_json(fig.to_json())}</script>")
+            f"<script type=\"{PACKED}\" id=\"{div_id}-json\">{packed(fig.to_json())}</script>")
 
 
 def _header(data: ReportData) -> str:
@@ -183,8 +205,6 @@ def render(data: ReportData, *, max_points: int | None = None, sphere_points: in
     their mean direction with ticks modulo 360, the line broken where it crosses the opposite
     direction (``figures.heading_axis``), never drawn across the plot.
     """
-    from plotly.offline import get_plotlyjs
-
     whole = data.log_rows <= WHOLE_ROWS
     max_points = max_points or (max(data.rows, 1) if whole else MAX_POINTS)
     sphere_points = sphere_points or (max(data.rows, 1) if whole else SPHERE_POINTS)
@@ -222,11 +242,12 @@ slider there.</p>{heading}</section>
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>sensorframes report: {html.escape(data.log)}</title>
 <style>{_asset("report.css")}</style>
-<script>{get_plotlyjs()}</script>
 </head><body>
 {body}
-<script type="application/json" id="replay-frames">{_script_json(frames_json)}</script>
-<script>{_asset("report.js")}</script>
+<script type="{PACKED}" id="replay-frames">{packed(_script_json(frames_json))}</script>
+<script type="{PACKED}" id="plotly-js" data-code>{_plotly_packed()}</script>
+<script type="{PACKED}" id="report-js" data-code>{packed(_asset("report.js"))}</script>
+<script>{_asset("inflate.js")}</script>
 </body></html>
 """
 
