@@ -25,6 +25,9 @@ QUATERNION_NAMES = ("q0", "q1", "q2", "q3")
 """The quaternion columns of ``sensorframes orient``: scalar first, global->sensor."""
 
 
+HEADING_FROM = ("magnetic north", "the first sample", "nothing")
+"""What a page's heading can be measured from (:attr:`ReportData.heading_from`)."""
+
 @dataclasses.dataclass(frozen=True)
 class Finding:
     """One fact about the log: what it is, its value, where it comes from and how sure it is.
@@ -156,6 +159,17 @@ class ReportData:
         every row in order.
     decimation : Decimation or None
         How these rows were chosen from a longer log (None: they are all of it).
+    device_compass, device_tilt : (n,) float64 or None
+        The device's own estimate in the log (PX4's vehicle_attitude, Sensor Logger's Orientation.csv, ...):
+        its compass heading and tilt in degrees, in ``frame``.
+    tilt_error, heading_error : (n,) float64 or None
+        Degrees, ours against the device's: the angle between the two verticals, and the device's heading
+        minus ours in (-180, 180] (:func:`sensorframes.orient.compare.tilt_and_heading_errors`).
+    comparison : sensorframes.orient.compare.Comparison or None
+        The figures of the comparison, over every row of the log.
+    heading_from : str
+        What the heading is measured from, as the page says it: ``"magnetic north"`` (a magnetometer),
+        ``"the first sample"`` (6-axis fusion: no magnetometer) or ``"nothing"`` (tilt only: no heading).
     """
 
     log: str
@@ -183,6 +197,12 @@ class ReportData:
     notes: tuple[Note, ...] = ()
     row: np.ndarray | None = None
     decimation: Decimation | None = None
+    heading_from: str = "magnetic north"
+    device_compass: np.ndarray | None = None
+    device_tilt: np.ndarray | None = None
+    tilt_error: np.ndarray | None = None
+    heading_error: np.ndarray | None = None
+    comparison: object = None
 
     def __post_init__(self) -> None:
         if self.frame not in FRAMES:
@@ -198,7 +218,7 @@ class ReportData:
         put(self, "time", _optional(self.time, "time", n, np.float64))
         if self.time is not None and np.any(np.diff(self.time[np.isfinite(self.time)]) < 0):
             raise ValueError("time must not decrease (seconds since the first sample)")
-        for name in ("true_heading", "declination"):
+        for name in ("true_heading", "declination", "device_compass", "device_tilt", "tilt_error", "heading_error"):
             put(self, name, _optional(getattr(self, name), name, n, np.float64))
         for name in ("mag_raw", "mag_calibrated"):
             put(self, name, _optional(getattr(self, name), name, n, np.float64, 3))
@@ -216,6 +236,8 @@ class ReportData:
             raise ValueError("row must increase (the rows' numbers in the log)")
         if self.decimation is not None and not isinstance(self.decimation, Decimation):
             raise TypeError("decimation must be a Decimation or None")
+        if self.heading_from not in HEADING_FROM:
+            raise ValueError(f"heading_from must be one of {', '.join(HEADING_FROM)}, got {self.heading_from!r}")
 
     @property
     def log_rows(self) -> int:

@@ -1,13 +1,19 @@
 """One self-contained HTML page from a :class:`~sensorframes.report.data.ReportData`.
 
 The page embeds plotly.js, its own script and style and every figure's data: it fetches nothing (no
-``src``/``href`` to the network, no web font), so it opens offline with a double click. A time slider
+``src``/``href`` to the network, no web font), so it opens offline with a double click. plotly.js, the
+page's script and the figures' data are gzip-compressed and base64-encoded in the page (a small page is
+about 2 MB instead of 6), and ``assets/inflate.js`` inflates them with the browser's own
+``DecompressionStream`` before they run (a current Chromium, Firefox or Safari). A time slider
 turns the 3D device and moves a cursor line on every time plot. plotly is imported only when a page
 is rendered (``pip install 'sensorframes[report]'``).
 """
 
 from __future__ import annotations
 
+import base64
+import functools
+import gzip
 import html
 import json
 import os
@@ -21,19 +27,36 @@ from ..frames import FRAMES
 from ..log.settle import spell
 from . import figures
 from .data import Finding, ReportData
-from .decimate import bucket_size
+from .decimate import WHOLE_ROWS, bucket_size
 from .replay import earth_labels, screen_face
 
 MAX_POINTS = 4000
-"""Default runs per time series (each keeps its minimum, maximum and first gap: at most 3 points per run)."""
+"""Runs per time series of a log longer than :data:`~sensorframes.report.decimate.WHOLE_ROWS` (each keeps its
+minimum, maximum and first gap: at most 3 points per run); a shorter log is drawn whole."""
 SPHERE_POINTS = 3000
-"""Default readings of each magnetometer series on the sphere."""
+"""Readings of each magnetometer series on the sphere, for a log longer than ``WHOLE_ROWS`` (else all of them)."""
 REPLAY_STEPS = 3000
 """Default steps of the time slider."""
 
 
 def _asset(name: str) -> str:
     return (files("sensorframes.report") / "assets" / name).read_text(encoding="utf-8")
+
+
+PACKED = "application/gzip;base64"
+"""The type of the page's compressed scripts: gzip, then base64 (``assets/inflate.js`` inflates them)."""
+
+
+def packed(text: str) -> str:
+    """``text`` gzip-compressed (UTF-8, no time stamp: the same page for the same data) and base64-encoded."""
+    return base64.b64encode(gzip.compress(text.encode("utf-8"), 9, mtime=0)).decode("ascii")
+
+
+@functools.lru_cache(maxsize=1)
+def _plotly_packed() -> str:
+    from plotly.offline import get_plotlyjs
+
+    return packed(get_plotlyjs())
 
 
 def _script_json(value) -> str:
@@ -69,46 +92,40 @@ def _duration(data: ReportData) -> str:
     return f"over {data.time[-1] - data.time[0]:.6g} s"
 
 
-def decimation_note(data: ReportData, max_points: int, sphere_points: int, steps: int) -> str:
-    """What the page leaves out of a large log, with the counts (empty when it shows every row)."""
+def decimation_note(data: ReportData, max_points: int, sphere_points: int) -> str:
+    """One plain sentence on what the page leaves out of a long log (empty when it draws every row)."""
     n = data.rows
     k = bucket_size(n, max_points)
-    parts = []
-    d = data.decimation
-    if d is not None:
-        parts.append(f"while the log was read it was cut into runs of {d.run:,} rows, each keeping its first row, "
-                     "its first invalid row and the rows of each plotted series' smallest and largest value "
-                     f"({n:,} rows kept)")
-    if k > 1:
-        runs = -(-n // k)
-        parts.append(f"the time plots keep, of each of {runs:,} runs of {k:,} {'kept ' if d else ''}rows, the smallest "
-                     "and the largest value and the first invalid row (at most "
-                     f"{3 * runs:,} points per line; the envelope and every gap stay visible)")
     mags = [m for m in (data.mag_raw, data.mag_calibrated) if m is not None]
-    if mags and n > sphere_points:
-        parts.append(f"the sphere shows {sphere_points:,} evenly spaced readings of each series")
-    if n > steps:
-        parts.append(f"the replay steps through {steps:,} evenly spaced rows")
-    if not parts:
+    sphere = bool(mags) and n > sphere_points
+    if data.decimation is None and k == 1 and not sphere:
         return ""
-    return (f"<p class=\"decimated\">This log has {data.log_rows:,} rows; decimated for the page: {'; '.join(parts)}. "
-            "The summary is computed from every row.</p>")
+    # the log's rows per plotted run: the runs cut while the log was read, or the page's own when coarser
+    stretch = max(data.decimation.run if data.decimation is not None else 1, -(-data.log_rows // -(-n // k)))
+    said = [f"each line shows the lowest and the highest value of every {stretch:,} rows, and every gap, so "
+            "peaks stay visible"] if stretch > 1 else []
+    if sphere:
+        said.append(f"the sphere shows {sphere_points:,} evenly spaced readings")
+    return (f"<p class=\"decimated\">This log has {data.log_rows:,} rows, more than the page draws whole: "
+            f"{' and '.join(said)}; the summary counts every row.</p>")
 
 
 def _figure(div_id: str, fig, *, timeplot: bool) -> str:
     attr = " data-timeplot" if timeplot else ""
     return (f"<div id=\"{div_id}\" class=\"figure\" data-figure=\"{div_id}-json\"{attr}></div>"
-            f"<script type=\"application/json\" id=\"{div_id}-json\">{_script_json(fig.to_json())}</script>")
+            f"<script type=\"{PACKED}\" id=\"{div_id}-json\">{packed(fig.to_json())}</script>")
 
 
 def _header(data: ReportData) -> str:
     f = FRAMES[data.frame]
     invalid = data.log_invalid
-    north = "magnetic north" + (", and true north (true_heading)" if data.true_heading is not None else "")
+    north = {"magnetic north": "headings from magnetic north", "the first sample": "headings relative to the first "
+             "sample (no magnetometer)", "nothing": "no heading (no magnetometer)"}[data.heading_from]
+    north += ", and true north (true_heading)" if data.true_heading is not None else ""
     return (f"<header class=\"page\"><h1>sensorframes report: <span class=\"log\">{html.escape(data.log)}</span></h1>"
             f"<p>{data.log_rows:,} rows {_duration(data)} &middot; layout <b>{html.escape(data.layout)}</b> &middot; "
             f"frame <b>{html.escape(f.title)}</b> &middot; method <b>{html.escape(data.method)}</b> &middot; "
-            f"{invalid:,} invalid row{'' if invalid == 1 else 's'} &middot; headings from {north}</p></header>")
+            f"{invalid:,} invalid row{'' if invalid == 1 else 's'} &middot; {north}</p></header>")
 
 
 def _notes(data: ReportData) -> str:
@@ -121,9 +138,16 @@ def _notes(data: ReportData) -> str:
 
 
 def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> str:
+    if not figures.has_field(data):
+        return ("<div class=\"row\"><section><h2>Magnetometer</h2><p class=\"caption\">This log has no "
+                "magnetometer readings: there is no field to draw.</p></section></div>")
     field = _figure("field", figures.field_figure(data, max_points), timeplot=True)
-    field_caption = ("|B| of the readings against the field model's total intensity, the dip (the orientation's "
-                     "inclination column) against the model's, and VQF's disturbance flag where given.")
+    field_caption = ("|B| of the readings against the field model's total intensity and the dip (the orientation's "
+                     "inclination column) against the model's")
+    field_caption += (", and VQF's magnetic disturbance flag." if figures.disturbance_drawn(data) else ".")
+    if data.disturbed is not None and not figures.disturbance_drawn(data):
+        field_caption += (" VQF flagged every row as magnetically disturbed: it never accepted a reference field "
+                          "in this log, so its flag says nothing here and is not drawn.")
     right = f"<section><h2>The field over time</h2><p class=\"caption\">{field_caption}</p>{field}</section>"
     if data.mag_raw is None and data.mag_calibrated is None:
         return f"<div class=\"row\">{right}<section><h2>Magnetometer</h2><p class=\"caption\">No magnetometer " \
@@ -135,6 +159,27 @@ def _magnetometer_row(data: ReportData, max_points: int, sphere_points: int) -> 
             f"{sphere}</section>{right}</div>")
 
 
+def _versus(data: ReportData, max_points: int) -> str:
+    """The section of ours against the device's own estimate (empty without one)."""
+    c = data.comparison
+    if c is None or data.tilt_error is None:
+        return ""
+    fig = _figure("versus", figures.versus_figure(data, max_points), timeplot=True)
+    offset = "n/a" if c.heading_offset_deg is None else f"{c.heading_offset_deg:+.2f}&deg;"
+    caption = (f"Our orientation against the device's own estimate, {html.escape(c.reference)}, row for row "
+               f"({c.rows_compared:,} rows): the tilt error is the angle between the two verticals; the heading "
+               f"error is the device's heading minus ours, less their constant offset of {offset} "
+               f"({html.escape(c.offset.message)}). Shaded: the worst {c.worst_tilt.seconds:.3g} s of each. "
+               "The figures are in the findings above.")
+    return f"<section><h2>Ours against the device's estimate</h2><p class=\"caption\">{caption}</p>{fig}</section>"
+
+
+def _heading_words(data: ReportData) -> str:
+    return {"magnetic north": "Heading from magnetic north", "the first sample": "Heading relative to the first "
+            "sample (no magnetometer: 6-axis fusion)", "nothing": "No heading (no magnetometer): tilt only"}[
+        data.heading_from]
+
+
 def _time_control(data: ReportData, frames_json: dict) -> str:
     last = len(frames_json["t"]) - 1
     return ("<div class=\"controls\"><button id=\"play\" type=\"button\">Play</button>"
@@ -142,7 +187,7 @@ def _time_control(data: ReportData, frames_json: dict) -> str:
             "aria-label=\"time\"><output id=\"time-readout\" for=\"time-slider\"></output></div>")
 
 
-def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int = SPHERE_POINTS,
+def render(data: ReportData, *, max_points: int | None = None, sphere_points: int | None = None,
            replay_steps: int = REPLAY_STEPS) -> str:
     """The report page of ``data`` as one HTML string (UTF-8 text, plotly.js embedded).
 
@@ -151,7 +196,9 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     data : ReportData
     max_points : runs per time series; each keeps at most 3 rows (minimum, maximum, first gap), so a
         line has at most ``3 * max_points`` points (a log of up to ``max_points`` rows is drawn whole).
-    sphere_points : readings of each magnetometer series on the 3D sphere (evenly spaced).
+        Default: every row up to ``WHOLE_ROWS`` rows, else :data:`MAX_POINTS`.
+    sphere_points : readings of each magnetometer series on the 3D sphere (evenly spaced). Default: every
+        reading up to ``WHOLE_ROWS`` rows, else :data:`SPHERE_POINTS`.
     replay_steps : steps of the time slider (evenly spaced rows, first and last included).
 
     Returns
@@ -161,8 +208,9 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     their mean direction with ticks modulo 360, the line broken where it crosses the opposite
     direction (``figures.heading_axis``), never drawn across the plot.
     """
-    from plotly.offline import get_plotlyjs
-
+    whole = data.log_rows <= WHOLE_ROWS
+    max_points = max_points or (max(data.rows, 1) if whole else MAX_POINTS)
+    sphere_points = sphere_points or (max(data.rows, 1) if whole else SPHERE_POINTS)
     rows = figures.replay_steps(data, replay_steps)
     frames_json = figures.replay_frames(data, rows)
     frames_json.update(time_label="t =" if data.time is not None else "sample", time_unit=" s" if data.time
@@ -174,15 +222,19 @@ def render(data: ReportData, *, max_points: int = MAX_POINTS, sphere_points: int
     replay_caption = (f"The device at the slider's time: a phone-shaped box, dark face its screen "
                       f"({screen_face(data.frame)}; up, top edge north, at the identity), with frame "
                       f"{html.escape(data.frame)}'s earth axes ({', '.join(earth_labels(data.frame))}).")
+    if len(rows) < data.rows:
+        replay_caption += f" The slider steps through {len(rows):,} evenly spaced rows."
     body = f"""{_header(data)}
 {_time_control(data, frames_json)}
 <main>
-{decimation_note(data, max_points, sphere_points, len(rows))}
+{decimation_note(data, max_points, sphere_points)}
 <div class="row"><section><h2>What was read and inferred</h2>{findings_table(data.findings)}{_notes(data)}</section>
 <section><h2>3D replay</h2><p class="caption">{replay_caption}</p>{replay}</section></div>
-<section><h2>Heading and tilt</h2><p class="caption">Heading on one turn centred on the log's mean direction
-(rounded to N, E, S or W), ticks labelled modulo 360&deg;: the line breaks where the heading crosses the opposite
-direction, never across the plot. Invalid rows are gaps. Click a plot to move the slider there.</p>{heading}</section>
+<section><h2>Heading and tilt</h2><p class="caption">{_heading_words(data)} on one turn centred on the log's
+mean direction (rounded to a multiple of 90&deg;), ticks labelled modulo 360&deg;: the line breaks where the
+heading crosses the opposite direction, never across the plot. Invalid rows are gaps. Click a plot to move the
+slider there.</p>{heading}</section>
+{_versus(data, max_points)}
 <section><h2>Roll and pitch</h2><p class="caption">In frame {html.escape(data.frame)}'s ranges; a wrap at
 &plusmn;180&deg; breaks the line.</p>{attitude}</section>
 {_magnetometer_row(data, max_points, sphere_points)}
@@ -193,11 +245,12 @@ direction, never across the plot. Invalid rows are gaps. Click a plot to move th
 <html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
 <title>sensorframes report: {html.escape(data.log)}</title>
 <style>{_asset("report.css")}</style>
-<script>{get_plotlyjs()}</script>
 </head><body>
 {body}
-<script type="application/json" id="replay-frames">{_script_json(frames_json)}</script>
-<script>{_asset("report.js")}</script>
+<script type="{PACKED}" id="replay-frames">{packed(_script_json(frames_json))}</script>
+<script type="{PACKED}" id="plotly-js" data-code>{_plotly_packed()}</script>
+<script type="{PACKED}" id="report-js" data-code>{packed(_asset("report.js"))}</script>
+<script>{_asset("inflate.js")}</script>
 </body></html>
 """
 

@@ -31,14 +31,14 @@ def page(recording: Recording, *, frame: str = "ned", method: str | None = None,
     ``mag_cal``, ``declination`` (degrees east of true north) and ``date``.
     """
     conv = recording.conventions
-    flagged = recording.method_of(method).engine.disturbance_flag
+    engine = recording.method_of(method).engine
     table = recording.orient(frame=frame, method=method, continuous=continuous, rate_hz=rate_hz, lpf=lpf,
                              mag_cal=mag_cal, declination=declination, date=date,
-                             vqf_state=flagged and conv.mag is not None)  # VQF's disturbance flag, drawn
-    # the calibration the table applied: one given, in the log's units, or the one "auto" kept
-    builder = ReportBuilder(conv, table.frame, table.method.value, table.settings.mag_cal)
-    builder.add(recording.columns, table.columns)
+                             vqf_state=engine.state and (conv.mag is not None or conv.quat is not None))  # VQF's flags
     s = table.settings
+    # the calibration the table applied: one given, in the log's units, or the one "auto" kept
+    builder = ReportBuilder(conv, table.frame, table.method.value, s.mag_cal, declination=s.declination)
+    builder.add(recording.columns, table.columns)
     heading = heading_finding(conv, table.method.value, s.declination, s.position_columns, s.date)
     notes = tuple(recording.notes) + tuple(table.notes)
     return Report(builder.data(log=recording.label or "recording", findings=(heading,),
