@@ -321,8 +321,9 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     conv = settle_conventions(facts, given, sample, label=source.label, fused=method.fused,
                               mag_units_needed=args.mag_cal is not None)
     stamps = sample.columns[conv.time] if sample is not None and conv.time is not None else None
+    gyro = sample.stack(conv.gyro.columns) if sample is not None and conv.gyro is not None else None
     planned = _usage(plan.plan_orientation, conv, asked_of(args, mag_cal), stamps=None if sample is None else stamps,
-                     label=source.label)
+                     label=source.label, gyro=gyro)
     lines: list[str] = []
     cal = planned.mag_cal_given
     if cal is not None:
@@ -331,7 +332,7 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
     if planned.rate is not None:
         lines.append(f"sample rate:     {rate_line(planned.rate)}")
     north = north_lines(planned.north, planned.settings.frame)
-    notes = conv.notes + tuple(settle.info(line) for line in lines + north)
+    notes = conv.notes + planned.notes + tuple(settle.info(line) for line in lines + north)
     step = planned.rate.steps.median if planned.rate is not None and planned.rate.steps is not None else None
     return OrientSpec(planned.conventions, planned.settings, notes, mag_cal_auto=planned.mag_cal_auto,
                       time_step=step, mag_cal_file=args.mag_cal if cal is not None else None,

@@ -236,8 +236,9 @@ class Recording:
     def plan(self, **asked: Any) -> Plan:
         """The :class:`~sensorframes.orient.plan.Plan` of :meth:`orient` with these keywords (what it
         decides, as values: the settings, the sample rate's source, how true north is found)."""
+        gyro = self.gyro
         return plan_orientation(self.conventions, Asked(**asked), stamps=self.time, label=self.label or "input",
-                                rows=len(self))
+                                rows=len(self), gyro=None if gyro is None else gyro[:SAMPLE_ROWS])
 
     def orient(self, *, frame: str = "ned", method: str | None = None, continuous: bool = False,
                rate_hz: float | None = None, lpf: float | None = None, mag_cal: MagCalibration | str | None = None,
@@ -298,7 +299,7 @@ class Recording:
         if planned.mag_cal_auto:
             cal, notes = self._fit_auto(planned.conventions, planned.evidence_rate)
             settings = dataclasses.replace(settings, mag_cal=cal)
-        return planned, settings, north_notes(planned.north) + notes
+        return planned, settings, planned.notes + north_notes(planned.north) + notes
 
     def compare(self, *, quat_order: str | None = None, quat_direction: str | None = None,
                 quat_earth: str | None = None, **orient: Any):
@@ -312,7 +313,7 @@ class Recording:
 
         if self.conventions.quat is None:
             raise no_estimate(self.label or "the recording")
-        table = self.orient(**{"vqf_state": self.method_of(orient.get("method")).fused, **orient})
+        table = self.orient(**{"vqf_state": self.method_of(orient.get("method")).engine.state, **orient})
         try:
             seconds = self.seconds
         except ValueError:  # no time unit: the rows at the sample rate the orientation used

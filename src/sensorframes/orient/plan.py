@@ -10,7 +10,10 @@ are all here: the default method, which need a gyroscope, the numbers' ranges, t
 (given, else the time column's median step), the calibration (``"auto"`` fitted on the log's
 evidence by the caller, one given converted into the log's units), true north (a given
 declination; else the field model at a given place, which wins over the log's own; else at the
-log's one place; else per row from its GPS columns) and the extra outputs.
+log's one place; else per row from its GPS columns) and the extra outputs. A gyroscope sampled too
+sparsely to integrate (:mod:`sensorframes.orient.sampling`) is not fused by default: the eCompass
+orients per sample instead, with a note; a fused method asked for anyway runs with a warning naming
+the rate; without a magnetometer to fall back on, the default is refused naming ``method``.
 
 What cannot be meant is refused by name (:func:`~sensorframes.log.settle.spell`): ValueError for a
 value given, :class:`RateUnknown` (a :class:`~sensorframes.errors.DataError` and a ValueError) for time
@@ -34,11 +37,12 @@ from ..frames import frame as frame_named
 from ..log.conventions import LogConventions
 from ..log.given import date_of
 from ..log.rate import SAMPLE_ROWS, fixed_rate
-from ..log.settle import Origin, Settled, spell
+from ..log.settle import Note, Origin, Settled, info, spell, warning
 from ..timebase import StepStatistics
 from ..units import TIME
 from .block import OFFLINE_MAX_ROWS, OrientSettings
 from .engines import METHODS, Method
+from .sampling import GyroSampling, gyro_sampling
 
 
 class RateUnknown(DataError, ValueError):
@@ -133,6 +137,8 @@ class Plan:
     mag_cal_auto: bool = False
     mag_cal_given: MagCalibration | None = None
     evidence_rate: float | None = None
+    gyro_sampling: GyroSampling | None = None
+    notes: tuple[Note, ...] = ()
 
 
 def method_of(method: Method | str | None, gyroscope: bool) -> Method:
@@ -305,10 +311,12 @@ def in_log_units(conv: LogConventions, cal: MagCalibration | None) -> MagCalibra
 
 
 def plan_orientation(conv: LogConventions, asked: Asked, *, stamps=None, label: str = "input",
-                     rows: int | None = None) -> Plan:
+                     rows: int | None = None, gyro=None) -> Plan:
     """The :class:`Plan` of orienting a log whose conventions are ``conv`` as ``asked`` (see the module
     notes). ``stamps``: the log's first time stamps (None: none could be read); ``rows``: its length when
-    known (``vqf-offline`` holds the whole log: at most :data:`~sensorframes.orient.block.OFFLINE_MAX_ROWS`)."""
+    known (``vqf-offline`` holds the whole log: at most :data:`~sensorframes.orient.block.OFFLINE_MAX_ROWS`);
+    ``gyro``: the first gyroscope readings (``(n, 3)`` in its settled units), whose rotation per sample says
+    whether fusion can integrate them."""
     method = method_of(asked.method, conv.gyro is not None)
     check_asked(asked, method, magnetometer=conv.mag is not None, label=label)
     if method.engine.offline and rows is not None and rows > OFFLINE_MAX_ROWS:
@@ -317,6 +325,11 @@ def plan_orientation(conv: LogConventions, asked: Asked, *, stamps=None, label: 
     if asked.date is not None:  # the day given now, as a given fact of the log
         conv = dataclasses.replace(conv, date=Settled(date_of(asked.date), Origin.FLAG, spell("date")))
     rate = rate_of(conv, asked, method, stamps, label)
+    sampling, notes = None, ()
+    if method.fused and rate is not None and gyro is not None and conv.gyro is not None and conv.gyro.units:
+        sampling = gyro_sampling(gyro, conv.gyro.units.value, rate.hz)
+        method, notes = sparse_gyro_method(sampling, asked, method, magnetometer=conv.mag is not None, label=label)
+        rate = rate_of(conv, asked, method, stamps, label) if not method.fused else rate
     cal = in_log_units(conv, asked.mag_cal if isinstance(asked.mag_cal, MagCalibration) else None)
     north = north_of(conv, None if asked.declination is None else float(asked.declination))
     fixed = north.declination if north.kind in (NorthKind.GIVEN, NorthKind.MODEL) else None
@@ -330,4 +343,23 @@ def plan_orientation(conv: LogConventions, asked: Asked, *, stamps=None, label: 
     if asked.mag_cal is not None:
         evidence = rate.hz if rate is not None else quiet_rate(conv, stamps)
     return Plan(conv, settings, rate, north, mag_cal_auto=asked.mag_cal == "auto", mag_cal_given=cal,
-                evidence_rate=evidence)
+                evidence_rate=evidence, gyro_sampling=sampling, notes=notes)
+
+
+def sparse_gyro_method(sampling: GyroSampling, asked: Asked, method: Method, *, magnetometer: bool,
+                       label: str) -> tuple[Method, tuple[Note, ...]]:
+    """The method for a gyroscope of this sampling: ``method`` when it can be integrated; else the eCompass
+    when neither the method nor a fused output (``linear_acceleration``, ``vqf_state``) was asked for (a
+    note), ``method`` with a warning when one was; ValueError naming ``method`` when nothing was asked
+    and no magnetometer can stand in."""
+    if not sampling.too_sparse:
+        return method, ()
+    if asked.method is not None or asked.linear_acceleration or asked.vqf_state:  # fusion asked for, or its outputs
+        return method, (warning(f"{sampling.describe()}: {method.value} integrates it anyway, and its "
+                                "orientation is not to be trusted (give a log sampled faster, or "
+                                f"{spell('method')} ecompass)", "method"),)
+    if not magnetometer:
+        raise ValueError(f"{label}: {sampling.describe()}, too sparse to integrate, and without a magnetometer "
+                         f"no eCompass can stand in; give {spell('method')} {method.value} to fuse it anyway")
+    return Method.ECOMPASS, (info(f"method ecompass, not fused: {sampling.describe()}, too sparse to integrate "
+                                  f"(give {spell('method')} {method.value} to fuse it anyway)", "method"),)
