@@ -322,8 +322,13 @@ def orient_spec(args, source: LogSource) -> OrientSpec:
                               mag_units_needed=args.mag_cal is not None)
     stamps = sample.columns[conv.time] if sample is not None and conv.time is not None else None
     gyro = sample.stack(conv.gyro.columns) if sample is not None and conv.gyro is not None else None
-    planned = _usage(plan.plan_orientation, conv, asked_of(args, mag_cal), stamps=None if sample is None else stamps,
-                     label=source.label, gyro=gyro)
+    try:
+        planned = _usage(plan.plan_orientation, conv, asked_of(args, mag_cal),
+                         stamps=None if sample is None else stamps, label=source.label, gyro=gyro)
+    except plan.RateUnknown:
+        if source.skipped:  # a malformed row left out of the sample breaks its steps: the row is the news
+            raise source.skipped[0].as_error() from None
+        raise
     lines: list[str] = []
     cal = planned.mag_cal_given
     if cal is not None:
