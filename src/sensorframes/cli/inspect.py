@@ -19,8 +19,8 @@ import sensorframes as sf
 
 from ..errors import DataError, UsageError
 from ..inspection import inspect as inspection
-from ..log.conventions import Given, date_of, field_notes, hemisphere_of, place_of
-from ..log.settle import Origin, Settled
+from ..log.conventions import Given, date_of, field_notes, hemisphere_of, place_of, settle_conventions
+from ..log.settle import Origin, Settled, Unsettled
 from ..readers.cells import delimiter_hint
 from ..readers.log import LogSource, sensor_columns
 from .orient import given_of, split_names
@@ -56,6 +56,8 @@ class Findings:
     notes: tuple[str, ...]
     data: dict
     rows_total: int | None = None
+    settled: object = None  # the LogConventions orient settles from the same sample (None: not all settled)
+    unsettled: tuple = ()  # what orient would ask for (settle.Missing), when not all settled
 
 
 def given_of_inspect(args) -> Given:
@@ -153,4 +155,14 @@ def inspect_source(source: LogSource, cols: LogColumns, facts, given: Given, lim
                   f"{source.skipped[0].as_error()}",)
     reader = source.reader
     total = sample.rows if sample.complete else reader.size if reader.format in ("parquet", "table") else None
-    return Findings(insp, cols, sample.rows, sample.complete, hemisphere, how, notes, data, total)
+    settled, unsettled = settled_for_orient(facts, given, sample, source.label, fused=cols.gyro is not None)
+    return Findings(insp, cols, sample.rows, sample.complete, hemisphere, how, notes, data, total, settled, unsettled)
+
+
+def settled_for_orient(facts, given: Given, sample, label: str, *, fused: bool):
+    """(the conventions ``orient`` settles from this sample, with the same flags: one settle feeds both;
+    or None and what it would ask for)."""
+    try:
+        return settle_conventions(facts, given, sample, label=label, fused=fused), ()
+    except Unsettled as exc:
+        return None, exc.missing

@@ -7,8 +7,10 @@ JSON keys: ``file``, ``layout``, ``rows`` (rows inspected: the first 200,000 at 
 evidence}``, ``gyroscope: {columns, units, confidence, ...} | null``, ``magnetometer: {columns, units,
 remap, confidence, ...} | null``, ``orientation: {columns, order, direction, earth, vertical,
 confidence, ...} | null``, ``hemisphere: {value, source}``, ``flags`` (the ``orient`` flags of the
-facts found with confidence >= 0.8) and ``notes``. A fact the data cannot tell is ``null``, with its
-reason in ``evidence``.
+facts found with confidence >= 0.8), ``notes``, ``settled`` (what ``orient`` settles from the same
+sample and flags, one settle for both: per fact ``{value, origin, why, confidence}``; null when
+something is missing) and ``unsettled`` (then each ``{what, why, flag, choices}``). A fact the data
+cannot tell is ``null``, with its reason in ``evidence``.
 """
 
 from __future__ import annotations
@@ -66,8 +68,48 @@ def to_json(f: Findings, label: str) -> str:
         "orientation": _part(insp.orientation, c.quat),
         "hemisphere": {"value": f.hemisphere, "source": f.hemisphere_source},
         "flags": flags_of(f), "notes": list(f.notes),
+        "settled": settled_json(f),
+        "unsettled": [{"what": m.what, "why": m.why, "flag": flag(m.parameter), "choices": m.choices}
+                      for m in f.unsettled],
     }
     return json.dumps(out, indent=2, allow_nan=False, ensure_ascii=False)
+
+
+def settled_facts(conv) -> list[tuple[str, object]]:
+    """(name, Settled fact) of what ``orient`` uses, in the order the report prints them."""
+    pairs = [("axes", conv.axes), ("accelerometer units", conv.accel.units),
+             ("accelerometer sign", conv.accel.sign)]
+    if conv.gyro is not None:
+        pairs.append(("gyroscope units", conv.gyro.units))
+    if conv.mag is not None:
+        pairs += [("magnetometer units", conv.mag.units), ("magnetometer axes", conv.mag.arrangement)]
+    pairs += [("time unit", conv.time_unit), ("place", conv.position), ("date", conv.date),
+              ("hemisphere", conv.hemisphere)]
+    return [(name, fact) for name, fact in pairs if fact is not None]
+
+
+def settled_json(f: Findings) -> dict | None:
+    """What ``orient`` settles from the same sample and flags: each fact's value, origin, why, confidence."""
+    if f.settled is None:
+        return None
+    return {name.replace(" ", "_"): {"value": fact.value if isinstance(fact.value, (str, int, float)) else
+                                     (list(fact.value) if isinstance(fact.value, tuple) else str(fact.value)),
+                                     "origin": fact.origin.value, "why": fact.why, "confidence": fact.confidence}
+            for name, fact in settled_facts(f.settled)}
+
+
+def settled_lines(f: Findings) -> list[str]:
+    """The text report's account of what ``orient`` uses (one settle feeds both commands)."""
+    if f.settled is None:
+        return ["orient needs:  " + "; ".join(f"{m.what}: give {flag(m.parameter)} {m.choices}".rstrip()
+                                            for m in f.unsettled)]
+    lines = ["orient uses:"]
+    for name, fact in settled_facts(f.settled):
+        value = ", ".join(f"{v:.6g}" for v in fact.value) if isinstance(fact.value, tuple) else fact.value
+        value = f"{value}-positive" if name == "accelerometer sign" else value
+        conf = f", confidence {fact.confidence:.2f}" if fact.confidence is not None else ""
+        lines.append(f"  {name + ':':<21}{value} ({fact.origin.value}{conf})")
+    return lines
 
 
 def _conf(x: float) -> str:
@@ -174,6 +216,7 @@ def to_text(f: Findings, label: str) -> str:
     lines += [f"                 {x}" for x in mag[1:]]
     lines += [f"  {x}" for x in _other_lines(f)]
     lines += [f"  note: {n}" for n in f.notes]
+    lines += [f"  {x}" for x in settled_lines(f)]
     flags = flags_of(f)
     lines.append("  orient flags:  " + (" ".join(_quote(x) for x in flags) if flags else "(none settled)"))
     lines.append("  (confidence in [0, 1]; 'weak' facts are not turned into flags: give them yourself)")

@@ -226,8 +226,9 @@ class Sample:
 
 
 def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[str | None, str]:
-    """("north" | "south" | None, how it was told) for a (lat, lon) in degrees: from the WMM inclination
-    there (the geomag extra), else the latitude's sign where |latitude| >= 30."""
+    """("north" | "south" | None, how it was told) for a (lat, lon) in degrees: from the field model's
+    inclination there (WMM2025, else IGRF-14; the one installed is named), else the latitude's sign where
+    |latitude| >= 30."""
     if location is None:
         return None, f"not given: northern magnetic hemisphere assumed (give {spell('location')} LAT,LON)"
     lat, lon = location
@@ -239,7 +240,8 @@ def hemisphere_of(location: tuple[float, float] | None, source: str) -> tuple[st
                       'installed (pip install "sensorframes[geomag]")')
     incl = found[0]
     if abs(incl) >= 5:  # the inclination's sign moves by years only within a few degrees of the magnetic equator
-        return ("north" if incl > 0 else "south"), f"{source} ({lat:.4g}, {lon:.4g}): WMM inclination {incl:.1f} deg"
+        where = f"{source} ({lat:.4g}, {lon:.4g})"
+        return ("north" if incl > 0 else "south"), f"{where}: {found[2]} inclination {incl:.1f} deg"
     return None, f"{source} ({lat:.4g}, {lon:.4g}) is on the magnetic equator (inclination {incl:.1f} deg)"
 
 

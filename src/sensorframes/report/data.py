@@ -39,7 +39,7 @@ class Finding:
     source : a :class:`sensorframes.log.settle.Origin` (its value, one of :data:`SOURCES`, is accepted too).
     confidence : in [0, 1] (inspection's margin score, not a probability), or None where it does not
         apply (a flag, a layout's documented convention).
-    evidence : a sentence telling why, e.g. ``"median cos(a, m) -0.935; WMM inclination 66.4 deg"``.
+    evidence : a sentence telling why, e.g. ``"median cos(a, m) -0.935; WMM2025 inclination 66.4 deg"``.
     """
 
     item: str
