@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import _arrays
+from ..log.settle import spell
 from .field_units import MAG_UNITS_UT
 from .file_checks import MAX_SOFT_IRON_CONDITION
 
@@ -25,6 +26,7 @@ __all__ = [
     "MIN_SAMPLES_PER_PARAMETER",
     "OUTLIER_SIGMAS",
     "RECORD_HINT",
+    "FitRefused",
     "canonical_subset",
     "check_determined",
     "check_options",
@@ -42,6 +44,15 @@ RECORD_HINT = (
     "record the magnetometer while turning the sensor slowly through all orientations "
     "(slow figure-eights, rolling and pitching through every heading), away from iron and magnets"
 )
+
+
+class FitRefused(ValueError):
+    """A fit that cannot be made: its ``reason`` and the ``advice`` (what to record, or a smaller model);
+    ``str()`` is both. A refusal of several models states each reason and the advice once."""
+
+    def __init__(self, reason: str, advice: str = RECORD_HINT, subject: str = "") -> None:
+        self.reason, self.advice = reason, advice
+        super().__init__(f"{subject + ': ' if subject else ''}{reason}; {advice}")
 
 def check_options(max_iterations: Any, min_coverage: Any, field_range: Any, robust: Any) -> tuple[int, float, tuple]:
     """``calibrate_magnetometer``'s options checked by name before any fit (``max_iterations=0`` was answered
@@ -110,11 +121,11 @@ def _sphere_fit(x: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray, 
         a, y = a * sw[:, None], y * sw
     sol, _, rank, _ = np.linalg.lstsq(a, y, rcond=None)
     if rank < 4:
-        raise ValueError(f"the samples do not determine a sphere (they lie on a line or a plane); {RECORD_HINT}")
+        raise FitRefused("the samples do not determine a sphere (they lie on a line or a plane)")
     centre = sol[:3]
     r2 = sol[3] + centre @ centre
     if not r2 > 0:
-        raise ValueError(f"the sphere fit failed (negative radius squared); {RECORD_HINT}")
+        raise FitRefused("the sphere fit failed (negative radius squared)")
     return centre, np.eye(3) / r2
 
 
@@ -128,20 +139,20 @@ def _algebraic_fit(x: np.ndarray, model: int, weights: np.ndarray | None) -> tup
     evals, evecs = np.linalg.eigh(d.T @ d)
     # A second near-zero eigenvalue: a family of quadrics fits equally well (e.g. a ring of directions).
     if evals[1] <= 1e-10 * evals[-1]:
-        raise ValueError(f"the samples do not determine an ellipsoid (degenerate fit); {RECORD_HINT}")
+        raise FitRefused("the samples do not determine an ellipsoid (degenerate fit)")
     p = evecs[:, 0]
     nq = {7: 3, 10: 6}[model]
     a, g, h = _quadric_matrix(p[:nq], model), p[nq : nq + 3], p[nq + 3]
     try:
         centre = -0.5 * np.linalg.solve(a, g)
     except np.linalg.LinAlgError:
-        raise ValueError(f"the fitted surface is not an ellipsoid (singular quadric); {RECORD_HINT}") from None
+        raise FitRefused("the fitted surface is not an ellipsoid (singular quadric)") from None
     k = centre @ a @ centre - h
     m = a / k
     if not np.all(np.linalg.eigvalsh(m) > 0):
-        raise ValueError(
+        raise FitRefused(
             "the fitted surface is not an ellipsoid (the quadric is not positive definite): the readings "
-            f"are too disturbed or cover too few orientations; {RECORD_HINT}"
+            "are too disturbed or cover too few orientations"
         )
     return centre, m
 
@@ -214,12 +225,12 @@ def _robust_weights(r: np.ndarray, robust: bool) -> tuple[np.ndarray, float]:
     return np.where(a <= c, 1.0, c / np.maximum(a, c)), sigma
 
 
-def not_determined(model: int, why: str) -> ValueError:
-    return ValueError(
-        f"the orientations do not determine the {model}-parameter calibration ({why}): too little of the "
-        f"sphere of directions was covered (e.g. rotation about one axis only, or a small patch of tilts); "
-        f"use a smaller model (4 or 7) or {RECORD_HINT}"
-    )
+def not_determined(model: int, why: str) -> FitRefused:
+    smaller = [m for m in (4, 7) if m < model]
+    advice = (f"use a smaller model ({' or '.join(map(str, smaller))}) or " if smaller else "") + RECORD_HINT
+    return FitRefused(f"too little of the sphere of directions was covered ({why}; e.g. rotation about one axis "
+                      "only, or a small patch of tilts)", advice,
+                      subject=f"the orientations do not determine the {model}-parameter calibration")
 
 
 def refine(x: np.ndarray, theta: np.ndarray, model: int, max_iterations: int, robust: bool) -> tuple:
@@ -318,17 +329,18 @@ def check_physical(w: np.ndarray, b: float, scale: float, field_range: tuple[flo
     """Refuse a fit that is no ellipsoid, an implausible soft iron, or a field outside ``field_range`` (uT)."""
     evals = np.linalg.eigvalsh(w)
     if not np.all(evals > 0):
-        raise ValueError(f"the fitted soft iron is not positive definite (not an ellipsoid); {RECORD_HINT}")
+        raise FitRefused("the fitted soft iron is not positive definite (not an ellipsoid)")
     if evals[-1] / evals[0] > MAX_SOFT_IRON_CONDITION:
-        raise ValueError(
+        raise FitRefused(
             f"implausible soft iron: condition number {evals[-1] / evals[0]:.1f} > {MAX_SOFT_IRON_CONDITION:g} "
-            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data, or {RECORD_HINT}"
+            f"(the readings are not an ellipsoid of a sensor near soft iron); check the data"
         )
     b_ut = b * scale
     if not field_range[0] <= b_ut <= field_range[1]:
         raise ValueError(
             f"fitted field strength {b:.6g} {units} = {b_ut:.4g} uT is outside the plausible geomagnetic range "
-            f"{field_range[0]:g}..{field_range[1]:g} uT: wrong units (pass units=...) or a disturbed recording"
+            f"{field_range[0]:g}..{field_range[1]:g} uT: the units are not {units} (give {spell('units')}) or the "
+            "recording is disturbed"
         )
 
 
@@ -367,9 +379,9 @@ def clean(mag: Any, model: int) -> tuple[np.ndarray, int]:
     m = m[finite]
     need = MIN_SAMPLES_PER_PARAMETER * model
     if m.shape[0] < need:
-        raise ValueError(
+        raise FitRefused(
             f"too few samples for the {model}-parameter calibration: {m.shape[0]} finite "
-            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}; {RECORD_HINT}"
+            f"({int((~finite).sum())} non-finite rows dropped), need at least {need}"
         )
     return m, int((~finite).sum())
 
@@ -383,7 +395,7 @@ def fit(m: np.ndarray, model: int, max_iterations: int, robust: bool, units: str
     c0 = sub.mean(axis=0)
     s = float(np.sqrt(np.mean(np.sum((sub - c0) ** 2, axis=1))))
     if not s > 0:
-        raise ValueError(f"all readings are identical: the sensor was not turned; {RECORD_HINT}")
+        raise FitRefused("all readings are identical: the sensor was not turned")
     sub = (sub - c0) / s
     spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov(sub.T)), 0.0))
     if spread[0] < 0.05 * spread[-1]:
@@ -408,7 +420,7 @@ def fit(m: np.ndarray, model: int, max_iterations: int, robust: bool, units: str
     fit_error = 100.0 * np.sqrt(np.mean((inl * inl - b * b) ** 2)) / (2.0 * b * b)
     coverage = field_directions_coverage(cal[~outlier])
     if coverage < min_coverage:
-        raise ValueError(
-            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}; {RECORD_HINT}"
+        raise FitRefused(
+            f"coverage {coverage:.0%} of directions is below min_coverage {min_coverage:.0%}"
         )
     return offset, w, b, fit_error, coverage, int(outlier.sum())

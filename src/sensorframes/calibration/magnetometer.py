@@ -82,6 +82,7 @@ from .fit import (
     MIN_NORMAL_CONDITION,
     MIN_SAMPLES_PER_PARAMETER,
     RECORD_HINT,
+    FitRefused,
     check_options,
     clean,
     field_directions_coverage,
@@ -369,7 +370,8 @@ class CalibrationRefused(ValueError):
     def __init__(self, refusals: tuple[ModelRefusal, ...]) -> None:
         self.refusals = tuple(refusals)
         lines = "\n  ".join(f"model {r.model} ({r.cause.value}): {r.message}" for r in self.refusals)
-        super().__init__(f"no magnetometer calibration kept (use the raw readings as they are):\n  {lines}")
+        super().__init__(f"no magnetometer calibration kept (use the raw readings as they are):\n  {lines}\n"
+                         f"  to calibrate, {RECORD_HINT}")
 
 
 def _auto(fit_one, score) -> MagCalibration:
@@ -379,13 +381,14 @@ def _auto(fit_one, score) -> MagCalibration:
         try:
             cal = fit_one(model)
         except ValueError as exc:
-            refusals.append(ModelRefusal(model, RefusalCause.NOT_DETERMINED, str(exc)))
+            reason = exc.reason if isinstance(exc, FitRefused) else str(exc)  # the advice is said once, after
+            refusals.append(ModelRefusal(model, RefusalCause.NOT_DETERMINED, reason))
             continue
         cal = dataclasses.replace(cal, evidence=score(cal))
         if cal.coverage < MIN_COVERAGE[model]:
             refusals.append(ModelRefusal(model, RefusalCause.COVERAGE, (
                 f"covers {cal.coverage:.0%} of the directions, the {model}-parameter model needs "
-                f"{MIN_COVERAGE[model]:.0%}; {RECORD_HINT}"), cal))
+                f"{MIN_COVERAGE[model]:.0%}"), cal))
             continue
         if not cal.evidence.helps:
             refusals.append(ModelRefusal(model, RefusalCause.EVIDENCE,

@@ -175,9 +175,19 @@ def fit_auto(rows: EvidenceRows, conv, rate_hz: float | None) -> tuple[MagCalibr
 
 
 def refusals(refused: CalibrationRefused, full: bool = False) -> str:
-    """Why each model was not kept, in one line: not determined (the fit's reason; ``full``: with its advice),
-    not covered, or each failed figure's numbers."""
-    return "; ".join(f"model {r.model} {_refusal(r, full)}" for r in refused.refusals)
+    """Why each model was not kept, in one line: not determined (the fit's reason; ``full``: whole, else its
+    first clause), not covered, or each failed figure's numbers; models refused for the same reason are
+    named together (the advice is the caller's, said once)."""
+    reasons: dict[str, list[int]] = {}
+    for r in refused.refusals:
+        reasons.setdefault(_refusal(r, full), []).append(r.model)
+    return "; ".join(f"{_models(models)} {why}" for why, models in reasons.items())
+
+
+def _models(models: list[int]) -> str:
+    if len(models) == 1:
+        return f"model {models[0]}"
+    return "models " + ", ".join(map(str, models[:-1])) + f" and {models[-1]}"
 
 
 def _refusal(r, full: bool) -> str:

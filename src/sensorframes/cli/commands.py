@@ -346,8 +346,9 @@ def run_dask(args) -> int:
 def run_calibrate(args) -> int:
     from .calibrate import run_calibrate as calibrate
 
-    with input_file(args.input) as (inp, label):
-        return calibrate(args, inp, label)
+    demo = args.input is None
+    with input_file(str(sample_path()) if demo else args.input) as (inp, label):
+        return calibrate(args, inp, "bundled sample" if demo else label)
 
 
 def run_listen(args) -> int:

@@ -161,8 +161,8 @@ def _calibrate_parser(sub) -> None:
                               "Record slow figure-eights through every orientation: a log turned about one axis "
                               "only cannot determine the soft iron.",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    k.add_argument("input", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor Logger "
-                   "folder or zip; - for stdin)")
+    k.add_argument("input", nargs="?", metavar="INPUT", help="sensor log (.csv, .csv.gz, .parquet, .ulg, Sensor "
+                   "Logger folder or zip; - for stdin; default: the bundled sample)")
     k.add_argument("-o", "--output", help="calibration file to write (JSON); stdout if absent or -")
     k.add_argument("--overwrite", action="store_true", help="replace an existing OUTPUT")
     k.add_argument("--export", choices=tuple(PEERS),
@@ -174,7 +174,8 @@ def _calibrate_parser(sub) -> None:
     for name in ("axes", "accel", "mag", "mag_units"):
         add_given(k, name, help=f"as for orient ({flag(name)})")
     # the evidence a fit is judged on: the other sensors, the time (rate) and where and when (field model)
-    for name in ("gyro", "time", "accel_units", "gyro_units", "mag_axes", "time_units", "location", "date"):
+    for name in ("gyro", "time", "accel_units", "accel_sign", "gyro_units", "mag_axes", "time_units", "location",
+                 "date"):
         add_given(k, name, help=f"as for orient ({flag(name)}): evidence the fit is judged on")
     k.add_argument("--on-error", choices=("fail", "skip"), default="fail", help="malformed rows: fail or skip")
     k.add_argument("-q", "--quiet", action="store_true", help="no report")

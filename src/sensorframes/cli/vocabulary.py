@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from ..log import settle
 from ..log.given import FACTS
 
-RENAMED = {"rate_hz": "--rate"}
+RENAMED = {"rate_hz": "--rate", "units": "--mag-units"}  # calibrate_magnetometer's units: the magnetometer's
 """Parameters whose flag is not their name with dashes (Python's ``rate_hz`` is ``--rate HZ``)."""
 
 
