@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import DataError, UsageError
 from ..log.conventions import LayoutFacts
 from ..log.settle import Told
+from .clock import onto
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
@@ -94,19 +95,10 @@ def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict
     return out
 
 
-def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], t0: int) -> list[np.ndarray]:
-    """``src`` columns linearly interpolated at the times ``t`` (ns); NaN outside the source's span."""
-    ts = (src["time"] - t0).astype(np.float64)  # offsets from t0 are exact in float64 for 104 days
-    tq = (t - t0).astype(np.float64)
-    inside = (tq >= ts[0]) & (tq <= ts[-1])
-    return [np.where(inside, np.interp(tq, ts, src[c]), np.nan) for c in cols]
-
-
-def _nearest(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...]) -> list[np.ndarray]:
-    k = np.clip(np.searchsorted(src["time"], t), 1, len(src["time"]) - 1)
-    prev_closer = (t - src["time"][k - 1]) <= (src["time"][k] - t)
-    k = np.where(prev_closer, k - 1, k)
-    return [src[c][k] for c in cols]
+def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], nearest: bool = False) -> list:
+    """``src`` columns at the times ``t`` (ns) on the shared clock (:func:`..clock.onto`): linear, NaN
+    outside the source's span, or the nearest sample."""
+    return onto(t, src["time"], [src[c] for c in cols], nearest)
 
 
 def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.ndarray], str]:
@@ -116,7 +108,7 @@ def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.nd
     if "Accelerometer.csv" in files and "Gravity.csv" in files:
         acc = _table(files["Accelerometer.csv"], "Accelerometer.csv", label, xyz)
         grav = _table(files["Gravity.csv"], "Gravity.csv", label, xyz)
-        g = _onto(acc["time"], grav, ("x", "y", "z"), int(acc["time"][0]))
+        g = _onto(acc["time"], grav, ("x", "y", "z"))
         for c, v in zip("xyz", g):
             acc[c] = acc[c] + v  # acceleration without gravity + gravity = what an accelerometer reads
         return acc, "Accelerometer.csv + Gravity.csv (summed)"
@@ -143,7 +135,7 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     label = str(path)
     files = _members(path, raw)
     acc, source = _accelerometer(files, label)
-    t, t0 = acc["time"], int(acc["time"][0])
+    t = acc["time"]
     cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
     for c in "xyz":
         cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
@@ -151,12 +143,12 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     for name, (sensor, unit) in SENSORS.items():
         if name in files:
             src = _table(files[name], name, label, ("time", "x", "y", "z"))
-            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"), t0)):
+            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"))):
                 cols[f"{sensor} {c} ({unit})"] = v
             notes.append(f"{name} ({len(src['time'])} rows) linearly interpolated onto it (NaN outside its span)")
     if "Orientation.csv" in files:
         src = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
-        for c, v in zip(("qx", "qy", "qz", "qw"), _nearest(t, src, ("qx", "qy", "qz", "qw"))):
+        for c, v in zip(("qx", "qy", "qz", "qw"), _onto(t, src, ("qx", "qy", "qz", "qw"), nearest=True)):
             cols[c] = v
         notes.append("Orientation.csv: nearest sample")
     meta: dict[str, object] = {"files": sorted(files)}
@@ -222,7 +214,7 @@ def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], 
     q = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
     with_gravity = "Gravity.csv" in files
     src = _table(files["Gravity.csv"], "Gravity.csv", label, ("time", "x", "y", "z")) if with_gravity else acc
-    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _nearest(src["time"], q, ("qx", "qy", "qz", "qw")))
+    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _onto(src["time"], q, ("qx", "qy", "qz", "qw"), nearest=True))
     rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / (qx * qx + qy * qy + qz * qz + qw * qw)
     v = np.stack([src["x"], src["y"], src["z"]], -1)
     cz = v[:, 2] / np.linalg.norm(v, axis=1)

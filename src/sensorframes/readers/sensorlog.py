@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import UsageError
+from .clock import onto
 from .layouts import by_name, header_facts
 
 CLOCKS = {"gyro": "gyrotimestamp_sincereboot", "mag": "magnetometertimestamp_sincereboot",
@@ -35,20 +36,6 @@ def _readings(t: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray
     ok = np.isfinite(t) & np.isfinite(values).all(axis=1)
     times, first = np.unique(t[ok], return_index=True)
     return times, values[ok][first]
-
-
-def _onto(t_acc: np.ndarray, t: np.ndarray, v: np.ndarray, nearest: bool) -> np.ndarray:
-    out = np.full((len(t_acc), v.shape[1]), np.nan)
-    if len(t) == 0:
-        return out
-    if nearest:
-        k = np.searchsorted(t, t_acc)
-        lo, hi = np.clip(k - 1, 0, len(t) - 1), np.clip(k, 0, len(t) - 1)
-        return v[np.where(np.abs(t_acc - t[lo]) <= np.abs(t[hi] - t_acc), lo, hi)]
-    inside = (t_acc >= t[0]) & (t_acc <= t[-1])
-    for j in range(v.shape[1]):
-        out[:, j] = np.where(inside, np.interp(t_acc, t, v[:, j]), np.nan)
-    return out
 
 
 def aligned(reader):
@@ -81,7 +68,7 @@ def aligned(reader):
     for sensor, clock in clocks.items():
         cols = facts.columns[sensor]
         t, v = _readings(columns[clock], np.stack([columns[c] for c in cols], axis=-1))
-        moved = _onto(t_acc, t, v, nearest=sensor == "quat")
+        moved = np.stack(onto(t_acc, t, v, nearest=sensor == "quat"), axis=-1)
         for k, c in enumerate(cols):
             columns[c] = moved[:, k]
         lag = np.nanmedian(columns[clock] - t_acc) * 1e3 if len(t_acc) else float("nan")

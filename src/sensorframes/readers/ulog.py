@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import DataError, UsageError
 from ..log.conventions import LayoutFacts
+from .clock import onto
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
 MAG = tuple(f"magnetometer_ga[{k}]" for k in range(3))
@@ -61,21 +62,8 @@ def _topic(ulog, name: str):
 
 
 def _onto(t: np.ndarray, src, fields, nearest: bool = False) -> list[np.ndarray]:
-    """``src``'s fields at the times ``t`` (us): linear (NaN outside its span) or the nearest sample."""
-    ts = np.asarray(src.data["timestamp"]).astype(np.int64)
-    order = np.argsort(ts, kind="stable")
-    ts = ts[order]
-    out = []
-    for f in fields:
-        v = np.asarray(src.data[f], dtype=np.float64)[order]
-        if nearest:  # quaternion components are not interpolated: q and -q are one orientation
-            k = np.searchsorted(ts, t)
-            lo, hi = np.clip(k - 1, 0, len(ts) - 1), np.clip(k, 0, len(ts) - 1)
-            out.append(v[np.where(np.abs(t - ts[lo]) <= np.abs(ts[hi] - t), lo, hi)])
-        else:
-            inside = (t >= ts[0]) & (t <= ts[-1])
-            out.append(np.where(inside, np.interp((t - t[0]).astype(float), (ts - t[0]).astype(float), v), np.nan))
-    return out
+    """``src``'s fields at the times ``t`` (us) on the shared clock (:func:`..clock.onto`)."""
+    return onto(t, np.asarray(src.data["timestamp"]).astype(np.int64), [src.data[f] for f in fields], nearest)
 
 
 def _gps(ulog) -> tuple[tuple[float, float] | None, datetime.date | None, str]:
