@@ -26,7 +26,8 @@ import sensorframes as sf
 from sensorframes.cli import commands
 from sensorframes.cli.timecheck import TimeWatch
 from sensorframes.errors import DataError
-from sensorframes.readers import merge, read
+from sensorframes.readers import read
+from sensorframes.readers.formats import sensorlogger
 from sensorframes.readers.log import KEPT_ERRORS, LogSource
 from sensorframes.readers.read import Chunk, Reader
 
@@ -185,7 +186,7 @@ def test_a_zip_member_larger_than_the_bound_is_refused_before_it_is_read(tmp_pat
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as zf:
         for p in folder.iterdir():
             zf.write(p, p.name)
-    monkeypatch.setattr(merge, "MAX_MEMBER_BYTES", 100)
+    monkeypatch.setattr(sensorlogger, "MAX_MEMBER_BYTES", 100)
     code, _, err = run_cli(["orient", archive, "-o", tmp_path / "o.csv", "--method", "ecompass"], capsys)
     assert code == 1 and "at most 100" in one_line(err)
 

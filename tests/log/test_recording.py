@@ -230,16 +230,15 @@ def test_an_orient_run_opens_its_input_at_most_twice(tmp_path, capsys, monkeypat
 
 
 def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
-    from sensorframes.readers import merge
-
     calls = []
-    real = merge.read_sensor_logger
+    real = Path.read_bytes
 
-    def counting(*args, **kwargs):
-        calls.append(args)
-        return real(*args, **kwargs)
+    def counting(self):
+        if self.name == "TotalAcceleration.csv":
+            calls.append(self)
+        return real(self)
 
-    monkeypatch.setattr(merge, "read_sensor_logger", counting)
+    monkeypatch.setattr(Path, "read_bytes", counting)
     folder = DATA / "layouts" / "sensor_logger"
     code, _, err = run_cli(["orient", folder, "--accel-sign", "acceleration", "-o", tmp_path / "o.csv"], capsys)
     assert code == 0, err

@@ -21,6 +21,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import DataError, UsageError
+from ..readers import formats
 from . import commands, interrupts
 from .messages import one_line
 from .parser import build_parser
@@ -54,12 +55,12 @@ def _preload(args) -> None:
     # the first Arrow scalar (``pc.fill_null`` in every CSV block) imports pandas through pyarrow's
     # pandas shim when pandas is installed (0.3-1 s): here, not where an interrupt may land in it
     pyarrow.scalar(0.0)
+    formats.preload()  # every format module (a reader picks one per input) and what each imports lazily
     if command in ("orient", "convert", "calibrate", "inspect"):
         import pyarrow.compute  # noqa: F401
         import pyarrow.csv  # noqa: F401
         import pyarrow.parquet  # noqa: F401
 
-        from ..readers import sensorlog  # noqa: F401  (imported by the reader for a SensorLog export)
         from . import calibrate, inspect, inspect_report  # noqa: F401  (imported lazily by the commands)
 
         "".encode("utf-8-sig")  # the header's codec, looked up (imported) on first use

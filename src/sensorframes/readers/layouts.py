@@ -86,49 +86,28 @@ def unit_name(spelling: str, sensor: str) -> str:
     return parse_unit(spelling, QUANTITIES[sensor]) or spelling.strip()
 
 
-_PHONE = "device axes x right, y up the screen, z out of it: ENU when flat, screen up, top edge north"
+PHONE_AXES = "device axes x right, y up the screen, z out of it: ENU when flat, screen up, top edge north"
 LAYOUTS: tuple[Layout, ...] = (
     Layout("x-io", r"(?P<sensor>Accelerometer|Gyroscope|Magnetometer) (?P<axis>[XYZ]) \((?P<unit>.+)\)",
            {"accelerometer": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="NWU",
            accel_sign="acceleration", units={},
            description="x-io Technologies: 'Time (s)', 'Accelerometer X (g)', ..., 'Gyroscope X (deg/s)', ..., "
                        "'Magnetometer X (uT)'; NWU axes, acceleration-positive; units read per axis"),
-    Layout("sensor-logger", r"(?P<sensor>TotalAcceleration|Gyroscope|Magnetometer) (?P<axis>[xyz]) \((?P<unit>.+)\)",
-           {"totalacceleration": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="ENU",
-           accel_sign=None, units={},
-           description="Sensor Logger (folder or zip of TotalAcceleration.csv or Accelerometer.csv + Gravity.csv, "
-                       "Gyroscope.csv, Magnetometer.csv, Orientation.csv; merged by the reader): m/s^2, rad/s, uT, "
-                       f"time in ns since the epoch; {_PHONE}; sign differs by platform (Android "
-                       "acceleration-positive, iOS gravity-positive unless 'Standardise Units & Frames')"),
     Layout("phyphox", r"(?i:(?P<sensor>acceleration|linear acceleration|gyroscope|magnetic field) "
                       r"(?P<axis>[xyz]))\s*\((?P<unit>[^)]+)\)",
            {"acceleration": "accel", "gyroscope": "gyro", "magnetic field": "mag"}, axes="ENU",
            accel_sign=None, units={},
            description="phyphox: 'Time (s)', 'Acceleration x (m/s^2)', 'Gyroscope x (rad/s)', 'Magnetic field x "
-                       f"(µT)' (capitalisation varies); {_PHONE}; units read from the names; sign told by the data "
+                       f"(µT)' (capitalisation varies); {PHONE_AXES}; units read from the names; sign told by the data "
                        "or --accel-sign"),
-    Layout("sensorlog", r"(?P<sensor>accelerometerAcceleration|gyroRotation|magnetometer)(?P<axis>[XYZ])"
-                        r"(?:\((?P<unit>[^)]*)\))?",
-           {"accelerometeracceleration": "accel", "gyrorotation": "gyro", "magnetometer": "mag"}, axes="ENU",
-           accel_sign="gravity", units={"accel": "g", "gyro": "rad/s", "mag": "uT"},
-           description="SensorLog (iOS): 'accelerometerAccelerationX(G)' or 'accelerometerAccelerationX' (g), "
-                       "'gyroRotationX(rad/s)' (rad/s), 'magnetometerX(µT)' (µT), 'motionQuaternionW(R)' (the "
-                       "device's orientation), each sensor's own 'accelerometerTimestamp_sinceReboot(s)', "
-                       "'gyroTimestamp_sinceReboot(s)'... clock; Core Motion axes (" + _PHONE + "); "
-                       "gravity-positive (flat, screen up, z reads -1 g), like Windows"),
     Layout("androsensor", r"(?P<sensor>ACCELEROMETER|GYROSCOPE|MAGNETIC FIELD) (?P<axis>[XYZ]) \((?P<unit>[^)]+)\)",
            {"accelerometer": "accel", "gyroscope": "gyro", "magnetic field": "mag"}, axes="ENU",
            accel_sign="acceleration", units={},
            description="AndroSensor (Android, ';'-separated): 'ACCELEROMETER X (m/s²)', 'GYROSCOPE X (rad/s)', "
                        "'MAGNETIC FIELD X (μT)', 'Time since start in ms', 'LOCATION Latitude :', "
-                       f"'YYYY-MO-DD HH-MI-SS_SSS'; Android sensor axes ({_PHONE}); acceleration-positive (Android's "
-                       "SensorManager: flat, screen up, z reads +9.81 m/s^2)"),
-    Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
-           {"accelerometer_m_s2": "accel", "gyro_rad": "gyro", "magnetometer_ga": "mag"}, axes="NED",
-           accel_sign="acceleration", units={"accel": "m/s^2", "gyro": "rad/s", "mag": "G"},
-           description="PX4 ULog (sensor_combined + vehicle_magnetometer, merged by the reader): FRD body axes "
-                       "(NED when level, nose north), specific force in m/s^2 (level: z reads -9.8), rad/s, gauss, "
-                       "'timestamp' in us since boot"),
+                       f"'YYYY-MO-DD HH-MI-SS_SSS'; Android sensor axes ({PHONE_AXES}); acceleration-positive "
+                       "(Android's SensorManager: flat, screen up, z reads +9.81 m/s^2)"),
+    # the formats' own layouts (PX4, Sensor Logger, SensorLog) come here: see all_layouts()
     Layout("named", r"(?i:(?P<sensor>acc|accel|accelerometer|gyr|gyro|gyroscope|mag|magn|magnetometer)"
                     r"_(?P<axis>[xyz]))(?:\s*\((?P<unit>[^)]+)\))?",
            {"acc": "accel", "accel": "accel", "accelerometer": "accel", "gyr": "gyro", "gyro": "gyro",
@@ -142,12 +121,21 @@ LAYOUTS: tuple[Layout, ...] = (
            description="ax,ay,az,mx,my,mz (optional gx,gy,gz, time/t): the output frame's axes unless --axes; "
                        "units, sign and magnetometer axes told by the data or by flags"),
 )
-"""The layouts recognised, in order of preference."""
+"""The layouts of CSV headers that no format module declares, in order of preference; the last two
+(``named``, ``plain``) are the generic ones, tried after every format's own."""
+
+
+def all_layouts() -> tuple[Layout, ...]:
+    """Every layout recognised, in order of preference: :data:`LAYOUTS` with the registered formats'
+    own layouts (:func:`.formats.layouts`) before the generic two."""
+    from .formats import layouts
+
+    return LAYOUTS[:-2] + layouts() + LAYOUTS[-2:]
 
 
 def recognise(names: Sequence[str], require: Sequence[str] = ("accel", "mag")) -> tuple[Layout, dict] | None:
     """The first layout with every ``require``-d sensor complete in ``names``, and its columns."""
-    for layout in LAYOUTS:
+    for layout in all_layouts():
         cols = layout.columns(names)
         if all(r in cols for r in require):
             return layout, cols

@@ -8,8 +8,9 @@ exact line and column of each bad row (a :class:`~sensorframes.errors.DataError`
 1-based. CSV: the delimiter is sniffed unless given; an empty numeric cell is NaN (the row is kept,
 ``valid=false``); a line longer than :data:`MAX_LINE_BYTES` is bad data at its line; LF, CRLF and
 CR-only line ends alike. Pass-through columns keep their values exactly (int64, float64 or text, as
-the first block holds them). Sensor Logger folders and zips (:mod:`.merge`) and PX4 ULogs
-(:mod:`.ulog`) are merged in memory and served in batches like Parquet.
+the first block holds them). Which format a file is, and who reads it, the format registry says
+(:mod:`.formats`): the formats that are not streamed (Sensor Logger folders and zips, PX4 ULogs, a
+SensorLog CSV with per-sensor clocks, ...) are merged in memory and served in batches like Parquet.
 """
 from __future__ import annotations
 
@@ -26,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, RowError, UsageError
+from . import formats
 from .cells import as_passthrough, delimiter_of, joined_columns, passthrough_type
-from .formats import sniff_format
 from .lineends import line_ends
 
 BLOCK_BYTES = 2 << 20
@@ -70,6 +71,8 @@ class Reader:
     one raises :class:`DataError`. ``position``/``size`` give progress in bytes (CSV) or rows.
     ``delimiter`` (CSV) overrides the sniffed one. ``notes`` says how a multi-file log was merged,
     ``meta`` what it says besides (``location``: median latitude, longitude in degrees).
+    ``format`` is how the rows are served (``"csv"``, ``"csv.gz"``, ``"parquet"`` or ``"table"``:
+    in memory), ``source`` the registered format the input is (:func:`.formats.registered`).
     """
 
     def __init__(self, path: str | os.PathLike, block_bytes: int = BLOCK_BYTES, batch_rows: int = BATCH_ROWS,
@@ -90,41 +93,39 @@ class Reader:
         self.facts = None  # what a format that knows itself says (merged logs), else None: the header tells
         self._raw = None
         self._data_start = None
+        self.source: str | None = None
         if self.path.is_dir():
-            from .merge import read_sensor_logger
-
-            self.format = "table"
-            self._open_table(*read_sensor_logger(self.path))
+            fmt = formats.for_folder(self.path)
+            self.format, self.source = "table", fmt.name
+            self._open_table(*fmt.read(self.path, None))
             return
         # opened once: every pass over the file (the sample, the run, a calibration) rewinds this handle
         self._raw = open(self.path, "rb")  # noqa: SIM115 (closed by close())
         try:
-            head = self._raw.read(8)
+            head = self._raw.read(formats.head_bytes())
             self._raw.seek(0)
-            self.format = sniff_format(self.path, head)
-            if self.format == "parquet":
+            fmt = formats.by_name(formats.sniff_format(self.path, head))
+            self.format, self.source = fmt.name if fmt.stream else "table", fmt.name
+            if fmt.stream is None:
+                self._open_table(*fmt.read(self.path, self._raw))
+            elif fmt.stream == "parquet":
                 self._open_parquet()
-            elif self.format == "zip":
-                from .merge import read_sensor_logger
-
-                self.format = "table"
-                self._open_table(*read_sensor_logger(self.path, self._raw))
-            elif self.format == "ulog":
-                from .ulog import read_ulog
-
-                self.format = "table"
-                self._open_table(*read_ulog(self.path, self._raw))
             else:
                 self._open_csv()
-                from .sensorlog import aligned  # a SensorLog export with per-sensor clocks: aligned in memory
-
-                merged = aligned(self)
-                if merged is not None:
-                    self.format = "table"
-                    self._open_table(*merged)
+                self._refine()
         except BaseException:
             self.close()
             raise
+
+    def _refine(self) -> None:
+        """A CSV variant a format recognises by its header (a SensorLog export with per-sensor clocks):
+        read whole, aligned in memory, served as a table."""
+        for fmt in formats.refinements():
+            merged = fmt.refine(self)
+            if merged is not None:
+                self.format, self.source = "table", fmt.name
+                self._open_table(*merged)
+                return
 
     # -- in-memory tables (merged logs) ------------------------------------------------------
     def _open_table(self, table, notes: Sequence[str], meta: dict, facts=None) -> None:
@@ -228,7 +229,7 @@ class Reader:
     def _parse_header(self, head: bytes) -> None:
         if not head.strip():
             raise DataError("empty file: no header line", self.label, 1)
-        if head[:2] == b"\x1f\x8b":
+        if formats.by_name("csv.gz").matches(head):
             raise DataError("a gzip file inside the gzip file (compressed twice?); decompress it once", self.label, 1)
         if len(head) > MAX_LINE_BYTES:
             raise DataError(f"header line longer than {MAX_LINE_BYTES} bytes: no line end (LF, CRLF or CR) in its "

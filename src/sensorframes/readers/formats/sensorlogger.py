@@ -27,10 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, UsageError
-from ..log.conventions import LayoutFacts
-from ..log.settle import Told
-from .clock import onto
+from ...errors import DataError, UsageError
+from ...log.conventions import LayoutFacts
+from ...log.settle import Told
+from ..clock import onto
+from ..layouts import PHONE_AXES, Layout
+from . import Format
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
@@ -239,5 +241,23 @@ def _facts(cols: dict, meta: dict) -> LayoutFacts:
             units[key] = unit
     if "qw" in cols:
         columns["quat"] = ("qx", "qy", "qz", "qw")
-    return LayoutFacts("sensor-logger", columns, units, axes="ENU", accel_sign=None, mag_axes="x,y,z", time="time",
-                       time_unit="ns", location=meta.get("location"))
+    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
+                       mag_axes=LAYOUT.mag_axes, time="time", time_unit="ns", location=meta.get("location"))
+
+
+LAYOUT = Layout("sensor-logger",
+                r"(?P<sensor>TotalAcceleration|Gyroscope|Magnetometer) (?P<axis>[xyz]) \((?P<unit>.+)\)",
+                {"totalacceleration": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="ENU",
+                accel_sign=None, units={},
+                description="Sensor Logger (folder or zip of TotalAcceleration.csv or Accelerometer.csv + "
+                            "Gravity.csv, Gyroscope.csv, Magnetometer.csv, Orientation.csv; merged by the reader): "
+                            f"m/s^2, rad/s, uT, time in ns since the epoch; {PHONE_AXES}; sign differs by platform "
+                            "(Android acceleration-positive, iOS gravity-positive unless 'Standardise Units & "
+                            "Frames')")
+"""The merged table's columns: the phone's axes (ENU when flat, screen up, top edge north); the sign
+is the platform's (:func:`_platform_sign`), so the layout states none."""
+FORMAT = Format("sensor-logger", "a Sensor Logger export (folder or zip)", magic=b"PK\x03\x04",
+                folder=lambda path: True, read=read_sensor_logger, layout=LAYOUT, order=80)
+"""PKWARE's APPNOTE (the .ZIP file format): a zip begins with a local file header, signature
+0x04034b50 (little-endian: ``PK\x03\x04``). Any folder no other format claims (``order``: last) is
+read as a Sensor Logger export, which refuses one that is not."""

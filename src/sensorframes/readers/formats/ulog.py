@@ -28,9 +28,11 @@ import os
 
 import numpy as np
 
-from ..errors import DataError, UsageError
-from ..log.conventions import LayoutFacts
-from .clock import onto
+from ...errors import DataError, UsageError
+from ...log.conventions import LayoutFacts
+from ..clock import onto
+from ..layouts import Layout
+from . import Format
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
 MAG = tuple(f"magnetometer_ga[{k}]" for k in range(3))
@@ -147,14 +149,23 @@ def read_ulog(path: str | os.PathLike, raw=None):
 
 
 def _facts(cols: dict, location, date, where: str) -> LayoutFacts:
-    columns = {"accel": tuple(f"accelerometer_m_s2[{k}]" for k in range(3)),
-               "gyro": tuple(f"gyro_rad[{k}]" for k in range(3))}
-    units = {"accel": "m/s^2", "gyro": "rad/s"}
-    if MAG[0] in cols:
-        columns["mag"] = MAG
-        units["mag"] = "G"
+    columns = {sensor: found[0] for sensor, found in LAYOUT.columns(list(cols)).items()}
+    units = {sensor: LAYOUT.units[sensor] for sensor in columns}
     if QUAT[0] in cols:
         columns["quat"] = QUAT
     said = {k: where for k, v in (("location", location), ("date", date)) if v is not None}
-    return LayoutFacts("px4", columns, units, axes="NED", accel_sign="acceleration", mag_axes="x,y,z",
-                       time="timestamp", time_unit="us", location=location, date=date, from_metadata=said)
+    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
+                       mag_axes=LAYOUT.mag_axes, time="timestamp", time_unit="us", location=location, date=date,
+                       from_metadata=said)
+
+
+LAYOUT = Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
+                {"accelerometer_m_s2": "accel", "gyro_rad": "gyro", "magnetometer_ga": "mag"}, axes="NED",
+                accel_sign="acceleration", units={"accel": "m/s^2", "gyro": "rad/s", "mag": "G"},
+                description="PX4 ULog (sensor_combined + vehicle_magnetometer, merged by the reader): FRD body "
+                            "axes (NED when level, nose north), specific force in m/s^2 (level: z reads -9.8), "
+                            "rad/s, gauss, 'timestamp' in us since boot")
+"""PX4's columns (here and in any table converted from a ULog), in the conventions of its ``msg/``."""
+FORMAT = Format("ulog", "a PX4 ULog file", magic=b"ULog", read=read_ulog, layout=LAYOUT, order=20)
+"""ULog's file format documentation (PX4 dev guide, "ULog File Format"): the header begins with the
+bytes ``ULog`` (then 0x01 0x12 0x35, a version byte and the start time)."""

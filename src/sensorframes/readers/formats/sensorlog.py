@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import UsageError
-from .clock import onto
-from .layouts import by_name, header_facts
+from ...errors import UsageError
+from ..clock import onto
+from ..layouts import PHONE_AXES, Layout, by_name, header_facts
+from . import Format
 
 CLOCKS = {"gyro": "gyrotimestamp_sincereboot", "mag": "magnetometertimestamp_sincereboot",
           "quat": "motiontimestamp_sincereboot"}
@@ -82,3 +83,17 @@ def aligned(reader):
         else:
             table[n] = pa.concat_arrays([a for p in parts[n] for a in getattr(p, "chunks", [p])])
     return pa.table(table), notes, {}, None
+
+
+LAYOUT = Layout("sensorlog", r"(?P<sensor>accelerometerAcceleration|gyroRotation|magnetometer)(?P<axis>[XYZ])"
+                             r"(?:\((?P<unit>[^)]*)\))?",
+                {"accelerometeracceleration": "accel", "gyrorotation": "gyro", "magnetometer": "mag"}, axes="ENU",
+                accel_sign="gravity", units={"accel": "g", "gyro": "rad/s", "mag": "uT"},
+                description="SensorLog (iOS): 'accelerometerAccelerationX(G)' or 'accelerometerAccelerationX' (g), "
+                            "'gyroRotationX(rad/s)' (rad/s), 'magnetometerX(µT)' (µT), 'motionQuaternionW(R)' (the "
+                            "device's orientation), each sensor's own 'accelerometerTimestamp_sinceReboot(s)', "
+                            "'gyroTimestamp_sinceReboot(s)'... clock; Core Motion axes (" + PHONE_AXES + "); "
+                            "gravity-positive (flat, screen up, z reads -1 g), like Windows")
+"""SensorLog's columns; Core Motion reports acceleration in g, gravity-positive (Apple's CMAcceleration)."""
+FORMAT = Format("sensorlog", "a SensorLog CSV export", refine=aligned, layout=LAYOUT, order=30)
+"""A CSV variant: recognised once its header is read (:func:`aligned`), no magic of its own."""
