@@ -55,7 +55,8 @@ def _preload(args) -> None:
     # the first Arrow scalar (``pc.fill_null`` in every CSV block) imports pandas through pyarrow's
     # pandas shim when pandas is installed (0.3-1 s): here, not where an interrupt may land in it
     pyarrow.scalar(0.0)
-    formats.preload()  # every format module (a reader picks one per input) and what each imports lazily
+    given = getattr(args, "input", None)  # every format module, and what the input's reader imports lazily
+    formats.preload([given] if isinstance(given, str) and given != "-" else given if isinstance(given, list) else [])
     if command in ("orient", "convert", "calibrate", "inspect"):
         import pyarrow.compute  # noqa: F401
         import pyarrow.csv  # noqa: F401

@@ -18,7 +18,7 @@ import functools
 import importlib
 import os
 import pkgutil
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -137,12 +137,26 @@ def layouts() -> tuple[Layout, ...]:
     return tuple(f.layout for f in registered() if f.layout is not None)
 
 
-def preload() -> None:
-    """Import every format module and the modules their readers import lazily (those installed)."""
-    for fmt in registered():
-        for name in fmt.preload:
+def preload(inputs: Sequence[str | os.PathLike] = ()) -> None:
+    """Import every format module, and the modules the readers of ``inputs`` import lazily (those
+    installed): only an input's own format's, as they can be slow (pymavlink: most of a second).
+    An input that cannot be opened is left to the run to refuse."""
+    found = registered()
+    for name in inputs:
+        path = Path(name)
+        try:
+            if path.is_dir():
+                fmt = for_folder(path)
+            elif path.is_file():  # never a FIFO or a device: reading one here would take the run's data
+                with open(path, "rb") as fh:
+                    fmt = recognise(path, fh.read(head_bytes()))
+            else:
+                continue
+        except (OSError, UsageError, DataError):
+            continue
+        for module in fmt.preload if fmt in found else ():
             with contextlib.suppress(ImportError):
-                importlib.import_module(name)
+                importlib.import_module(module)
 
 
 def sniff_format(path: str | os.PathLike, head: bytes | None = None) -> str:

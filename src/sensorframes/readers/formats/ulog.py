@@ -166,6 +166,7 @@ LAYOUT = Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)
                             "axes (NED when level, nose north), specific force in m/s^2 (level: z reads -9.8), "
                             "rad/s, gauss, 'timestamp' in us since boot")
 """PX4's columns (here and in any table converted from a ULog), in the conventions of its ``msg/``."""
-FORMAT = Format("ulog", "a PX4 ULog file", magic=b"ULog", read=read_ulog, layout=LAYOUT, order=20)
+FORMAT = Format("ulog", "a PX4 ULog file", magic=b"ULog", read=read_ulog, layout=LAYOUT, order=20,
+                preload=("pyulog",))
 """ULog's file format documentation (PX4 dev guide, "ULog File Format"): the header begins with the
 bytes ``ULog`` (then 0x01 0x12 0x35, a version byte and the start time)."""
