@@ -27,7 +27,7 @@ from ...errors import DataError, UsageError
 if TYPE_CHECKING:
     from ..layouts import Layout
 
-HEAD_BYTES = 8
+HEAD_BYTES = 16
 """The fewest first bytes read to recognise a file (more when a registered magic is longer)."""
 
 
