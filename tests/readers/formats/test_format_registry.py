@@ -46,10 +46,11 @@ def module_of(fmt: formats.Format) -> Path:
                 and importlib.import_module(f"{formats.__name__}.{p.stem}").FORMAT is fmt)
 
 
-@pytest.mark.parametrize("fmt", [f for f in formats.registered() if f.magic], ids=lambda f: f.name)
-def test_a_magic_is_written_in_its_own_module_only(fmt):
-    assert files_writing(fmt.magic) == [str(module_of(fmt).relative_to(SRC))]
-    assert fmt.magic in formats.binary_magic()
+@pytest.mark.parametrize(("fmt", "magic"), [(f, m) for f in formats.registered() for m in f.magics],
+                         ids=lambda v: v.name if isinstance(v, formats.Format) else repr(v))
+def test_a_magic_is_written_in_its_own_module_only(fmt, magic):
+    assert files_writing(magic) == [str(module_of(fmt).relative_to(SRC))]
+    assert magic in formats.binary_magic()
 
 
 def test_the_magic_check_can_fail(tmp_path):

@@ -36,8 +36,8 @@ class Format:
     """One input format.
 
     ``name``: its key (``"ulog"``); ``noun``: how a message names it (``"a ULog file"``);
-    ``magic``: the bytes a file of it begins with (b"": none); ``probe(path, head)``: whether a file
-    without magic (or whose magic is shared) is one, from its name and first bytes; ``folder(path)``:
+    ``magic``: the bytes a file of it begins with (b"": none; a tuple: any of them);
+    ``probe(path, head)``: whether a file without magic is one, from its name and first bytes; ``folder(path)``:
     whether it reads this folder; ``refine(reader)``: for a variant of CSV, the opened CSV reader's
     log as ``(table, notes, meta, facts)`` or None (not this variant); ``read(path, raw)``: the log
     as ``(pyarrow.Table, notes, meta, facts)`` (``raw`` the file already open, or None for a
@@ -51,7 +51,7 @@ class Format:
 
     name: str
     noun: str
-    magic: bytes = b""
+    magic: bytes | tuple[bytes, ...] = b""
     probe: Callable[[Path, bytes], bool] | None = None
     folder: Callable[[Path], bool] | None = None
     refine: Callable[[object], tuple | None] | None = None
@@ -62,9 +62,14 @@ class Format:
     order: int = 50
     preload: tuple[str, ...] = ()
 
+    @property
+    def magics(self) -> tuple[bytes, ...]:
+        """Every first bytes a file of this format may begin with (none: recognised otherwise)."""
+        return tuple(m for m in ((self.magic,) if isinstance(self.magic, bytes) else self.magic) if m)
+
     def matches(self, head: bytes) -> bool:
-        """Whether ``head`` (a file's first bytes) begins with this format's magic."""
-        return bool(self.magic) and head.startswith(self.magic)
+        """Whether ``head`` (a file's first bytes) begins with one of this format's magics."""
+        return any(head.startswith(m) for m in self.magics)
 
 
 @functools.cache
@@ -82,10 +87,11 @@ def registered() -> tuple[Format, ...]:
     names = [f.name for f in found]
     if len(set(names)) != len(names):
         raise TypeError(f"two formats share a name: {sorted(names)}")
-    for a in found:
-        for b in found:
-            if a is not b and a.magic and b.magic.startswith(a.magic):
-                raise TypeError(f"the magic of {a.name} begins the magic of {b.name}: a file cannot be told")
+    magics = [(f, m) for f in found for m in f.magics]
+    for a, ma in magics:
+        for b, mb in magics:
+            if (a, ma) != (b, mb) and mb.startswith(ma):
+                raise TypeError(f"a magic of {a.name} begins a magic of {b.name}: a file cannot be told")
     return tuple(sorted(found, key=lambda f: (f.order, f.name)))
 
 
@@ -99,12 +105,12 @@ def by_name(name: str) -> Format:
 
 def binary_magic() -> tuple[bytes, ...]:
     """The first bytes of every binary format read: a file beginning with none of them is text."""
-    return tuple(f.magic for f in registered() if f.magic)
+    return tuple(m for f in registered() for m in f.magics)
 
 
 def head_bytes() -> int:
     """How many first bytes :func:`recognise` needs (the longest magic, at least :data:`HEAD_BYTES`)."""
-    return max([HEAD_BYTES, *(len(f.magic) for f in registered())])
+    return max([HEAD_BYTES, *(len(m) for f in registered() for m in f.magics)])
 
 
 def for_folder(path: Path) -> Format:
