@@ -17,7 +17,7 @@ from pathlib import Path
 from ..errors import DataError, UsageError
 from ..log import settle
 from ..orient.block import HEADING_COLUMNS, ORIENT_COLUMNS
-from ..readers.formats import binary_magic
+from ..readers.formats import is_binary
 from ..readers.log import LogSource
 from ..readers.read import MAX_LINE_BYTES, Reader
 from . import interrupts
@@ -145,18 +145,17 @@ def _spool(src, dst, label: str) -> None:
     """Copy a stream to its spool, its header looked at first: a text log whose first line holds a NUL
     byte or no line end within :data:`~sensorframes.readers.read.MAX_LINE_BYTES` is refused before
     anything more is read (an endless stream of zeros is not spooled to the disk). The binary formats
-    read are told by their first bytes (:func:`~sensorframes.readers.formats.binary_magic`): anything
+    read are told by their first bytes (:func:`~sensorframes.readers.formats.is_binary`): anything
     else must be CSV text."""
-    magic = binary_magic()
     head = b""
     while len(head) <= MAX_LINE_BYTES and b"\n" not in head:
         data = src.read(1 << 16)
         if not data:
             break
         head += data
-        if head.startswith(magic):
+        if is_binary(head):
             break
-    if not head.startswith(magic):
+    if not is_binary(head):
         line = head.split(b"\n", 1)[0]
         if b"\0" in line:
             raise DataError("NUL byte in the header line: not a text CSV file (nothing more was read)", label, 1)

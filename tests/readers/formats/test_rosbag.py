@@ -139,3 +139,13 @@ def test_damaged_and_plain_mcap_files_are_refused_by_name(tmp_path):
     plain.write_bytes(b"\x89MCAP0\r\n" + bytes(64))
     with pytest.raises(DataError, match="plain MCAP"):
         Reader(plain)
+
+
+def test_a_ros1_bag_under_another_name(tmp_path):
+    """rosbags tells a ROS 1 bag by its name; the reader reads one by its first bytes (e.g. from stdin)."""
+    path = tmp_path / "run.bag"
+    ros1_bag(path)
+    other = tmp_path / "spooled.tmp"
+    other.write_bytes(path.read_bytes())
+    with Reader(other) as r:
+        assert r.source == "rosbag" and r.size == 300

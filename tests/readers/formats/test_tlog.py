@@ -4,10 +4,13 @@ and read back: scalings, the vehicle chosen, the attitude, damaged frames."""
 from __future__ import annotations
 
 import datetime
+import io
 import struct
+import sys
 
 import numpy as np
 import pytest
+from logtools import run_cli
 
 import sensorframes as sf
 from sensorframes.errors import DataError
@@ -137,3 +140,12 @@ def test_damaged_frames_are_counted_and_raw_imu_alone_is_refused(tmp_path):
     cut = tmp_path / "cut.tlog"
     cut.write_bytes(bytes(log.out[: len(log.out) // 2 + 5]))
     assert read_tlog(cut)[0].num_rows >= 9
+
+
+def test_a_tlog_on_stdin_is_told_by_its_first_frame(tmp_path, monkeypatch, capsys):
+    """No name and no magic: the reception time and the MAVLink start byte say it is binary."""
+    log, _ = scaled_log(seconds=5)
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(bytes(log.out))))
+    code, _, err = run_cli(["orient", "-", "--method", "ecompass", "-o", tmp_path / "o.csv"], capsys)
+    assert code == 0, err
+    assert "mavlink layout" in err

@@ -108,6 +108,13 @@ def binary_magic() -> tuple[bytes, ...]:
     return tuple(m for f in registered() for m in f.magics)
 
 
+def is_binary(head: bytes) -> bool:
+    """Whether a stream's first bytes are those of a binary format read (its magic, or its probe of
+    the bytes alone, e.g. a telemetry log's first frame): else it must be text."""
+    nameless = Path("")
+    return any(f.matches(head) or (f.probe is not None and f.probe(nameless, head)) for f in registered())
+
+
 def head_bytes() -> int:
     """How many first bytes :func:`recognise` needs (the longest magic, at least :data:`HEAD_BYTES`)."""
     return max([HEAD_BYTES, *(len(m) for f in registered() for m in f.magics)])
@@ -197,5 +204,5 @@ def file_format(path: str | os.PathLike) -> str:
     raise UsageError(f"{path}: unknown output format; use a name ending in .csv, .csv.gz or .parquet")
 
 
-__all__ = ["Format", "binary_magic", "by_name", "file_format", "for_folder", "head_bytes", "layouts", "preload",
-           "recognise", "refinements", "registered", "sniff_format"]
+__all__ = ["Format", "binary_magic", "by_name", "file_format", "for_folder", "head_bytes", "is_binary", "layouts",
+           "preload", "recognise", "refinements", "registered", "sniff_format"]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import datetime
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -97,9 +98,13 @@ def read_rosbag(path: str | os.PathLike, raw=None):
         if head.startswith(MCAP_MAGIC):
             raise DataError("a plain MCAP file: rosbags reads ROS 2 storage through its bag folder; put it in a "
                             "folder with its metadata.yaml (ros2 bag reindex writes one) and read the folder", label)
-        if path.suffix != ".bag":  # rosbags tells a ROS 1 bag by its name
-            raise DataError("a ROS 1 bag whose name does not end in .bag, which rosbags needs: rename it", label)
-    topics, kinds, frames = _read(path, label)
+    if not path.is_dir() and path.suffix != ".bag":  # rosbags tells a ROS 1 bag by its name: give it one
+        with tempfile.TemporaryDirectory() as tmp:
+            named = Path(tmp) / "input.bag"
+            named.symlink_to(path.resolve())
+            topics, kinds, frames = _read(named, label)
+    else:
+        topics, kinds, frames = _read(path, label)
     imus = sorted((t for t in topics if kinds[t] == IMU_TYPE), key=lambda t: (-len(topics[t]), t))
     if not imus:
         raise DataError("no sensor_msgs/Imu messages in this bag", label)
