@@ -9,8 +9,9 @@ Flags on the command line override whatever a layout implies.
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 from ..errors import UsageError
 from ..log.conventions import LayoutFacts
@@ -75,6 +76,24 @@ class Layout:
                 units = tuple(unit_name(found[(sensor, a)][1], sensor) for a in "xyz")
                 out[sensor] = (cols, units)
         return out
+
+
+    def facts(self, names: Sequence[str], *, time: str, time_unit: str, quat: Sequence[str] | None = None,
+              units: Mapping[str, str] | None = None, location: tuple[float, float] | None = None,
+              date: datetime.date | None = None, said: str | Mapping[str, str] = "") -> LayoutFacts:
+        """What a format's reader knows of the table it built in this layout: the sensors complete in
+        ``names`` with the layout's units (``units`` adds or overrides), the quaternion columns
+        ``quat`` when present, the time column and unit; ``location`` and ``date`` from the log's own
+        metadata, ``said`` where (one place for both, or by fact)."""
+        columns = {sensor: found[0] for sensor, found in self.columns(names).items()}
+        stated = {**self.units, **(units or {})}
+        if quat and quat[0] in names:
+            columns["quat"] = tuple(quat)
+        where = said if not isinstance(said, str) else \
+            {k: said for k, v in (("location", location), ("date", date)) if v is not None}
+        return LayoutFacts(self.name, columns, {s: stated[s] for s in columns if s in stated}, axes=self.axes,
+                           accel_sign=self.accel_sign, mag_axes=self.mag_axes, time=time, time_unit=time_unit,
+                           location=location, date=date, from_metadata=dict(where))
 
 
 def unit_name(spelling: str, sensor: str) -> str:

@@ -37,7 +37,6 @@ import numpy as np
 from ...errors import DataError, UsageError
 from ...euler import quaternion_from_angles
 from ...frames import NED
-from ...log.conventions import LayoutFacts
 from ..clock import onto
 from ..layouts import Layout
 from . import Format
@@ -196,18 +195,8 @@ def read_dataflash(path: str | os.PathLike, raw=None):
         notes.append(f"the log is damaged: {len(set(bad)):,} bytes that begin no message were skipped, the first "
                      f"at offset {min(bad):,}; read around them")
     location, date, where = _gps(found.get("GPS"))
-    return pa.table(cols), notes, {}, _facts(cols, time, unit, location, date, where)
-
-
-def _facts(cols: dict, time: str, unit: str, location, date, where: str) -> LayoutFacts:
-    columns = {sensor: found[0] for sensor, found in LAYOUT.columns(list(cols)).items()}
-    units = {sensor: LAYOUT.units[sensor] for sensor in columns}
-    if QUAT[0] in cols:
-        columns["quat"] = QUAT
-    said = {k: where for k, v in (("location", location), ("date", date)) if v is not None}
-    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
-                       mag_axes=LAYOUT.mag_axes, time=time, time_unit=unit, location=location, date=date,
-                       from_metadata=said)
+    facts = LAYOUT.facts(list(cols), time=time, time_unit=unit, quat=QUAT, location=location, date=date, said=where)
+    return pa.table(cols), notes, {}, facts
 
 
 LAYOUT = Layout("ardupilot", r"(?P<sensor>IMU\.Acc|IMU\.Gyr|MAG\.Mag)(?P<axis>[XYZ])",

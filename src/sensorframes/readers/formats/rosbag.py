@@ -30,7 +30,6 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import DataError, UsageError
-from ...log.conventions import LayoutFacts
 from ..clock import onto
 from ..layouts import Layout
 from . import Format
@@ -130,20 +129,16 @@ def read_rosbag(path: str | os.PathLike, raw=None):
     if q is not None:
         cols.update(zip(QUAT, q.T))
     notes.append(how)
-    return pa.table(cols), notes, {}, _facts(cols, t)
+    facts = LAYOUT.facts(list(cols), time="stamp_ns", time_unit="ns", quat=QUAT, date=_date(t),
+                         said="the bag's first header stamp (UTC)")
+    return pa.table(cols), notes, {}, facts
 
 
-def _facts(cols: dict, t: np.ndarray) -> LayoutFacts:
-    columns = {sensor: found[0] for sensor, found in LAYOUT.columns(list(cols)).items()}
-    units = {sensor: LAYOUT.units[sensor] for sensor in columns}
-    if QUAT[0] in cols:
-        columns["quat"] = QUAT
-    date, said = None, {}
-    if t[0] > 10**18:  # after 2001-09: a wall-clock stamp, not simulated time from zero
-        date = datetime.datetime.fromtimestamp(int(t[0]) // 1_000_000_000, tz=datetime.timezone.utc).date()
-        said["date"] = "the bag's first header stamp (UTC)"
-    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
-                       mag_axes=LAYOUT.mag_axes, time="stamp_ns", time_unit="ns", date=date, from_metadata=said)
+def _date(t: np.ndarray) -> datetime.date | None:
+    """The UTC day of the first stamp, when it is a wall-clock one (after 2001-09), not simulated time from 0."""
+    if t[0] <= 10**18:
+        return None
+    return datetime.datetime.fromtimestamp(int(t[0]) // 1_000_000_000, tz=datetime.timezone.utc).date()
 
 
 LAYOUT = Layout("ros", r"(?P<sensor>linear_acceleration|angular_velocity|magnetic_field)\.(?P<axis>[xyz])",

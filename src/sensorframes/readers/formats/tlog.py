@@ -37,7 +37,6 @@ import numpy as np
 from ...errors import DataError, UsageError
 from ...euler import quaternion_from_angles
 from ...frames import NED
-from ...log.conventions import LayoutFacts
 from ..clock import onto
 from ..layouts import Layout
 from . import Format
@@ -186,17 +185,12 @@ def read_tlog(path: str | os.PathLike, raw=None):
     if q is not None:
         table.update(zip(QUAT, q))
         notes.append(how)
-    where, said, date = _gps(found, system, min(m._timestamp for m in msgs))
-    columns = {sensor: found_[0] for sensor, found_ in LAYOUT.columns(list(table)).items()}
-    units = {"accel": "m/s^2", "gyro": "rad/s", **({"mag": mag_unit} if has_mag else {})}
-    if q is not None:
-        columns["quat"] = QUAT
-    from_metadata = {"date": "the tlog's first reception time (the ground station's clock, UTC)"}
+    where, where_said, date = _gps(found, system, min(m._timestamp for m in msgs))
+    said = {"date": "the tlog's first reception time (the ground station's clock, UTC)"}
     if where is not None:
-        from_metadata["location"] = said
-    facts = LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
-                        mag_axes=LAYOUT.mag_axes, time="time_us", time_unit="us", location=where, date=date,
-                        from_metadata=from_metadata)
+        said["location"] = where_said
+    facts = LAYOUT.facts(list(table), time="time_us", time_unit="us", quat=QUAT, units={"mag": mag_unit},
+                         location=where, date=date, said=said)
     return pa.table(table), notes, {}, facts
 
 

@@ -29,7 +29,6 @@ import os
 import numpy as np
 
 from ...errors import DataError, UsageError
-from ...log.conventions import LayoutFacts
 from ..clock import onto
 from ..layouts import Layout
 from . import Format
@@ -145,18 +144,9 @@ def read_ulog(path: str | os.PathLike, raw=None):
         cols.update(zip(QUAT, _onto(t, att, QUAT, nearest=True)))
         notes.append("vehicle_attitude q[0..3] (the autopilot's estimate, body FRD -> NED): nearest sample")
     location, date, where = _gps(ulog)
-    return pa.table(cols), notes, {}, _facts(cols, location, date, where)
-
-
-def _facts(cols: dict, location, date, where: str) -> LayoutFacts:
-    columns = {sensor: found[0] for sensor, found in LAYOUT.columns(list(cols)).items()}
-    units = {sensor: LAYOUT.units[sensor] for sensor in columns}
-    if QUAT[0] in cols:
-        columns["quat"] = QUAT
-    said = {k: where for k, v in (("location", location), ("date", date)) if v is not None}
-    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
-                       mag_axes=LAYOUT.mag_axes, time="timestamp", time_unit="us", location=location, date=date,
-                       from_metadata=said)
+    facts = LAYOUT.facts(list(cols), time="timestamp", time_unit="us", quat=QUAT, location=location, date=date,
+                         said=where)
+    return pa.table(cols), notes, {}, facts
 
 
 LAYOUT = Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
