@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import DataError, UsageError
+from ...errors import DataError
 from ...euler import quaternion_from_angles
 from ...frames import NED
 from ..clock import onto
@@ -55,7 +55,7 @@ def _messages(path: Path, label: str) -> tuple[dict[str, list], list[str]]:
     try:
         from pymavlink import DFReader
     except ImportError:
-        raise UsageError('reading ArduPilot DataFlash logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
+        raise ImportError('reading ArduPilot DataFlash logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
             from None
     wanted = {"IMU", "IMU2", "IMU3", "MAG", "MAG2", "MAG3", "GPS", *ATTITUDE}
     said = io.StringIO()

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import DataError, UsageError
+from ...errors import DataError
 from ..clock import onto
 from ..layouts import Layout
 from . import Format
@@ -49,7 +49,7 @@ def _read(path: Path, label: str) -> tuple[dict[str, list], dict[str, str], dict
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
-        raise UsageError('reading ROS bags needs rosbags: pip install "sensorframes[ros]"') from None
+        raise ImportError('reading ROS bags needs rosbags: pip install "sensorframes[ros]"') from None
     topics: dict[str, list] = {}
     kinds: dict[str, str] = {}
     try:

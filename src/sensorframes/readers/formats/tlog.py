@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import DataError, UsageError
+from ...errors import DataError
 from ...euler import quaternion_from_angles
 from ...frames import NED
 from ..clock import onto
@@ -60,7 +60,7 @@ def _messages(path: Path, label: str) -> tuple[dict, int, int]:
     try:
         from pymavlink import mavutil
     except ImportError:
-        raise UsageError('reading MAVLink telemetry logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
+        raise ImportError('reading MAVLink telemetry logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
             from None
     found: dict[tuple[int, str], list] = collections.defaultdict(list)
     bad = total = 0
