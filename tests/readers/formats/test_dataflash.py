@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import datetime
 import struct
+import sys
 from fractions import Fraction
 
 import numpy as np
@@ -192,3 +193,10 @@ def test_damaged_logs_are_read_around_the_damage_or_refused_by_name(flight, tmp_
     with pytest.raises(DataError, match="no IMU messages") as err:
         read_dataflash(empty)
     assert str(empty) in str(err.value)
+
+
+def test_without_pymavlink_the_error_names_the_extra(flight, monkeypatch):
+    path, _ = flight
+    monkeypatch.setitem(sys.modules, "pymavlink", None)
+    with pytest.raises(ImportError, match=r"sensorframes\[ardupilot\]"):
+        read_dataflash(path)

@@ -4,6 +4,7 @@ and read back: REP-103 FLU axes, REP-145 sign, header stamps, the device's orien
 from __future__ import annotations
 
 import datetime
+import sys
 
 import numpy as np
 import pytest
@@ -149,3 +150,11 @@ def test_a_ros1_bag_under_another_name(tmp_path):
     other.write_bytes(path.read_bytes())
     with Reader(other) as r:
         assert r.source == "rosbag" and r.size == 300
+
+
+def test_without_rosbags_the_error_names_the_extra(tmp_path, monkeypatch):
+    path = tmp_path / "run.bag"
+    ros1_bag(path, extra_imu=False)
+    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    with pytest.raises(ImportError, match=r"sensorframes\[ros\]"):
+        read_rosbag(path)
