@@ -230,15 +230,19 @@ def test_an_orient_run_opens_its_input_at_most_twice(tmp_path, capsys, monkeypat
 
 
 def test_a_merged_log_is_merged_once(tmp_path, capsys, monkeypatch):
+    import dataclasses
+
+    from sensorframes.readers import formats
+
     calls = []
-    real = Path.read_bytes
+    real = formats.by_name("sensor-logger")
 
-    def counting(self):
-        if self.name == "TotalAcceleration.csv":
-            calls.append(self)
-        return real(self)
+    def counting(*args, **kwargs):
+        calls.append(args)
+        return real.read(*args, **kwargs)
 
-    monkeypatch.setattr(Path, "read_bytes", counting)
+    patched = tuple(dataclasses.replace(f, read=counting) if f is real else f for f in formats.registered())
+    monkeypatch.setattr(formats, "registered", lambda: patched)  # the registry's reader of the format, counted
     folder = DATA / "layouts" / "sensor_logger"
     code, _, err = run_cli(["orient", folder, "--accel-sign", "acceleration", "-o", tmp_path / "o.csv"], capsys)
     assert code == 0, err

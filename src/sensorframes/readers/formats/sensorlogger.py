@@ -17,13 +17,17 @@ memory: a phone recording is small.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import functools
 import io
 import os
 import zipfile
 import zlib
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -39,6 +43,10 @@ FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope
 """The Sensor Logger files read."""
 MAX_MEMBER_BYTES = 1 << 30
 """The largest Sensor Logger file read (1 GiB, some 10 million rows): a small zip can declare far more."""
+OPTIONAL = ("Gyroscope.csv", "Magnetometer.csv", "Orientation.csv", "Location.csv")
+"""The files an export may hold with no data rows (that sensor was off): a note; the accelerometer is needed."""
+STREAM_BLOCK_BYTES = 1 << 20
+"""Bytes of a file parsed at a time."""
 SENSORS = {"Gyroscope.csv": ("Gyroscope", "rad/s"), "Magnetometer.csv": ("Magnetometer", "uT")}
 
 
@@ -47,50 +55,111 @@ def _too_large(name: str, size: int, label: str) -> DataError:
                      f"most {MAX_MEMBER_BYTES:,} (split the recording, or convert it to Parquet)", label)
 
 
-def _members(path: Path, raw=None) -> dict[str, bytes]:
-    """The Sensor Logger files of a folder or a zip (found at any depth), by file name, each of at
-    most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed)."""
-    out: dict[str, bytes] = {}
+def _export_of(name: str) -> str:
+    """The folder (inside a folder or a zip) a Sensor Logger file belongs to: its export."""
+    return os.path.dirname(name.replace("\\", "/")) or "."
+
+
+def _one_export(found: dict[str, list[str]], label: str) -> None:
+    """Refuse a folder or zip holding more than one export (two phones' files would be merged together)."""
+    exports = sorted({_export_of(n) for names in found.values() for n in names})
+    if len(exports) > 1:
+        shown = ", ".join(repr(e) for e in exports[:5]) + (" ..." if len(exports) > 5 else "")
+        raise UsageError(f"{label}: holds {len(exports)} Sensor Logger exports ({shown}); their sensors would be "
+                         "merged across recordings. Give one export's folder as INPUT (unpack a zip first)")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Member:
+    """One file of an export, opened each time it is read: a zip member is decompressed as it is parsed,
+    never held whole in memory (a 1.4 MB zip may unpack to hundreds of MB)."""
+
+    open: Callable[[], IO[bytes]]
+    name: str
+
+    def head(self, size: int = 1 << 16) -> bytes:
+        with self.open() as fh:
+            return fh.read(size)
+
+    def read(self) -> bytes:
+        with self.open() as fh:
+            return fh.read(MAX_MEMBER_BYTES)
+
+
+@contextlib.contextmanager
+def _members(path: Path, raw=None) -> Iterator[dict[str, _Member]]:
+    """The Sensor Logger files of a folder or a zip (found at any depth, in one export only), by file name,
+    each of at most :data:`MAX_MEMBER_BYTES` (a zip's sizes are checked before it is decompressed); a zip
+    stays open while they are read, and a damaged member is bad data."""
     label = str(path)
     if path.is_dir():
+        found = {}
         for name in FILES:
             hits = sorted(path.rglob(name)) or sorted(path.rglob(name.lower()))
             if hits:
-                if hits[0].stat().st_size > MAX_MEMBER_BYTES:
-                    raise _too_large(name, hits[0].stat().st_size, label)
-                out[name] = hits[0].read_bytes()
-        return out
+                found[name] = [str(h.relative_to(path)) for h in hits]
+        _one_export(found, label)
+        out = {}
+        for name, hits in found.items():
+            size = (path / hits[0]).stat().st_size
+            if size > MAX_MEMBER_BYTES:
+                raise _too_large(name, size, label)
+            out[name] = _Member(functools.partial(open, path / hits[0], "rb"), name)
+        yield out
+        return
     try:
         with zipfile.ZipFile(raw if raw is not None else path) as zf:
+            lower = {f.lower(): f for f in FILES}
+            infos: dict[str, list] = {}
             for info in zf.infolist():
-                base = {f.lower(): f for f in FILES}.get(os.path.basename(info.filename).lower())
-                if base is not None and base not in out:
-                    if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
-                        raise _too_large(info.filename, info.file_size, label)
-                    out[base] = zf.read(info)
+                base = lower.get(os.path.basename(info.filename).lower())
+                if base is not None and not info.is_dir():
+                    infos.setdefault(base, []).append(info)
+            _one_export({k: [i.filename for i in v] for k, v in infos.items()}, label)
+            out = {}
+            for base, (info, *_) in infos.items():
+                if info.file_size > MAX_MEMBER_BYTES:  # zipfile reads no more than the size it declares
+                    raise _too_large(info.filename, info.file_size, label)
+                out[base] = _Member(functools.partial(zf.open, info), base)
+            yield out
     # a damaged member fails in zlib, an unknown compression or encryption in NotImplementedError/RuntimeError
     except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError, RuntimeError,
             ValueError) as exc:
         raise DataError(f"not a readable zip file (truncated or damaged?): {exc}", label) from None
-    return out
 
 
-def _table(data: bytes, name: str, label: str, columns: tuple[str, ...]) -> dict[str, np.ndarray]:
+def _has_rows(member: _Member) -> bool:
+    """Whether a file holds a line after its header (a sensor switched off leaves the header only)."""
+    return sum(1 for line in member.head().splitlines()[:2] if line.strip()) > 1
+
+
+def _table(member: _Member, name: str, label: str, columns: tuple[str, ...],
+           optional: bool = False) -> dict[str, np.ndarray] | None:
+    """The ``columns`` of one file, parsed as it is read; an optional file with no data rows (a header only:
+    the sensor was off) is None, the caller's note."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
+    if optional and not _has_rows(member):
+        return None
     types = {c: pa.int64() if c == "time" else pa.float64() for c in columns}
     try:
-        t = pacsv.read_csv(io.BytesIO(data), convert_options=pacsv.ConvertOptions(
-            include_columns=list(columns), column_types=types, null_values=[""]))
+        with member.open() as fh:  # streamed block by block: the peak is the columns, not the text
+            t = pacsv.open_csv(fh, read_options=pacsv.ReadOptions(block_size=STREAM_BLOCK_BYTES),
+                               convert_options=pacsv.ConvertOptions(include_columns=list(columns),
+                                                                    column_types=types, null_values=[""])).read_all()
     except (pa.ArrowInvalid, KeyError) as exc:
         raise DataError(f"{name}: cannot read the columns {', '.join(columns)}: {exc}", label) from None
-    out = {c: t.column(c).to_numpy(zero_copy_only=False) for c in columns if c != "time"}
-    time = t.column("time")
-    if time.null_count:
+    if t.column("time").null_count:
         raise DataError(f"{name}: empty cells in 'time'", label)
-    out["time"] = time.to_numpy()
+    parsed = {c: t.column(c) for c in columns}
+    del t
+    out = {}
+    for c in columns:  # each column's Arrow chunks let go as soon as it is a NumPy array: no second copy
+        out[c] = parsed.pop(c).to_numpy(zero_copy_only=False)
     if len(out["time"]) == 0:
+        if optional:
+            return None
         raise DataError(f"{name}: no data rows", label)
     if np.any(np.diff(out["time"]) < 0):
         raise DataError(f"{name}: 'time' goes backwards; cannot merge on it", label)
@@ -103,7 +172,7 @@ def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], near
     return onto(t, src["time"], [src[c] for c in cols], nearest)
 
 
-def _accelerometer(files: dict[str, bytes], label: str) -> tuple[dict[str, np.ndarray], str]:
+def _accelerometer(files: dict[str, _Member], label: str) -> tuple[dict[str, np.ndarray], str]:
     xyz = ("time", "seconds_elapsed", "x", "y", "z")
     if "TotalAcceleration.csv" in files:
         return _table(files["TotalAcceleration.csv"], "TotalAcceleration.csv", label, xyz), "TotalAcceleration.csv"
@@ -131,17 +200,26 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     x (m/s^2)``..., ``Gyroscope x (rad/s)``..., ``Magnetometer x (uT)``... and ``qx, qy, qz, qw``
     when those files exist. ``meta["location"]`` is the median (lat, lon) of ``Location.csv``.
     """
-    import pyarrow as pa
 
     path = Path(path)
-    label = str(path)
-    files = _members(path, raw)
+    with _members(path, raw) as files:
+        return _merged(files, str(path))
+
+
+def _merged(files: dict[str, _Member], label: str):
+    """:func:`read_sensor_logger` of the export's files."""
+    import pyarrow as pa
+
     acc, source = _accelerometer(files, label)
     t = acc["time"]
     cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
     for c in "xyz":
         cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
     notes = [f"Sensor Logger export merged on the clock of {source} ({len(t)} rows)"]
+    for name in list(files):  # a sensor switched off leaves a header only: a note, not a refusal
+        if name in OPTIONAL and not _has_rows(files[name]):
+            del files[name]
+            notes.append(f"{name} holds no data rows (a header only): not used")
     for name, (sensor, unit) in SENSORS.items():
         if name in files:
             src = _table(files[name], name, label, ("time", "x", "y", "z"))
@@ -156,13 +234,8 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
     meta: dict[str, object] = {"files": sorted(files)}
     said: dict[str, str] = {}
     if "Location.csv" in files:
-        loc = _table(files["Location.csv"], "Location.csv", label, ("time", "latitude", "longitude"))
-        lat, lon = loc["latitude"], loc["longitude"]
-        ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
-        if ok.any():
-            meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
-            said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
-    sign, said_sign = _platform_sign(files.get("Metadata.csv"))
+        _location(files["Location.csv"], label, meta, said, notes)
+    sign, said_sign = _platform_sign(files["Metadata.csv"].read() if "Metadata.csv" in files else None)
     if sign is not None:
         said["accel_sign"] = said_sign
     evidence = {}
@@ -172,6 +245,24 @@ def read_sensor_logger(path: str | os.PathLike, raw=None):
             evidence["accel_sign"] = up
     facts = dataclasses.replace(_facts(cols, meta), accel_sign=sign, from_metadata=said, evidence=evidence)
     return pa.table(cols), notes, meta, facts
+
+
+def _location(data: _Member, label: str, meta: dict, said: dict, notes: list) -> None:
+    """The median of Location.csv's fixes into ``meta["location"]``; (0, 0) (no fix yet) is skipped, and
+    an impossible position (|latitude| > 90, |longitude| > 180) is named in a note, never taken for one."""
+    loc = _table(data, "Location.csv", label, ("time", "latitude", "longitude"))
+    lat, lon = loc["latitude"], loc["longitude"]
+    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
+    impossible = ok & ((np.abs(lat) > 90) | (np.abs(lon) > 180))
+    if impossible.any():
+        k = int(np.argmax(impossible))
+        notes.append(f"Location.csv: {int(impossible.sum())} fix(es) with an impossible position (the first: "
+                     f"latitude {lat[k]:g}, longitude {lon[k]:g}; latitude must be in [-90, 90], longitude in "
+                     "[-180, 180]): not used")
+    ok &= ~impossible
+    if ok.any():
+        meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
+        said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"
 
 
 def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
@@ -204,7 +295,7 @@ def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
     return "gravity", f"Metadata.csv: platform ios, {state} (Sensor Logger reports the inertial force)"
 
 
-def _sign_from_orientation(files: dict[str, bytes], acc: dict[str, np.ndarray], label: str) -> Told | None:
+def _sign_from_orientation(files: dict[str, _Member], acc: dict[str, np.ndarray], label: str) -> Told | None:
     """The accelerometer sign told by the export's own orientation.
 
     Orientation.csv's quaternion (device -> a z-up earth frame) gives the earth's vertical in device
