@@ -198,5 +198,5 @@ def test_damaged_logs_are_read_around_the_damage_or_refused_by_name(flight, tmp_
 def test_without_pymavlink_the_error_names_the_extra(flight, monkeypatch):
     path, _ = flight
     monkeypatch.setitem(sys.modules, "pymavlink", None)
-    with pytest.raises(ImportError, match=r"sensorframes\[ardupilot\]"):
+    with pytest.raises(ImportError, match=r"sensorframes\[mavlink\]"):
         read_dataflash(path)

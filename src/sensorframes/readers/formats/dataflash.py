@@ -55,7 +55,7 @@ def _messages(path: Path, label: str) -> tuple[dict[str, list], list[str]]:
     try:
         from pymavlink import DFReader
     except ImportError:
-        raise ImportError('reading ArduPilot DataFlash logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
+        raise ImportError('reading ArduPilot DataFlash logs needs pymavlink: pip install "sensorframes[mavlink]"') \
             from None
     wanted = {"IMU", "IMU2", "IMU3", "MAG", "MAG2", "MAG3", "GPS", *ATTITUDE}
     said = io.StringIO()

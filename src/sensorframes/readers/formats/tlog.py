@@ -60,7 +60,7 @@ def _messages(path: Path, label: str) -> tuple[dict, int, int]:
     try:
         from pymavlink import mavutil
     except ImportError:
-        raise ImportError('reading MAVLink telemetry logs needs pymavlink: pip install "sensorframes[ardupilot]"') \
+        raise ImportError('reading MAVLink telemetry logs needs pymavlink: pip install "sensorframes[mavlink]"') \
             from None
     found: dict[tuple[int, str], list] = collections.defaultdict(list)
     bad = total = 0
