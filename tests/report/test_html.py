@@ -77,9 +77,11 @@ def test_a_page_with_a_remote_script_would_be_caught():
 
 
 def figure_json(page: str, div: str) -> dict:
-    m = re.search(rf'<script type="application/json" id="{div}-json">(.*?)</script>', page, re.S)
+    from reportpages import unpacked
+
+    m = re.search(rf'<script type="application/gzip;base64" id="{div}-json">(.*?)</script>', page, re.S)
     assert m, div
-    return json.loads(m.group(1))
+    return json.loads(unpacked(m.group(1)))
 
 
 def decode(value) -> np.ndarray:
@@ -181,8 +183,8 @@ def test_a_million_rows_fit_in_20_mb_and_say_they_were_decimated(tmp_path):
     size = path.stat().st_size
     assert size < MAX_BYTES, size
     page = path.read_text(encoding="utf-8")
-    assert "This log has 1,000,000 rows; decimated for the page" in page
-    assert "4,000 runs of 250 rows" in page
+    assert "This log has 1,000,000 rows, more than the page draws whole" in page
+    assert "the highest value of every 250 rows" in page
     roll = figure_json(page, "attitude")["data"][0]
     assert len(decode(roll["y"])) <= 3 * 4000 + 3 * 50  # the envelope and a few wrap breaks
     assert [p.name for p in tmp_path.iterdir()] == ["big.html"]  # no temporary left behind
