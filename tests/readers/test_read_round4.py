@@ -29,7 +29,7 @@ def _export(folder: Path) -> Path:
 
 
 def _read(path):
-    from sensorframes.readers.merge import read_sensor_logger
+    from sensorframes.readers.formats.sensorlogger import read_sensor_logger
 
     return read_sensor_logger(path)
 
@@ -106,7 +106,7 @@ def _ulog(path: Path, gps_rows=None, extra=()) -> Path:
 
 def _facts(path: Path):
     pytest.importorskip("pyulog")
-    from sensorframes.readers.ulog import read_ulog
+    from sensorframes.readers.formats.ulog import read_ulog
 
     return read_ulog(path)
 

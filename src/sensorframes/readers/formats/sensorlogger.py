@@ -31,9 +31,12 @@ from typing import IO
 
 import numpy as np
 
-from ..errors import DataError, UsageError
-from ..log.conventions import LayoutFacts
-from ..log.settle import Told, spell
+from ...errors import DataError, UsageError
+from ...log.conventions import LayoutFacts
+from ...log.settle import Told, spell
+from ..clock import onto
+from ..layouts import PHONE_AXES, Layout
+from . import Format
 
 FILES = ("TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv", "Gyroscope.csv", "Magnetometer.csv",
          "Orientation.csv", "Location.csv", "Metadata.csv")
@@ -163,19 +166,10 @@ def _table(member: _Member, name: str, label: str, columns: tuple[str, ...],
     return out
 
 
-def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], t0: int) -> list[np.ndarray]:
-    """``src`` columns linearly interpolated at the times ``t`` (ns); NaN outside the source's span."""
-    ts = (src["time"] - t0).astype(np.float64)  # offsets from t0 are exact in float64 for 104 days
-    tq = (t - t0).astype(np.float64)
-    inside = (tq >= ts[0]) & (tq <= ts[-1])
-    return [np.where(inside, np.interp(tq, ts, src[c]), np.nan) for c in cols]
-
-
-def _nearest(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...]) -> list[np.ndarray]:
-    k = np.clip(np.searchsorted(src["time"], t), 1, len(src["time"]) - 1)
-    prev_closer = (t - src["time"][k - 1]) <= (src["time"][k] - t)
-    k = np.where(prev_closer, k - 1, k)
-    return [src[c][k] for c in cols]
+def _onto(t: np.ndarray, src: dict[str, np.ndarray], cols: tuple[str, ...], nearest: bool = False) -> list:
+    """``src`` columns at the times ``t`` (ns) on the shared clock (:func:`..clock.onto`): linear, NaN
+    outside the source's span, or the nearest sample."""
+    return onto(t, src["time"], [src[c] for c in cols], nearest)
 
 
 def _accelerometer(files: dict[str, _Member], label: str) -> tuple[dict[str, np.ndarray], str]:
@@ -185,7 +179,7 @@ def _accelerometer(files: dict[str, _Member], label: str) -> tuple[dict[str, np.
     if "Accelerometer.csv" in files and "Gravity.csv" in files:
         acc = _table(files["Accelerometer.csv"], "Accelerometer.csv", label, xyz)
         grav = _table(files["Gravity.csv"], "Gravity.csv", label, xyz)
-        g = _onto(acc["time"], grav, ("x", "y", "z"), int(acc["time"][0]))
+        g = _onto(acc["time"], grav, ("x", "y", "z"))
         for c, v in zip("xyz", g):
             acc[c] = acc[c] + v  # acceleration without gravity + gravity = what an accelerometer reads
         return acc, "Accelerometer.csv + Gravity.csv (summed)"
@@ -217,7 +211,7 @@ def _merged(files: dict[str, _Member], label: str):
     import pyarrow as pa
 
     acc, source = _accelerometer(files, label)
-    t, t0 = acc["time"], int(acc["time"][0])
+    t = acc["time"]
     cols: dict[str, object] = {"time": pa.array(t, pa.int64()), "seconds_elapsed": acc["seconds_elapsed"]}
     for c in "xyz":
         cols[f"TotalAcceleration {c} (m/s^2)"] = acc[c]
@@ -229,12 +223,12 @@ def _merged(files: dict[str, _Member], label: str):
     for name, (sensor, unit) in SENSORS.items():
         if name in files:
             src = _table(files[name], name, label, ("time", "x", "y", "z"))
-            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"), t0)):
+            for c, v in zip("xyz", _onto(t, src, ("x", "y", "z"))):
                 cols[f"{sensor} {c} ({unit})"] = v
             notes.append(f"{name} ({len(src['time'])} rows) linearly interpolated onto it (NaN outside its span)")
     if "Orientation.csv" in files:
         src = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
-        for c, v in zip(("qx", "qy", "qz", "qw"), _nearest(t, src, ("qx", "qy", "qz", "qw"))):
+        for c, v in zip(("qx", "qy", "qz", "qw"), _onto(t, src, ("qx", "qy", "qz", "qw"), nearest=True)):
             cols[c] = v
         notes.append("Orientation.csv: nearest sample")
     meta: dict[str, object] = {"files": sorted(files)}
@@ -313,7 +307,7 @@ def _sign_from_orientation(files: dict[str, _Member], acc: dict[str, np.ndarray]
     q = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
     with_gravity = "Gravity.csv" in files
     src = _table(files["Gravity.csv"], "Gravity.csv", label, ("time", "x", "y", "z")) if with_gravity else acc
-    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _nearest(src["time"], q, ("qx", "qy", "qz", "qw")))
+    qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _onto(src["time"], q, ("qx", "qy", "qz", "qw"), nearest=True))
     rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / (qx * qx + qy * qy + qz * qz + qw * qw)
     v = np.stack([src["x"], src["y"], src["z"]], -1)
     cz = v[:, 2] / np.linalg.norm(v, axis=1)
@@ -338,5 +332,23 @@ def _facts(cols: dict, meta: dict) -> LayoutFacts:
             units[key] = unit
     if "qw" in cols:
         columns["quat"] = ("qx", "qy", "qz", "qw")
-    return LayoutFacts("sensor-logger", columns, units, axes="ENU", accel_sign=None, mag_axes="x,y,z", time="time",
-                       time_unit="ns", location=meta.get("location"))
+    return LayoutFacts(LAYOUT.name, columns, units, axes=LAYOUT.axes, accel_sign=LAYOUT.accel_sign,
+                       mag_axes=LAYOUT.mag_axes, time="time", time_unit="ns", location=meta.get("location"))
+
+
+LAYOUT = Layout("sensor-logger",
+                r"(?P<sensor>TotalAcceleration|Gyroscope|Magnetometer) (?P<axis>[xyz]) \((?P<unit>.+)\)",
+                {"totalacceleration": "accel", "gyroscope": "gyro", "magnetometer": "mag"}, axes="ENU",
+                accel_sign=None, units={},
+                description="Sensor Logger (folder or zip of TotalAcceleration.csv or Accelerometer.csv + "
+                            "Gravity.csv, Gyroscope.csv, Magnetometer.csv, Orientation.csv; merged by the reader): "
+                            f"m/s^2, rad/s, uT, time in ns since the epoch; {PHONE_AXES}; sign differs by platform "
+                            "(Android acceleration-positive, iOS gravity-positive unless 'Standardise Units & "
+                            "Frames')")
+"""The merged table's columns: the phone's axes (ENU when flat, screen up, top edge north); the sign
+is the platform's (:func:`_platform_sign`), so the layout states none."""
+FORMAT = Format("sensor-logger", "a Sensor Logger export (folder or zip)", magic=b"PK\x03\x04",
+                folder=lambda path: True, read=read_sensor_logger, layout=LAYOUT, order=80)
+"""PKWARE's APPNOTE (the .ZIP file format): a zip begins with a local file header, signature
+0x04034b50 (little-endian: ``PK\x03\x04``). Any folder no other format claims (``order``: last) is
+read as a Sensor Logger export, which refuses one that is not."""

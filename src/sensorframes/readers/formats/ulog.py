@@ -29,8 +29,10 @@ import os
 
 import numpy as np
 
-from ..errors import DataError
-from ..log.conventions import LayoutFacts
+from ...errors import DataError
+from ..clock import onto
+from ..layouts import Layout
+from . import Format
 
 TOPICS = ("sensor_combined", "vehicle_magnetometer", "vehicle_gps_position", "sensor_gps", "vehicle_attitude")
 MAG = tuple(f"magnetometer_ga[{k}]" for k in range(3))
@@ -62,21 +64,8 @@ def _topic(ulog, name: str):
 
 
 def _onto(t: np.ndarray, src, fields, nearest: bool = False) -> list[np.ndarray]:
-    """``src``'s fields at the times ``t`` (us): linear (NaN outside its span) or the nearest sample."""
-    ts = np.asarray(src.data["timestamp"]).astype(np.int64)
-    order = np.argsort(ts, kind="stable")
-    ts = ts[order]
-    out = []
-    for f in fields:
-        v = np.asarray(src.data[f], dtype=np.float64)[order]
-        if nearest:  # quaternion components are not interpolated: q and -q are one orientation
-            k = np.searchsorted(ts, t)
-            lo, hi = np.clip(k - 1, 0, len(ts) - 1), np.clip(k, 0, len(ts) - 1)
-            out.append(v[np.where(np.abs(t - ts[lo]) <= np.abs(ts[hi] - t), lo, hi)])
-        else:
-            inside = (t >= ts[0]) & (t <= ts[-1])
-            out.append(np.where(inside, np.interp((t - t[0]).astype(float), (ts - t[0]).astype(float), v), np.nan))
-    return out
+    """``src``'s fields at the times ``t`` (us) on the shared clock (:func:`..clock.onto`)."""
+    return onto(t, np.asarray(src.data["timestamp"]).astype(np.int64), [src.data[f] for f in fields], nearest)
 
 
 UTC_RANGE_US = (315_964_800_000_000 + 86_400_000_000, 4_102_444_800_000_000)
@@ -182,18 +171,19 @@ def read_ulog(path: str | os.PathLike, raw=None):
         notes.append("vehicle_attitude q[0..3] (the autopilot's estimate, body FRD -> NED): nearest sample")
     location, date, where, said = _gps(ulog)
     notes += said
-    return pa.table(cols), notes, {}, _facts(cols, location, date, where)
+    facts = LAYOUT.facts(list(cols), time="timestamp", time_unit="us", quat=QUAT, location=location, date=date,
+                         said=where)
+    return pa.table(cols), notes, {}, facts
 
 
-def _facts(cols: dict, location, date, where: str) -> LayoutFacts:
-    columns = {"accel": tuple(f"accelerometer_m_s2[{k}]" for k in range(3)),
-               "gyro": tuple(f"gyro_rad[{k}]" for k in range(3))}
-    units = {"accel": "m/s^2", "gyro": "rad/s"}
-    if MAG[0] in cols:
-        columns["mag"] = MAG
-        units["mag"] = "G"
-    if QUAT[0] in cols:
-        columns["quat"] = QUAT
-    said = {k: where for k, v in (("location", location), ("date", date)) if v is not None}
-    return LayoutFacts("px4", columns, units, axes="NED", accel_sign="acceleration", mag_axes="x,y,z",
-                       time="timestamp", time_unit="us", location=location, date=date, from_metadata=said)
+LAYOUT = Layout("px4", r"(?P<sensor>accelerometer_m_s2|gyro_rad|magnetometer_ga)\[(?P<axis>[012])\]",
+                {"accelerometer_m_s2": "accel", "gyro_rad": "gyro", "magnetometer_ga": "mag"}, axes="NED",
+                accel_sign="acceleration", units={"accel": "m/s^2", "gyro": "rad/s", "mag": "G"},
+                description="PX4 ULog (sensor_combined + vehicle_magnetometer, merged by the reader): FRD body "
+                            "axes (NED when level, nose north), specific force in m/s^2 (level: z reads -9.8), "
+                            "rad/s, gauss, 'timestamp' in us since boot")
+"""PX4's columns (here and in any table converted from a ULog), in the conventions of its ``msg/``."""
+FORMAT = Format("ulog", "a PX4 ULog file", magic=b"ULog", read=read_ulog, layout=LAYOUT, order=20,
+                preload=("pyulog",))
+"""ULog's file format documentation (PX4 dev guide, "ULog File Format"): the header begins with the
+bytes ``ULog`` (then 0x01 0x12 0x35, a version byte and the start time)."""
