@@ -138,6 +138,32 @@ def sensorlog_cr(path: Path) -> None:
     Path(path).write_bytes(("\r".join(lines) + "\r").encode())
 
 
+MOTION_LAG_S = 0.01  # the motion readings in a row were taken 10 ms before the accelerometer's
+
+
+def sensorlog_motion(path: Path) -> None:
+    """A 2016 SensorLog export without the raw magnetometer: '(unit)' suffixed headers, LF line ends,
+    Core Motion's calibrated field ``motionMagneticFieldX(µT)``... (device axes, uT) with its
+    ``motionMagneticFieldCalibrationAccuracy(Int)`` (2: high) on the motion clock
+    ``motionTimestamp_sinceReboot(s)``, 10 ms before the accelerometer's; 25 Hz (every other sample)."""
+    truth = motion()
+    r = readings(truth)
+    rows = np.arange(0, N, 2)
+    t_acc = 7000.0 + truth["t"]
+    field = np.stack([np.interp(truth["t"] - MOTION_LAG_S, truth["t"], r["mag"][:, j]) for j in range(3)], -1)
+    head = ["loggingTime(txt)", "accelerometerTimestamp_sinceReboot(s)", "accelerometerAccelerationX(G)",
+            "accelerometerAccelerationY(G)", "accelerometerAccelerationZ(G)", "motionTimestamp_sinceReboot(s)",
+            "motionMagneticFieldX(µT)", "motionMagneticFieldY(µT)", "motionMagneticFieldZ(µT)",
+            "motionMagneticFieldCalibrationAccuracy(Int)", "locationLatitude(WGS84)", "locationLongitude(WGS84)"]
+    lines = [",".join(head)]
+    for k in rows:
+        when = datetime.datetime(2024, 6, 1, 12) + datetime.timedelta(seconds=float(truth["t"][k]))
+        lines.append(",".join([when.isoformat(timespec="milliseconds") + "+00:00", _f(t_acc[k]),
+                               *map(_f, -r["accel"][k] / G0), _f(t_acc[k] - MOTION_LAG_S), *map(_f, field[k]), "2",
+                               _f(PLACE[0]), _f(PLACE[1])]))
+    Path(path).write_bytes(("\n".join(lines) + "\n").encode())
+
+
 # -- AndroSensor ----------------------------------------------------------------------------------
 
 
@@ -237,6 +263,7 @@ def px4_new(path: Path, field: np.ndarray | None = None) -> None:
 
 
 WRITERS = {"sensor_logger_ios": sensor_logger_ios, "sensorlog_cr.csv": sensorlog_cr,
+           "sensorlog_motion.csv": sensorlog_motion,
            "androsensor.csv": androsensor, "px4_old.ulg": px4_old, "px4_new.ulg": px4_new}
 """Each committed file (or folder) under tests/data/layouts/ and the writer that makes it."""
 

@@ -253,3 +253,25 @@ def test_inspect_says_why_a_fact_is_undetermined(tmp_path, capsys):
     assert code == 0
     line = next(x for x in out.splitlines() if "gyroscope:" in x)
     assert "undetermined (" in line and "undetermined ()" not in line
+
+
+def test_sensorlog_calibrated_field_is_the_magnetometer_without_flags(tmp_path, capsys):
+    """A SensorLog export with Core Motion's calibrated field (motionMagneticField*) and no raw
+    magnetometer columns: read as the magnetometer on its motion clock, in the device's axes (no
+    magnetometer axes asked for), its heading the truth's."""
+    code, _, err = run(["orient", LAYOUTS / "sensorlog_motion.csv", "--frame", "android", "-o",
+                        tmp_path / "o.parquet"], capsys)
+    assert code == 0, err
+    assert "calibrated magnetic field (motionMagneticField)" in err and "-10.0 ms" in err
+    assert "consistent with the Earth's field" in err and "warning" not in err and "no magnetometer" not in err
+    t = table(tmp_path / "o.parquet")
+    truth = readings(motion())
+    C = truth["C"][::2]  # the file holds every other sample
+    ok = t["valid"]
+    assert ok.sum() >= len(ok) - 1  # the last row is past the motion clock's span: NaN, not made up
+    err_deg = angle_error_deg(sf.matrix_from_quaternion(quats(t)), C, "ENU")
+    # the field interpolated across a 10 ms clock offset at 25 Hz: a small interpolation error only
+    assert np.nanmedian(err_deg[ok]) < 0.05 and np.nanmax(err_deg[ok]) < 0.5
+    want = sf.frame("android").angles(np.swapaxes(C, 1, 2)).compass
+    d = (t["true_heading"] - want + 180) % 360 - 180  # the truth's heading is from true north
+    assert np.nanmax(np.abs(d[ok])) < 0.5
