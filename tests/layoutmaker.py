@@ -164,6 +164,33 @@ def sensorlog_motion(path: Path) -> None:
     Path(path).write_bytes(("\n".join(lines) + "\n").encode())
 
 
+# -- NGIMU (x-io): a session folder, NWU axes, g, deg/s, uT ----------------------------------------
+
+
+def ngimu(folder: Path) -> None:
+    """An NGIMU session folder: sensors.csv ('Time (s)', gyroscope in deg/s, accelerometer in g,
+    acceleration-positive: flat, z up, +1 g; magnetometer in uT; barometer in hPa) and quaternion.csv
+    ('Time (s),W,X,Y,Z', sensor -> NWU earth of magnetic north, scalar first) at 25 Hz each, on the device's clock in
+    seconds; the quaternion stamped 10 ms after the sensors. x-io's axes: NWU when the device is at its identity."""
+    truth, folder = motion(), Path(folder)
+    r = readings(truth)  # the device's axes: the earth frame's when at the identity (ENU or NWU alike)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = np.arange(0, N, 2)
+    t = 12.5 + truth["t"]
+    lines = ["Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),"
+             "Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT),"
+             "Barometer (hPa)"]
+    lines += [",".join(f"{v:.6f}" for v in (t[k], *np.degrees(r["gyro"][k]), *(r["accel"][k] / G0), *r["mag"][k],
+                                            1013.25)) for k in rows]
+    (folder / "sensors.csv").write_text("\n".join(lines) + "\n")
+    # the AHRS's earth: x magnetic north, y west, z up (the truth's C is to true-north ENU: turned by the declination)
+    dec = np.arctan2(FIELD_NED_UT[1], FIELD_NED_UT[0])
+    to_magnetic = np.array([[np.cos(dec), -np.sin(dec), 0], [np.sin(dec), np.cos(dec), 0], [0, 0, 1]])
+    q = quaternion_wxyz(np.array([[0.0, 1, 0], [-1, 0, 0], [0, 0, 1]]) @ to_magnetic @ r["C"])
+    lines = ["Time (s),W,X,Y,Z"] + [",".join(f"{v:.6f}" for v in (t[k] + 0.01, *q[k])) for k in rows]
+    (folder / "quaternion.csv").write_text("\n".join(lines) + "\n")
+
+
 # -- AndroSensor ----------------------------------------------------------------------------------
 
 
@@ -263,7 +290,7 @@ def px4_new(path: Path, field: np.ndarray | None = None) -> None:
 
 
 WRITERS = {"sensor_logger_ios": sensor_logger_ios, "sensorlog_cr.csv": sensorlog_cr,
-           "sensorlog_motion.csv": sensorlog_motion,
+           "sensorlog_motion.csv": sensorlog_motion, "ngimu": ngimu,
            "androsensor.csv": androsensor, "px4_old.ulg": px4_old, "px4_new.ulg": px4_new}
 """Each committed file (or folder) under tests/data/layouts/ and the writer that makes it."""
 

@@ -57,6 +57,10 @@ DOCUMENTED = {
     "sensorlog": Documented("motionQuaternion", None, "sensor->earth", "z-up", None, None,
                             "SensorLog's motionQuaternion: Core Motion's CMAttitude.quaternion, the device's "
                             "attitude in a z-up reference frame (docs/quaternions.md: sensor->earth by our reading)"),
+    "ngimu": Documented("quaternion.csv", "wxyz", "sensor->earth", "z-up", "NWU", "magnetic",
+                        "x-io's NGIMU user manual: quaternion.csv's W, X, Y, Z (scalar first) describe the "
+                        "orientation of the sensor frame relative to the NWU earth frame, its north the magnetic "
+                        "one of the AHRS's magnetometer"),
 }
 """The estimates whose conventions their format documents, by layout name (the reader's)."""
 _UP_DEFAULT = {"z-up": "ENU", "z-down": "NED"}
