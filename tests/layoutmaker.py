@@ -105,6 +105,40 @@ def sensor_logger_ios(folder: Path) -> None:
                                          "Accelerometer|Gravity|Gyroscope|Orientation,20,false\n")
 
 
+def upright_pose() -> np.ndarray:
+    """The device -> ENU matrix of a phone held upright: x right, y up, z out of the screen (towards the
+    holder, who faces 40 deg east of true north), rolled 3 deg about its z."""
+    facing = np.radians(40.0)
+    return _rotation(np.array([0, 0, -facing])) @ np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]) \
+        @ _rotation(np.array([0, 0, np.radians(3.0)]))
+
+
+def sensor_logger_upright(folder: Path) -> None:
+    """An older iPhone Sensor Logger export with no Metadata.csv, the phone held still and upright (screen
+    towards the holder, who faces 40 deg east of true north; top edge up, 3 deg of roll): Accelerometer.csv
+    (user acceleration, a small sway), Gravity.csv (iOS: the inertial force, so upright y reads -9.81),
+    Gyroscope.csv (rad/s), Magnetometer.csv (uT, device axes), Orientation.csv (qx, qy, qz, qw,
+    device -> x-north-z-up, with roll, pitch, yaw); 2 s at 50 Hz, ``time`` in ns, columns z, y, x."""
+    n, folder = 100, Path(folder)
+    t = np.arange(n) / RATE
+    c = upright_pose()
+    folder.mkdir(parents=True, exist_ok=True)
+    ns = T0_NS + np.round(t * 1e9).astype(np.int64)
+    sway = 0.02 * np.stack([np.sin(3.0 * t), np.cos(2.0 * t), np.sin(1.1 * t)], -1)  # m/s^2: held by hand
+    gravity = np.tile(-(c.T @ np.array([0, 0, G0])), (n, 1))  # iOS: minus the applied force's gravity part
+    field = np.tile(c.T @ (NED_FROM_ENU.T @ FIELD_NED_UT), (n, 1))
+    files = {"Accelerometer.csv": -sway, "Gravity.csv": gravity, "Gyroscope.csv": 0.0 * sway,
+             "Magnetometer.csv": field}
+    for name, v in files.items():
+        lines = ["time,seconds_elapsed,z,y,x"] + [
+            f"{ns[k]},{_f(t[k])},{_f(v[k, 2])},{_f(v[k, 1])},{_f(v[k, 0])}" for k in range(n)]
+        (folder / name).write_text("\n".join(lines) + "\n")
+    q = quaternion_wxyz(np.array([[0.0, 1, 0], [-1, 0, 0], [0, 0, 1]]) @ c[None])[0]
+    lines = ["time,seconds_elapsed,qz,qy,qx,qw,roll,pitch,yaw"] + [
+        f"{ns[k]},{_f(t[k])},{_f(q[3])},{_f(q[2])},{_f(q[1])},{_f(q[0])},0,0,0" for k in range(n)]
+    (folder / "Orientation.csv").write_text("\n".join(lines) + "\n")
+
+
 # -- SensorLog (iOS): CR line ends, no unit suffixes, per-sensor clocks ---------------------------
 
 
@@ -289,8 +323,8 @@ def px4_new(path: Path, field: np.ndarray | None = None) -> None:
     Path(path).write_bytes(ulog_bytes(topics))
 
 
-WRITERS = {"sensor_logger_ios": sensor_logger_ios, "sensorlog_cr.csv": sensorlog_cr,
-           "sensorlog_motion.csv": sensorlog_motion, "ngimu": ngimu,
+WRITERS = {"sensor_logger_ios": sensor_logger_ios, "sensor_logger_upright": sensor_logger_upright,
+           "sensorlog_cr.csv": sensorlog_cr, "sensorlog_motion.csv": sensorlog_motion, "ngimu": ngimu,
            "androsensor.csv": androsensor, "px4_old.ulg": px4_old, "px4_new.ulg": px4_new}
 """Each committed file (or folder) under tests/data/layouts/ and the writer that makes it."""
 

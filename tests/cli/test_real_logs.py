@@ -28,6 +28,7 @@ from layoutmaker import (
     motion,
     px4_new,
     readings,
+    upright_pose,
 )
 from logtools import run_cli
 
@@ -275,3 +276,36 @@ def test_sensorlog_calibrated_field_is_the_magnetometer_without_flags(tmp_path, 
     want = sf.frame("android").angles(np.swapaxes(C, 1, 2)).compass
     d = (t["true_heading"] - want + 180) % 360 - 180  # the truth's heading is from true north
     assert np.nanmax(np.abs(d[ok])) < 0.5
+
+
+def test_sensor_logger_upright_without_metadata_takes_the_sign_from_gravity_and_orientation(tmp_path, capsys):
+    """An older iPhone export (no Metadata.csv), still and upright: Gravity.csv against Orientation.csv's
+    "up" in device axes tells gravity-positive (iOS), so it is read with no flags; the eCompass on it is
+    the pose it was written from."""
+    folder = LAYOUTS / "sensor_logger_upright"
+    code, _, err = run(["orient", folder, "--method", "ecompass", "--frame", "android", "-o", tmp_path / "o.parquet"],
+                       capsys)
+    assert code == 0, err
+    assert "accelerometer sign told from the data: gravity (Orientation.csv's vertical against Gravity.csv" in err
+    assert "warning" not in err
+    t = table(tmp_path / "o.parquet")
+    C = np.broadcast_to(upright_pose(), (len(t["q0"]), 3, 3))
+    err_deg = angle_error_deg(sf.matrix_from_quaternion(quats(t)), C, "ENU")
+    # the hand's sway in Accelerometer.csv (0.02 m/s^2: 0.12 deg of tilt, times 1 + tan(dip) ~ 3 in the heading)
+    assert np.nanmax(err_deg) < 0.5
+    assert np.all(np.abs(t["tilt"] - 90.0) < 0.3)  # upright: the screen's normal is horizontal
+
+
+def test_sensor_logger_sign_refusal_and_a_contradicted_sign_in_plain_words(tmp_path, capsys):
+    folder = tmp_path / "rec"
+    shutil.copytree(LAYOUTS / "sensor_logger_upright", folder)
+    # a given sign the data contradict strongly: obeyed, its warning first and naming the other value
+    code, _, err = run(["orient", folder, "--accel-sign", "acceleration", "-o", tmp_path / "a.csv"], capsys)
+    assert code == 0, err
+    first = err.splitlines()[0]
+    assert "warning" in first and "--accel-sign acceleration, but the data suggest gravity" in first, err
+    assert "accelerometer acceleration-positive" in err  # obeyed
+    (folder / "Orientation.csv").unlink()  # the dip alone leans to gravity, but weakly: refused, in words
+    code, _, err = run(["orient", folder, "-o", tmp_path / "n.csv"], capsys)
+    assert code == 1 and "the data favour gravity, but not clearly enough to settle it" in err, err
+    assert "--accel-sign gravity|acceleration" in err

@@ -182,6 +182,9 @@ class Settler:
             self.notes.append(info(f"{what} told from the data: {value} ({why}; confidence {conf:.2f})", parameter))
             return Settled(value, Origin.DATA, why, conf)
         if required:
+            if value is not None:  # weak evidence: say in words which way it leans before the figures
+                why = f"the data favour {value}, but not clearly enough to settle it (confidence {conf:.2f}, " \
+                      f"{STRONG:.2f} needed: {why})"
             self.missing.append(Missing(what, why or "no evidence read", parameter, choices))
         return None
 

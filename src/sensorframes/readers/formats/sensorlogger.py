@@ -298,28 +298,47 @@ def _platform_sign(metadata: bytes | None) -> tuple[str | None, str]:
 def _sign_from_orientation(files: dict[str, _Member], acc: dict[str, np.ndarray], label: str) -> Told | None:
     """The accelerometer sign told by the export's own orientation.
 
-    Orientation.csv's quaternion (device -> a z-up earth frame) gives the earth's vertical in device
-    axes; an acceleration-positive accelerometer (or Gravity.csv, in the same convention) points along
-    it, a gravity-positive one against it. Only the z component R_zz of the rotation is compared with
-    the reading's z (R_zz is the same whichever way the quaternion rotates), on the rows where both
-    are clearly away from the horizontal.
+    Orientation.csv's quaternion (device -> a z-up earth frame, Sensor Logger's COORDINATES.md) gives
+    the earth's "up" in device axes; an acceleration-positive accelerometer (or Gravity.csv, in the
+    same convention) points along it, a gravity-positive one against it. The whole vector is
+    compared, so a phone held upright (its z horizontal) is told as well as a flat one. "Up" is the
+    third row of the quaternion's matrix if it rotates device to earth, its third column if the other
+    way: the one the readings lie along (median |cos| at least :data:`ALONG`) is used, so the sign
+    does not rest on the quaternion's direction. Rows where the reading is within 60 deg of the
+    horizontal plane through "up" are not counted.
     """
     q = _table(files["Orientation.csv"], "Orientation.csv", label, ("time", "qx", "qy", "qz", "qw"))
     with_gravity = "Gravity.csv" in files
     src = _table(files["Gravity.csv"], "Gravity.csv", label, ("time", "x", "y", "z")) if with_gravity else acc
     qx, qy, qz, qw = (np.asarray(v, dtype=float) for v in _onto(src["time"], q, ("qx", "qy", "qz", "qw"), nearest=True))
-    rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / (qx * qx + qy * qy + qz * qz + qw * qw)
+    norm = qx * qx + qy * qy + qz * qz + qw * qw
+    rzz = (qw * qw - qx * qx - qy * qy + qz * qz) / norm
+    row = np.stack([2 * (qx * qz - qw * qy) / norm, 2 * (qy * qz + qw * qx) / norm, rzz], -1)  # device -> earth
+    column = np.stack([2 * (qx * qz + qw * qy) / norm, 2 * (qy * qz - qw * qx) / norm, rzz], -1)  # earth -> device
     v = np.stack([src["x"], src["y"], src["z"]], -1)
-    cz = v[:, 2] / np.linalg.norm(v, axis=1)
-    ok = np.isfinite(rzz) & np.isfinite(cz) & (np.abs(rzz) > 0.5) & (np.abs(cz) > 0.5)
-    if ok.sum() < 3:
+    v = v / np.linalg.norm(v, axis=1, keepdims=True)
+    best = None
+    for up in (row, column):
+        cos = np.sum(up * v, axis=1)
+        fine = np.isfinite(cos)
+        along = float(np.median(np.abs(cos[fine]))) if fine.any() else 0.0
+        if best is None or along > best[0]:
+            best = (along, cos)
+    along, cos = best
+    ok = np.isfinite(cos) & (np.abs(cos) > 0.5)
+    if along < ALONG or ok.sum() < 3:
         return None
-    agree = np.sign(rzz[ok] * cz[ok])
-    along = float(np.median(agree)) > 0
-    share = float(np.mean(agree == (1.0 if along else -1.0)))
+    agree = np.sign(cos[ok])
+    positive = float(np.median(agree)) > 0
+    share = float(np.mean(agree == (1.0 if positive else -1.0)))
     which = "Gravity.csv" if with_gravity else "the accelerometer"
-    return Told("acceleration" if along else "gravity", 0.95 * float(np.clip(2 * share - 1, 0, 1)),
-                f"Orientation.csv's vertical against {which} ({100 * share:.0f}% of {int(ok.sum())} samples)")
+    return Told("acceleration" if positive else "gravity", 0.95 * float(np.clip(2 * share - 1, 0, 1)),
+                f"Orientation.csv's vertical against {which}: {which} points "
+                f"{'up' if positive else 'down'} ({100 * share:.0f}% of {int(ok.sum())} samples)")
+
+
+ALONG = 0.8
+"""How closely (median |cos|) the readings must lie along the quaternion's "up" for its sign to count."""
 
 
 def _facts(cols: dict, meta: dict) -> LayoutFacts:
