@@ -233,3 +233,24 @@ def test_live_stream_keeps_to_the_first_session():
     window = s.window(lambda: True)  # stop at once: what came is all there is
     assert list(window.columns["time"]) == [0, 10, 30, 40]
     assert s.counts()["other_session"] == 1
+
+
+def test_resample_is_the_shared_clocks_rule():
+    """The live aligner puts streams on the clock by the readers' one rule (readers/clock.onto): the same
+    numbers bit for bit, for epoch nanoseconds (exact int64 offsets), float seconds and the nearest sample."""
+    from sensorframes.readers.clock import onto
+    from sensorframes.readers.live import resample
+
+    rng = np.random.default_rng(28)
+    ns = 1_717_243_200_000_000_000 + np.cumsum(rng.integers(15_000_000, 25_000_000, 60))
+    values = rng.normal(size=(60, 3))
+    t = ns[5:50] + 7_000_001
+    for clock_t, stamps in ((t, ns), ((t - ns[0]) / 1e9 + 3.1, (ns - ns[0]) / 1e9 + 3.1)):
+        for nearest in (False, True):
+            got = resample(clock_t, stamps, values, nearest=nearest)
+            np.testing.assert_array_equal(got, np.stack(onto(clock_t, stamps, values, nearest), -1))
+    # the integer case against np.interp on offsets computed exactly by hand
+    want = np.interp((t - ns[0]).astype(float), (ns - ns[0]).astype(float), values[:, 1])
+    np.testing.assert_allclose(resample(t, ns, values)[:, 1], want, rtol=0, atol=1e-12)
+    assert np.isnan(resample(np.array([ns[0] - 1]), ns, values)).all()  # before the span: NaN, not extrapolated
+    assert resample(t, ns[:0], values[:0]).shape == (len(t), 3)

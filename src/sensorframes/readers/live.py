@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import UsageError
 from ..log.conventions import Given, LayoutFacts, Sample
+from .clock import onto
 
 SETTLE_ROWS = 16
 """Clock stamps the sample rate is read from (15 steps: the median step of a phone's jittery clock)."""
@@ -87,21 +88,10 @@ def resample(t: np.ndarray, stamps: np.ndarray, values: np.ndarray, nearest: boo
     """``values`` (n, k) at the stamps ``t``: linear, NaN outside ``stamps``' span, or the nearest sample
     (the earlier on a tie); integer stamps differenced from ``t[0]`` in int64 first (exact).
 
-    The rule :mod:`.merge` applies to a file; the shared clock module of the readers takes this over
-    once it is there."""
-    out = np.full((len(t), values.shape[1]), np.nan)
-    if len(stamps) == 0 or len(t) == 0:
-        return out
-    if nearest:
-        k = np.searchsorted(stamps, t)
-        lo, hi = np.clip(k - 1, 0, len(stamps) - 1), np.clip(k, 0, len(stamps) - 1)
-        return values[np.where(np.abs(t - stamps[lo]) <= np.abs(stamps[hi] - t), lo, hi)].astype(np.float64)
-    t0 = t[0]
-    tq, ts = (t - t0).astype(np.float64), (stamps - t0).astype(np.float64)
-    inside = (tq >= ts[0]) & (tq <= ts[-1])
-    for j in range(values.shape[1]):
-        out[:, j] = np.where(inside, np.interp(tq, ts, values[:, j]), np.nan)
-    return out
+    The shared clock's rule (:func:`.clock.onto`), the one a file's readers apply, as an (len(t), k) array."""
+    if len(stamps) == 0 or len(t) == 0 or values.shape[1] == 0:
+        return np.full((len(t), values.shape[1]), np.nan)
+    return np.stack(onto(t, stamps, values, nearest), axis=-1)
 
 
 class Reorder:
