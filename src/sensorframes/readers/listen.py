@@ -16,7 +16,8 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from ..errors import UsageError
-from ..log.conventions import Given, settle_conventions
+from ..log.conventions import settle_conventions
+from ..log.given import given_facts
 from ..log.recording import OrientationTable, Recording
 from ..orient.block import OrientState, orient_block
 from .live import LiveStream
@@ -71,6 +72,10 @@ def listen(source: str, *, duration: float | None = None, max_rows: int | None =
     """
     if max_rows is not None and max_rows < 1:
         raise ValueError(f"max_rows must be at least 1, got {max_rows}")
+    # checked as read_log checks them (one validation), before anything listens
+    given = given_facts({"axes": axes, "accel_sign": accel_sign, "accel_units": accel_units,
+                         "gyro_units": gyro_units, "mag_units": mag_units, "mag_axes": mag_axes,
+                         "location": location, "date": date})
     live = open_source(source)
     end = None if duration is None else clock.monotonic() + duration
     written = [0]  # rows yielded so far
@@ -87,10 +92,6 @@ def listen(source: str, *, duration: float | None = None, max_rows: int | None =
         win = stream.window(stopped)
         if win is None:
             return
-        where = None if location is None else (tuple(float(v) for v in location) + (0.0,))[:3]
-        when = datetime.date.fromisoformat(date) if isinstance(date, str) else date
-        given = Given(axes=axes, accel_sign=accel_sign, accel_units=accel_units, gyro_units=gyro_units,
-                      mag_units=mag_units, mag_axes=mag_axes, location=where, date=when)
         conv = settle_conventions(win.facts(given), given, win.sample(win.layout, given), label=live.label)
         settings = Recording(conv, win.columns, live.label).orient_settings(
             frame=frame, method=method, continuous=continuous, lpf=lpf, mag_cal=mag_cal, declination=declination,
