@@ -38,6 +38,7 @@ from ...errors import DataError
 from ...euler import quaternion_from_angles
 from ...frames import NED
 from ..clock import onto
+from ..fixes import usable_fixes
 from ..layouts import Layout
 from . import Format
 
@@ -112,12 +113,13 @@ def _on_unit(ts: np.ndarray, have: str, want: str) -> np.ndarray:
     return ts * 1000 if (have, want) == ("ms", "us") else ts / 1000 if (have, want) == ("us", "ms") else ts
 
 
-def _gps(msgs: list | None) -> tuple[tuple[float, float] | None, datetime.date | None, str]:
+def _gps(msgs: list | None) -> tuple[tuple[float, float] | None, datetime.date | None, str, tuple[str, ...]]:
     if not msgs:
-        return None, None, ""
+        return None, None, "", ()
     cols = msgs[0].fmt.colhash
     lat, lon, status = _column(msgs, "Lat"), _column(msgs, "Lng"), _column(msgs, "Status")
-    ok = (status >= 3) & np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0)) & (np.abs(lat) <= 90)
+    usable, said = usable_fixes(lat, lon, "the DataFlash log's GPS")
+    ok = (status >= 3) & usable
     where = (float(np.median(lat[ok])), float(np.median(lon[ok]))) if ok.any() else None
     week, ms = ("GWk", "GMS") if "GWk" in cols else ("Week", "TimeMS") if "Week" in cols else (None, None)
     date = None
@@ -126,7 +128,7 @@ def _gps(msgs: list | None) -> tuple[tuple[float, float] | None, datetime.date |
         gps = datetime.datetime(1980, 1, 6) + datetime.timedelta(weeks=int(getattr(msgs[k], week)),
                                                                  milliseconds=int(getattr(msgs[k], ms)))
         date = (gps - datetime.timedelta(seconds=GPS_LEAP_SECONDS)).date()
-    return where, date, f"the DataFlash log's GPS ({int(ok.sum())} fixes with a 3D fix)"
+    return where, date, f"the DataFlash log's GPS ({int(ok.sum())} fixes with a 3D fix)", said
 
 
 def _attitude(found: dict, t: np.ndarray, unit: str) -> tuple[list[np.ndarray] | None, str]:
@@ -194,7 +196,8 @@ def read_dataflash(path: str | os.PathLike, raw=None):
     if bad:
         notes.append(f"the log is damaged: {len(set(bad)):,} bytes that begin no message were skipped, the first "
                      f"at offset {min(bad):,}; read around them")
-    location, date, where = _gps(found.get("GPS"))
+    location, date, where, said = _gps(found.get("GPS"))
+    notes += said
     facts = LAYOUT.facts(list(cols), time=time, time_unit=unit, quat=QUAT, location=location, date=date, said=where)
     return pa.table(cols), notes, {}, facts
 

@@ -35,6 +35,7 @@ from ...errors import DataError, UsageError
 from ...log.conventions import LayoutFacts
 from ...log.settle import Told, spell
 from ..clock import onto
+from ..fixes import usable_fixes
 from ..layouts import PHONE_AXES, Layout
 from . import Format
 
@@ -252,14 +253,8 @@ def _location(data: _Member, label: str, meta: dict, said: dict, notes: list) ->
     an impossible position (|latitude| > 90, |longitude| > 180) is named in a note, never taken for one."""
     loc = _table(data, "Location.csv", label, ("time", "latitude", "longitude"))
     lat, lon = loc["latitude"], loc["longitude"]
-    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
-    impossible = ok & ((np.abs(lat) > 90) | (np.abs(lon) > 180))
-    if impossible.any():
-        k = int(np.argmax(impossible))
-        notes.append(f"Location.csv: {int(impossible.sum())} fix(es) with an impossible position (the first: "
-                     f"latitude {lat[k]:g}, longitude {lon[k]:g}; latitude must be in [-90, 90], longitude in "
-                     "[-180, 180]): not used")
-    ok &= ~impossible
+    ok, fix_notes = usable_fixes(lat, lon, "Location.csv")
+    notes.extend(fix_notes)
     if ok.any():
         meta["location"] = (float(np.median(lat[ok])), float(np.median(lon[ok])))
         said["location"] = f"Sensor Logger's Location.csv (median of {int(ok.sum())} fixes)"

@@ -31,6 +31,7 @@ import numpy as np
 
 from ...errors import DataError
 from ..clock import onto
+from ..fixes import usable_fixes
 from ..layouts import Layout
 from . import Format
 
@@ -87,17 +88,10 @@ def _gps(ulog) -> tuple[tuple[float, float] | None, datetime.date | None, str, l
         lat, lon = np.asarray(d["latitude_deg"], dtype=float), np.asarray(d["longitude_deg"], dtype=float)
     else:
         return None, None, "", []
-    ok = np.isfinite(lat) & np.isfinite(lon) & ~((lat == 0) & (lon == 0))
+    ok, said = usable_fixes(lat, lon, gps.name)
     if "fix_type" in d:
         ok &= np.asarray(d["fix_type"]) >= 3
-    notes = []
-    impossible = ok & ((np.abs(lat) > 90) | (np.abs(lon) > 180))
-    if impossible.any():
-        k = int(np.argmax(impossible))
-        notes.append(f"{gps.name}: {int(impossible.sum())} fix(es) with an impossible position (the first: latitude "
-                     f"{lat[k]:g}, longitude {lon[k]:g}; latitude must be in [-90, 90], longitude in [-180, 180]): "
-                     "not used")
-    ok &= ~impossible
+    notes = list(said)
     where = (float(np.median(lat[ok])), float(np.median(lon[ok]))) if ok.any() else None
     date = None
     utc = np.asarray(d.get("time_utc_usec", np.zeros(len(lat))), dtype=np.uint64)
