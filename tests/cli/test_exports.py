@@ -74,12 +74,17 @@ def test_mcap_rotations_are_the_csv_quaternions(tmp_path, capsys, frame):
     assert "/orientation foxglove.FrameTransform" in err
     got: dict[str, list] = {"/orientation": [], "/imu": []}
     times: dict[str, list] = {"/orientation": [], "/imu": []}
+    validators: dict[int, object] = {}  # one compiled validator per schema the file stores (not one per message)
     with open(out, "rb") as fh:
         reader = mcap_reader.make_reader(fh)
         for schema, channel, message in reader.iter_messages():
             assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
             msg = json.loads(message.data)
-            jsonschema.validate(msg, json.loads(schema.data))
+            if schema.id not in validators:
+                stored = json.loads(schema.data)
+                jsonschema.validators.validator_for(stored).check_schema(stored)
+                validators[schema.id] = jsonschema.validators.validator_for(stored)(stored)
+            validators[schema.id].validate(msg)
             got[channel.topic].append(msg)
             times[channel.topic].append(message.log_time)
             assert message.publish_time == message.log_time
