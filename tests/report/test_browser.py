@@ -83,14 +83,18 @@ def browser():
         shutil.rmtree(profile, ignore_errors=True)
 
 
+DRAW_BOUND_S = 120
+"""How long a page may take to draw: pages of five time plots took 23-35 s on a loaded 2-core machine."""
+
+
 def open_page(driver, path: Path) -> list[dict]:
     """Load ``path`` and wait for the page's script to finish drawing; the browser's log entries so far."""
     driver.get(path.as_uri())
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + DRAW_BOUND_S
     while driver.execute_script("return document.body && document.body.getAttribute('data-ready')") != "true":
         errors = driver.execute_script("return window.__errors || []")
         assert not errors, errors
-        assert time.monotonic() < deadline, "the page did not finish drawing within 30 s"
+        assert time.monotonic() < deadline, f"the page did not finish drawing within {DRAW_BOUND_S} s"
         time.sleep(0.1)
     return driver.get_log("browser")
 

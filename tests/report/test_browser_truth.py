@@ -11,8 +11,6 @@ Expected values: the page's own figures as the browser holds them (``gd.data``),
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -30,16 +28,7 @@ browser = chromium.browser  # the module's headless Chromium (a fixture)
 DRAWN = chromium.DRAWN
 
 
-def open_page(driver, path) -> list[dict]:
-    """As test_browser's, with a longer bound: a page of five time plots on a loaded machine takes longer."""
-    driver.get(path.as_uri())
-    deadline = time.monotonic() + 120
-    while driver.execute_script("return document.body && document.body.getAttribute('data-ready')") != "true":
-        errors = driver.execute_script("return window.__errors || []")
-        assert not errors, errors
-        assert time.monotonic() < deadline, "the page did not finish drawing within 120 s"
-        time.sleep(0.1)
-    return driver.get_log("browser")
+open_page = chromium.open_page
 
 FIGURES = """
 return Array.from(document.querySelectorAll('.js-plotly-plot')).map(function (gd) {
