@@ -133,7 +133,7 @@ def test_truncated_parquet(tmp_path, capsys, cut):
 
 @pytest.mark.parametrize("name, content", [("junk.parquet", b"\x00garbage, not Parquet" * 100),
                                            ("plain.csv.gz", HEADER.encode() + b"\n" + GOOD.encode() + b"\n"),
-                                           ("packed.csv", gzip.compress(HEADER.encode() + b"\n"))])
+                                           ("packed.csv", gzip.compress(HEADER.encode() + b"\n", mtime=0))])
 def test_content_that_contradicts_the_extension(tmp_path, capsys, name, content):
     """A file is read as what its name says, or refused as bad data: never parsed as something else."""
     inp = tmp_path / name

@@ -144,7 +144,8 @@ def test_lf_crlf_and_cr_line_ends_read_alike(tmp_path, end, gz):
 
 @pytest.mark.parametrize("name, content, words", [
     ("bare.csv", b"ax,ay,az\rmx,my,mz\n0,0,1,20,0,40\n", "carriage return"),
-    ("twice.csv.gz", gzip.compress(gzip.compress(b"ax,ay,az,mx,my,mz\n0,0,1,20,0,40\n")), "compressed twice"),
+    ("twice.csv.gz", gzip.compress(gzip.compress(b"ax,ay,az,mx,my,mz\n0,0,1,20,0,40\n", mtime=0), mtime=0),
+     "compressed twice"),
     ("nul.csv", b"ax,a\0y,az,mx,my,mz\n0,0,1,20,0,40\n", "NUL"),
 ])
 def test_malformed_files_give_one_clean_line(tmp_path, capsys, name, content, words):
